@@ -1,0 +1,57 @@
+use std::path::PathBuf;
+
+use thiserror::Error;
+
+/// Why a map could not be read or used. Every variant names the file.
+#[derive(Debug, Error)]
+pub enum MapError {
+    /// The file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// The file is not valid syntax for its format; `message` carries the
+    /// line and column where the parser has them.
+    #[error("{path}: {message}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong, and where.
+        message: String,
+    },
+    /// The file parses, but a field has an unusable value.
+    #[error("{path}: {field}: {message}")]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// The field, e.g. `obstacle[3].radius` or `pair[0].start`.
+        field: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// A native map written for another format version.
+    #[error("{path}: map format version {found} is not supported (this build reads version {supported})")]
+    Version {
+        /// The file.
+        path: PathBuf,
+        /// The version in the file.
+        found: u32,
+        /// The version this build reads.
+        supported: u32,
+    },
+    /// The file name does not say which format it is.
+    #[error("{path}: unknown map format (expected .toml, .yaml/.yml, BARN grid_N.txt or MovingAI .map)")]
+    UnknownFormat {
+        /// The file.
+        path: PathBuf,
+    },
+}
+
+impl MapError {
+    pub(crate) fn invalid(path: impl Into<PathBuf>, field: impl Into<String>, message: impl Into<String>) -> Self {
+        MapError::Invalid { path: path.into(), field: field.into(), message: message.into() }
+    }
+}

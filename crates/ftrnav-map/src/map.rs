@@ -1,0 +1,359 @@
+use std::path::{Path, PathBuf};
+
+use ftrnav_geom::{PlacedShape, Pose, Shape, StaticScene, Vec2};
+use serde::{Deserialize, Serialize};
+
+use crate::{MapError, Mover, RobotProfile, Sampler};
+
+/// The native map format version this build reads and writes.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// The world's rectangle (m). It is always a solid boundary: the engine
+/// adds walls just outside it, which the lidar sees.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bounds {
+    /// Lower-left corner.
+    pub min: [f32; 2],
+    /// Upper-right corner.
+    pub max: [f32; 2],
+}
+
+impl Bounds {
+    /// Width and height (m).
+    pub fn size(&self) -> [f32; 2] {
+        [self.max[0] - self.min[0], self.max[1] - self.min[1]]
+    }
+
+    /// True when `p` lies inside, at least `margin` from every edge.
+    pub fn contains(&self, p: Vec2, margin: f32) -> bool {
+        p.x >= self.min[0] + margin
+            && p.x <= self.max[0] - margin
+            && p.y >= self.min[1] + margin
+            && p.y <= self.max[1] - margin
+    }
+
+    /// The four boundary walls, 0.2 m thick, lying just outside the
+    /// rectangle so the free area is exactly the rectangle.
+    pub fn walls(&self) -> [Shape; 4] {
+        let t = 0.2;
+        let [x0, y0] = self.min;
+        let [x1, y1] = self.max;
+        let h = t / 2.0;
+        [
+            Shape::Wall { from: [x0 - t, y0 - h], to: [x1 + t, y0 - h], thickness: t },
+            Shape::Wall { from: [x0 - t, y1 + h], to: [x1 + t, y1 + h], thickness: t },
+            Shape::Wall { from: [x0 - h, y0 - t], to: [x0 - h, y1 + t], thickness: t },
+            Shape::Wall { from: [x1 + h, y0 - t], to: [x1 + h, y1 + t], thickness: t },
+        ]
+    }
+}
+
+/// A fixed start–goal pair as written in a map.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Pair {
+    /// Start position (m).
+    pub start: [f32; 2],
+    /// Start heading (degrees, counter-clockwise from +x); when absent the
+    /// robot starts facing the goal.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub heading_deg: Option<f32>,
+    /// Goal position (m).
+    pub goal: [f32; 2],
+    /// A reference path from start to goal (m), where the source has one
+    /// (BARN's `path_N.npy`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference_path: Option<Vec<[f32; 2]>>,
+    /// The source's optimal path length (m), where it has one (MovingAI
+    /// `.scen`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub optimal_length: Option<f32>,
+}
+
+/// A resolved episode task: start pose and goal point.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StartGoal {
+    /// Start pose.
+    pub start: Pose,
+    /// Goal position (m).
+    pub goal: [f32; 2],
+    /// Copied from the [`Pair`] when it came from one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub optimal_length: Option<f32>,
+}
+
+impl StartGoal {
+    /// A task from a start pose and a goal.
+    pub fn new(start: Pose, goal: [f32; 2]) -> Self {
+        Self { start, goal, optimal_length: None }
+    }
+
+    /// The same start facing the goal.
+    pub fn facing_goal(start: [f32; 2], goal: [f32; 2]) -> Self {
+        let theta = (goal[1] - start[1]).atan2(goal[0] - start[0]);
+        Self::new(Pose::new(start[0], start[1], theta), goal)
+    }
+}
+
+/// A world: bounds, obstacles, movers, tasks and robot overrides.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Map {
+    /// Format version; must equal [`FORMAT_VERSION`].
+    pub format: u32,
+    /// Short name (used in reports and plots).
+    pub name: String,
+    /// Free text: what the map is, where it comes from.
+    #[serde(default)]
+    pub description: String,
+    /// The world rectangle.
+    pub bounds: Bounds,
+    /// Static obstacles.
+    #[serde(default, rename = "obstacle", skip_serializing_if = "Vec::is_empty")]
+    pub obstacles: Vec<Shape>,
+    /// Moving obstacles.
+    #[serde(default, rename = "mover", skip_serializing_if = "Vec::is_empty")]
+    pub movers: Vec<Mover>,
+    /// Fixed start–goal pairs.
+    #[serde(default, rename = "pair", skip_serializing_if = "Vec::is_empty")]
+    pub pairs: Vec<Pair>,
+    /// Seeded random pairs, drawn after the fixed ones.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sampler: Option<Sampler>,
+    /// Overrides of the robot profile (any subset of its fields).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot: Option<RobotProfile>,
+    /// Where the map was read from (not part of the file).
+    #[serde(skip)]
+    pub source: PathBuf,
+}
+
+impl Map {
+    /// An empty map of the given bounds.
+    pub fn new(name: impl Into<String>, min: [f32; 2], max: [f32; 2]) -> Self {
+        Map {
+            format: FORMAT_VERSION,
+            name: name.into(),
+            description: String::new(),
+            bounds: Bounds { min, max },
+            obstacles: Vec::new(),
+            movers: Vec::new(),
+            pairs: Vec::new(),
+            sampler: None,
+            robot: None,
+            source: PathBuf::new(),
+        }
+    }
+
+    /// Parses and validates a native map. `origin` names the file in errors.
+    pub fn from_toml_str(text: &str, origin: impl AsRef<Path>) -> Result<Map, MapError> {
+        let origin = origin.as_ref();
+        // Check the version before the schema, so a future file with new
+        // fields reports the version rather than an unknown field.
+        #[derive(Deserialize)]
+        struct Probe {
+            format: Option<toml::Value>,
+        }
+        let probe: Probe =
+            toml::from_str(text).map_err(|e| MapError::Parse { path: origin.to_path_buf(), message: e.to_string() })?;
+        match probe.format {
+            None => {
+                return Err(MapError::invalid(
+                    origin,
+                    "format",
+                    format!("missing (write `format = {FORMAT_VERSION}`)"),
+                ));
+            }
+            Some(toml::Value::Integer(v)) if v == FORMAT_VERSION as i64 => {}
+            Some(toml::Value::Integer(v)) => {
+                return Err(MapError::Version {
+                    path: origin.to_path_buf(),
+                    found: u32::try_from(v).unwrap_or(u32::MAX),
+                    supported: FORMAT_VERSION,
+                });
+            }
+            Some(other) => {
+                return Err(MapError::invalid(origin, "format", format!("must be an integer, got {other}")));
+            }
+        }
+        let mut map: Map =
+            toml::from_str(text).map_err(|e| MapError::Parse { path: origin.to_path_buf(), message: e.to_string() })?;
+        map.source = origin.to_path_buf();
+        map.validate()?;
+        Ok(map)
+    }
+
+    /// Reads and validates a native `.toml` map.
+    pub fn from_toml_file(path: &Path) -> Result<Map, MapError> {
+        let text = std::fs::read_to_string(path).map_err(|source| MapError::Io { path: path.to_path_buf(), source })?;
+        Map::from_toml_str(&text, path)
+    }
+
+    /// The map as native TOML text.
+    pub fn to_toml_string(&self) -> String {
+        // Serialising plain data with string keys cannot fail.
+        toml::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// Writes the map as native TOML, atomically (temporary file, then
+    /// rename), so a failed write never leaves half a file.
+    pub fn save(&self, path: &Path) -> Result<(), MapError> {
+        let io = |source| MapError::Io { path: path.to_path_buf(), source };
+        let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(io)?;
+        std::io::Write::write_all(&mut tmp, self.to_toml_string().as_bytes()).map_err(io)?;
+        tmp.persist(path).map_err(|e| io(e.error))?;
+        Ok(())
+    }
+
+    /// The robot profile for this map: the paper's defaults unless the map
+    /// overrides them.
+    pub fn robot_profile(&self) -> RobotProfile {
+        self.robot.clone().unwrap_or_default()
+    }
+
+    /// Every static obstacle as a `parry2d` shape, the four boundary walls
+    /// last. Fails only on an invalid shape (validated maps never do).
+    pub fn placed_obstacles(&self) -> Result<Vec<PlacedShape>, MapError> {
+        self.obstacles
+            .iter()
+            .chain(self.bounds.walls().iter())
+            .enumerate()
+            .map(|(i, s)| {
+                s.to_placed().map_err(|e| MapError::invalid(&self.source, format!("obstacle[{i}]"), e.to_string()))
+            })
+            .collect()
+    }
+
+    /// The static scene (obstacles and boundary walls) for ray casts.
+    pub fn static_scene(&self) -> Result<StaticScene, MapError> {
+        Ok(StaticScene::new(&self.placed_obstacles()?))
+    }
+
+    /// Checks every field; the error names the field.
+    pub fn validate(&self) -> Result<(), MapError> {
+        let path = &self.source;
+        let bad = |field: String, msg: String| Err(MapError::invalid(path, field, msg));
+        if self.format != FORMAT_VERSION {
+            return Err(MapError::Version { path: path.clone(), found: self.format, supported: FORMAT_VERSION });
+        }
+        let b = self.bounds;
+        if !b.min.iter().chain(&b.max).all(|v| v.is_finite()) {
+            return bad("bounds".into(), "coordinates must be finite numbers".into());
+        }
+        if b.max[0] <= b.min[0] || b.max[1] <= b.min[1] {
+            return bad("bounds".into(), format!("max {:?} must exceed min {:?} in x and y", b.max, b.min));
+        }
+        for (i, s) in self.obstacles.iter().enumerate() {
+            if let Err(e) = s.validate() {
+                return bad(format!("obstacle[{i}]"), e.to_string());
+            }
+        }
+        for (i, m) in self.movers.iter().enumerate() {
+            if let Err(e) = m.shape.validate() {
+                return bad(format!("mover[{i}].shape"), e.to_string());
+            }
+            if m.waypoints.len() < 2 {
+                return bad(
+                    format!("mover[{i}].waypoints"),
+                    format!("needs at least 2 points, got {}", m.waypoints.len()),
+                );
+            }
+            if !m.waypoints.iter().flatten().all(|v| v.is_finite()) {
+                return bad(format!("mover[{i}].waypoints"), "coordinates must be finite numbers".into());
+            }
+            if !(m.speed.is_finite() && m.speed >= 0.0) {
+                return bad(
+                    format!("mover[{i}].speed"),
+                    format!("must be a finite number >= 0 (m/step), got {}", m.speed),
+                );
+            }
+            if !(m.phase.is_finite() && m.phase >= 0.0) {
+                return bad(format!("mover[{i}].phase"), format!("must be a finite number >= 0 (m), got {}", m.phase));
+            }
+        }
+        let profile = self.robot_profile();
+        if let Err((field, msg)) = profile.check() {
+            return bad(format!("robot.{field}"), msg);
+        }
+        if let Some(s) = &self.sampler
+            && let Err((field, msg)) = s.check()
+        {
+            return bad(format!("sampler.{field}"), msg);
+        }
+        let scene = self.static_scene()?;
+        for (i, p) in self.pairs.iter().enumerate() {
+            for (name, pt) in [("start", p.start), ("goal", p.goal)] {
+                self.check_point(&scene, &profile, pt, 0.0).or_else(|msg| bad(format!("pair[{i}].{name}"), msg))?;
+            }
+            if let Some(h) = p.heading_deg
+                && !h.is_finite()
+            {
+                return bad(format!("pair[{i}].heading_deg"), "must be a finite number".into());
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks that the robot's disc fits at `p`: inside the bounds and at
+    /// least `clearance` metres from every static obstacle and from every
+    /// mover at step 0. The message says what is wrong.
+    pub fn check_point(
+        &self,
+        scene: &StaticScene,
+        profile: &RobotProfile,
+        p: [f32; 2],
+        clearance: f32,
+    ) -> Result<(), String> {
+        if !(p[0].is_finite() && p[1].is_finite()) {
+            return Err(format!("{p:?} is not a finite point"));
+        }
+        let v = Vec2::from(p);
+        if !self.bounds.contains(v, profile.radius) {
+            return Err(format!(
+                "{p:?} is outside the bounds {:?}–{:?} (the robot's {} m radius must fit)",
+                self.bounds.min, self.bounds.max, profile.radius
+            ));
+        }
+        let d = scene.distance_to_point(v);
+        if d < profile.radius + clearance {
+            return Err(if d <= 0.0 {
+                format!("{p:?} is inside an obstacle")
+            } else {
+                format!("{p:?} is {d:.3} m from an obstacle; the robot needs {:.3} m", profile.radius + clearance)
+            });
+        }
+        for (i, m) in self.movers.iter().enumerate() {
+            let Ok(shape) = m.shape.to_placed() else {
+                continue;
+            };
+            let at = shape.moved(&ftrnav_geom::Pose2::from_translation(m.position_at(0.0)));
+            let dm = at.shape.distance_to_point(&at.pose, v, true);
+            if dm < profile.radius + clearance {
+                return Err(format!("{p:?} overlaps mover[{i}] at step 0"));
+            }
+        }
+        Ok(())
+    }
+
+    /// The episode tasks of this map: the fixed pairs, then the sampler's.
+    pub fn pairs(&self, profile: &RobotProfile) -> Result<Vec<StartGoal>, MapError> {
+        let mut out: Vec<StartGoal> = self
+            .pairs
+            .iter()
+            .map(|p| {
+                let mut sg = StartGoal::facing_goal(p.start, p.goal);
+                if let Some(h) = p.heading_deg {
+                    sg.start.theta = h.to_radians();
+                }
+                sg.optimal_length = p.optimal_length;
+                sg
+            })
+            .collect();
+        if let Some(s) = &self.sampler {
+            out.extend(s.sample(self, profile, s.seed)?);
+        }
+        Ok(out)
+    }
+}

@@ -1,0 +1,130 @@
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::{Map, MapError, RobotProfile, StartGoal};
+
+/// How a sampled pair's start heading is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HeadingRule {
+    /// Facing the goal.
+    #[default]
+    TowardGoal,
+    /// Uniform in [−π, π), from the sampler's RNG.
+    Random,
+}
+
+/// Seeded random start–goal pairs: points drawn uniformly in the bounds
+/// (or in `region`) until both ends are free with the given clearance and
+/// far enough apart. The same seed always gives the same pairs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sampler {
+    /// Number of pairs.
+    pub count: usize,
+    /// RNG seed (ChaCha8).
+    #[serde(default)]
+    pub seed: u64,
+    /// Minimum straight-line distance between start and goal (m).
+    #[serde(default = "default_separation")]
+    pub min_separation: f32,
+    /// Free space required around each end beyond the robot radius (m).
+    #[serde(default = "default_clearance")]
+    pub clearance: f32,
+    /// Start heading rule.
+    #[serde(default)]
+    pub heading: HeadingRule,
+    /// Restrict sampling to this rectangle `[[xmin, ymin], [xmax, ymax]]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub region: Option<[[f32; 2]; 2]>,
+}
+
+fn default_separation() -> f32 {
+    10.0
+}
+fn default_clearance() -> f32 {
+    0.5
+}
+
+/// Draws per pair before giving up: a map whose free space is too small
+/// for the asked separation fails with a clear error rather than looping.
+const MAX_TRIES_PER_PAIR: usize = 10_000;
+
+impl Sampler {
+    /// A sampler with the default separation, clearance and heading.
+    pub fn new(count: usize, seed: u64) -> Self {
+        Self {
+            count,
+            seed,
+            min_separation: default_separation(),
+            clearance: default_clearance(),
+            heading: HeadingRule::default(),
+            region: None,
+        }
+    }
+
+    pub(crate) fn check(&self) -> Result<(), (String, String)> {
+        if !(self.min_separation.is_finite() && self.min_separation >= 0.0) {
+            return Err((
+                "min_separation".into(),
+                format!("must be a finite number >= 0, got {}", self.min_separation),
+            ));
+        }
+        if !(self.clearance.is_finite() && self.clearance >= 0.0) {
+            return Err(("clearance".into(), format!("must be a finite number >= 0, got {}", self.clearance)));
+        }
+        if let Some([lo, hi]) = self.region
+            && !(lo.iter().chain(&hi).all(|v| v.is_finite()) && hi[0] > lo[0] && hi[1] > lo[1])
+        {
+            return Err(("region".into(), "must be [[xmin, ymin], [xmax, ymax]] with max > min".into()));
+        }
+        Ok(())
+    }
+
+    /// Draws `self.count` pairs on `map` with the RNG seeded by `seed`.
+    pub fn sample(&self, map: &Map, profile: &RobotProfile, seed: u64) -> Result<Vec<StartGoal>, MapError> {
+        let scene = map.static_scene()?;
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let [lo, hi] = self.region.unwrap_or([map.bounds.min, map.bounds.max]);
+        let draw = |rng: &mut ChaCha8Rng| -> Option<[f32; 2]> {
+            for _ in 0..MAX_TRIES_PER_PAIR {
+                let p = [rng.random_range(lo[0]..hi[0]), rng.random_range(lo[1]..hi[1])];
+                if map.check_point(&scene, profile, p, self.clearance).is_ok() {
+                    return Some(p);
+                }
+            }
+            None
+        };
+        let mut out = Vec::with_capacity(self.count);
+        for k in 0..self.count {
+            let mut found = None;
+            for _ in 0..MAX_TRIES_PER_PAIR {
+                let (Some(s), Some(g)) = (draw(&mut rng), draw(&mut rng)) else {
+                    break;
+                };
+                let sep = ((s[0] - g[0]).powi(2) + (s[1] - g[1]).powi(2)).sqrt();
+                if sep >= self.min_separation {
+                    found = Some((s, g));
+                    break;
+                }
+            }
+            let Some((s, g)) = found else {
+                return Err(MapError::invalid(
+                    &map.source,
+                    "sampler",
+                    format!(
+                        "could not place pair {k}: no free points {} m apart with {} m clearance",
+                        self.min_separation, self.clearance
+                    ),
+                ));
+            };
+            let mut sg = StartGoal::facing_goal(s, g);
+            if self.heading == HeadingRule::Random {
+                sg.start.theta = rng.random_range(-std::f32::consts::PI..std::f32::consts::PI);
+            }
+            out.push(sg);
+        }
+        Ok(out)
+    }
+}
