@@ -1,1 +1,1 @@
-
+//! ftrnav integration tests, one module per area.
