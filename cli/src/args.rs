@@ -1,0 +1,90 @@
+//! Command-line arguments (clap derive). Every flag says its unit and default.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand};
+
+/// Local path planning for a differential-drive robot with a 180° lidar:
+/// fuzzy controller → LSTM → reinforcement refinement (LSTM_FTR).
+#[derive(Debug, Parser)]
+#[command(name = "ftrnav", version, about, long_about = None, propagate_version = true)]
+pub struct Cli {
+    /// Worker threads for parallel episodes (default: all cores).
+    #[arg(long, global = true, value_name = "N")]
+    pub threads: Option<usize>,
+
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run one episode and print its outcome.
+    Run(RunArgs),
+    /// Inspect or draw a map of any supported format.
+    #[command(subcommand)]
+    Map(MapCommand),
+}
+
+/// `ftrnav run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// Map file: native .toml, ROS .yaml, BARN grid_N.txt, MovingAI .map/.scen.
+    #[arg(long, value_name = "FILE")]
+    pub map: PathBuf,
+    /// Controller to drive the robot (see `--help` of the controller list below).
+    #[arg(long, default_value = "seek", value_name = "NAME", help = crate::controllers::HELP)]
+    pub controller: String,
+    /// Seed of every random choice in the episode (sensor noise, sampled pairs).
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    pub seed: u64,
+    /// Start pose `x,y` or `x,y,θ` (m, m, degrees counter-clockwise from +x;
+    /// without θ the robot faces the goal). Needs --goal.
+    #[arg(long, value_name = "X,Y[,THETA_DEG]", requires = "goal", allow_hyphen_values = true)]
+    pub start: Option<String>,
+    /// Goal position `x,y` (m). Needs --start.
+    #[arg(long, value_name = "X,Y", requires = "start", allow_hyphen_values = true)]
+    pub goal: Option<String>,
+    /// Which of the map's start–goal pairs to run (fixed pairs first, then
+    /// sampled ones) when --start/--goal are not given.
+    #[arg(long, default_value_t = 0, value_name = "K", conflicts_with = "start")]
+    pub pair: usize,
+    /// Metres per cell for grid maps (BARN, MovingAI; overrides a ROS map's
+    /// resolution). Default: 1 m per cell for BARN and MovingAI.
+    #[arg(long, value_name = "M")]
+    pub scale: Option<f32>,
+    /// Draw the map and the path to this file (.svg or .png).
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// Write the full episode record (every step) as JSON to this file.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+}
+
+/// `ftrnav map …`.
+#[derive(Debug, Subcommand)]
+pub enum MapCommand {
+    /// Summarise a map: bounds, obstacles, movers, pairs, robot profile.
+    Info {
+        /// Map file (any supported format).
+        file: PathBuf,
+        /// Metres per cell for grid maps (see `ftrnav run --help`).
+        #[arg(long, value_name = "M")]
+        scale: Option<f32>,
+    },
+    /// Draw a map: obstacles black, start ●, goal □ (the paper's style).
+    Render {
+        /// Map file (any supported format).
+        file: PathBuf,
+        /// Output image (.svg or .png).
+        #[arg(short, long, value_name = "FILE")]
+        output: PathBuf,
+        /// Metres per cell for grid maps (see `ftrnav run --help`).
+        #[arg(long, value_name = "M")]
+        scale: Option<f32>,
+        /// Draw at most this many of the map's start–goal pairs (default: all).
+        #[arg(long, value_name = "N")]
+        pairs: Option<usize>,
+    },
+}

@@ -1,0 +1,82 @@
+//! `ftrnav run`: one episode, its outcome on stdout.
+
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, bail};
+use ftrnav_map::StartGoal;
+use ftrnav_world::{Pose, World, run_episode};
+
+use crate::args::RunArgs;
+use crate::output::{parse_numbers, write_atomic};
+use crate::controllers;
+
+/// Runs one episode.
+pub fn run(args: RunArgs) -> Result<ExitCode> {
+    let map = ftrnav_map::load(&args.map, args.scale)?;
+    let mut controller = controllers::make(&args.controller)?;
+    let task = match (&args.start, &args.goal) {
+        (Some(s), Some(g)) => {
+            let s = parse_numbers(s, "--start", 2, 3)?;
+            let g = parse_numbers(g, "--goal", 2, 2)?;
+            let mut t = StartGoal::facing_goal([s[0], s[1]], [g[0], g[1]]);
+            if let Some(th) = s.get(2) {
+                t.start = Pose::new(s[0], s[1], th.to_radians());
+            }
+            t
+        }
+        _ => {
+            let pairs = map.pairs(&map.robot_profile())?;
+            if pairs.is_empty() {
+                bail!("{}: the map has no start–goal pairs; give --start and --goal", args.map.display());
+            }
+            pairs.get(args.pair).cloned().with_context(|| {
+                format!("--pair {}: the map has {} pairs (0–{})", args.pair, pairs.len(), pairs.len() - 1)
+            })?
+        }
+    };
+    let mut world = World::new(&map)?;
+    let rec = run_episode(&mut world, &task, controller.as_mut(), args.seed)
+        .with_context(|| format!("{}", args.map.display()))?;
+
+    let s = &rec.summary;
+    let lines = [
+        format!("map          {}", rec.map),
+        format!("controller   {}", rec.controller),
+        format!(
+            "start        ({:.2}, {:.2}) heading {:.1}°",
+            task.start.x,
+            task.start.y,
+            task.start.theta.to_degrees()
+        ),
+        format!("goal         ({:.2}, {:.2})", task.goal[0], task.goal[1]),
+        format!("outcome      {}", rec.outcome.as_str()),
+        format!("steps        {}", s.steps),
+        format!("path length  {:.3} m", s.path_length),
+        format!("turn max     {:.4} rad", s.turn_max),
+        format!("turn mean    {:.4} rad", s.turn_mean),
+        format!("decision     {:.2} µs mean", s.decision_us_mean),
+    ];
+    #[allow(clippy::print_stdout)]
+    for l in lines {
+        println!("{l}");
+    }
+    if let Some(path) = &args.json {
+        let text = serde_json::to_vec_pretty(&rec)?;
+        write_atomic(path, &text)?;
+    }
+    if let Some(path) = &args.plot {
+        let fig = ftrnav_plot::MapFigure {
+            map: &map,
+            title: Some(format!("{} — {} ({})", rec.map, rec.controller, rec.outcome.as_str())),
+            paths: vec![ftrnav_plot::PathLayer {
+                label: rec.controller.clone(),
+                color: ftrnav_plot::palette(0),
+                points: rec.path(),
+            }],
+            tasks: vec![([task.start.x, task.start.y], task.goal)],
+            show_mover_tracks: true,
+        };
+        ftrnav_plot::render_map(&fig, path)?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
