@@ -1,0 +1,47 @@
+//! ftrnav's criterion benchmarks, one group per hot path.
+//!
+//! Run with `cargo bench -p ftrnav-benches` (add `-- scan` to filter).
+//! Goals on the 2-core reference machine: one 37-beam scan ≤ 5 µs.
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use ftrnav_benches::{barn_map, shipped_map};
+use ftrnav_map::Map;
+use ftrnav_world::{Seek, World, run_episode};
+
+/// Scans from every pair's start pose of the map, round robin.
+fn bench_scan(c: &mut Criterion, label: &str, map: &Map) {
+    let world = World::new(map).expect("bench map builds");
+    let poses: Vec<_> = map.pairs(&map.robot_profile()).expect("pairs").into_iter().map(|p| p.start).collect();
+    let poses = if poses.is_empty() { vec![ftrnav_world::Pose::new(1.0, 1.0, 0.5)] } else { poses };
+    let mut out = vec![0.0; world.lidar().beam_count()];
+    let mut i = 0;
+    c.bench_function(&format!("scan/37 beams/{label}"), |b| {
+        b.iter(|| {
+            i = (i + 1) % poses.len();
+            world.scan(black_box(poses[i]), None, &mut out);
+            black_box(out[18])
+        })
+    });
+}
+
+fn scans(c: &mut Criterion) {
+    bench_scan(c, "home", &shipped_map("home"));
+    let mut barn = barn_map(1);
+    // BARN maps carry one pair; scan from a sampled spread of free poses.
+    barn.sampler = Some(ftrnav_map::Sampler { min_separation: 5.0, ..ftrnav_map::Sampler::new(50, 1) });
+    bench_scan(c, "barn_1 at 1 m per cell", &barn);
+}
+
+fn episodes(c: &mut Criterion) {
+    let map = shipped_map("home");
+    let task = map.pairs(&map.robot_profile()).expect("pairs")[0].clone();
+    let mut world = World::new(&map).expect("world");
+    c.bench_function("episode/seek/home pair 0", |b| {
+        b.iter(|| run_episode(&mut world, &task, &mut Seek::default(), 0).expect("episode").summary.steps)
+    });
+}
+
+criterion_group!(benches, scans, episodes);
+criterion_main!(benches);
