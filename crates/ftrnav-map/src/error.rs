@@ -43,7 +43,7 @@ pub enum MapError {
         supported: u32,
     },
     /// The file name does not say which format it is.
-    #[error("{path}: unknown map format (expected .toml, .yaml/.yml, BARN grid_N.txt or MovingAI .map)")]
+    #[error("{path}: unknown map format (expected .toml, .yaml/.yml, BARN grid_N.txt, MovingAI .map or .scen)")]
     UnknownFormat {
         /// The file.
         path: PathBuf,

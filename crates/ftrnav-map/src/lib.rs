@@ -14,7 +14,8 @@
 //! | `*.toml`                     | native ftrnav map                    |
 //! | `*.yaml` / `*.yml`           | ROS `map_server` YAML + its PGM      |
 //! | `grid_N.txt`                 | BARN grid (+ `../path/path_N.npy`)   |
-//! | `*.map`                      | MovingAI map (+ `*.scen` pairs)      |
+//! | `*.map`                      | MovingAI map (no pairs)              |
+//! | `*.scen`                     | MovingAI scenario: its map + pairs   |
 //!
 //! ```
 //! let text = r#"
