@@ -77,7 +77,7 @@ pub fn run(cmd: MapCommand) -> Result<ExitCode> {
                 title: Some(map.name.clone()),
                 paths: Vec::new(),
                 tasks: tasks[..n].iter().map(|t| ([t.start.x, t.start.y], t.goal)).collect(),
-                show_mover_tracks: true,
+                ..ftrnav_plot::MapFigure::new(&map)
             };
             ftrnav_plot::render_map(&fig, &output)?;
             Ok(ExitCode::SUCCESS)

@@ -7,8 +7,8 @@ use ftrnav_map::StartGoal;
 use ftrnav_world::{Pose, World, run_episode};
 
 use crate::args::RunArgs;
-use crate::output::{parse_numbers, write_atomic};
 use crate::controllers;
+use crate::output::{parse_numbers, write_atomic};
 
 /// Runs one episode.
 pub fn run(args: RunArgs) -> Result<ExitCode> {
@@ -70,11 +70,11 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
             title: Some(format!("{} — {} ({})", rec.map, rec.controller, rec.outcome.as_str())),
             paths: vec![ftrnav_plot::PathLayer {
                 label: rec.controller.clone(),
-                color: ftrnav_plot::palette(0),
+                colour: ftrnav_plot::palette(0),
                 points: rec.path(),
             }],
             tasks: vec![([task.start.x, task.start.y], task.goal)],
-            show_mover_tracks: true,
+            ..ftrnav_plot::MapFigure::new(&map)
         };
         ftrnav_plot::render_map(&fig, path)?;
     }

@@ -35,6 +35,7 @@
 //! assert_eq!(pairs.len(), 1);
 //! ```
 
+mod atomic;
 mod error;
 mod map;
 mod mover;
@@ -43,6 +44,7 @@ mod sampler;
 
 pub mod import;
 
+pub use atomic::write_atomic;
 pub use error::MapError;
 pub use ftrnav_geom::Shape;
 pub use map::{Bounds, FORMAT_VERSION, Map, Pair, StartGoal};

@@ -199,12 +199,8 @@ impl Map {
     /// Writes the map as native TOML, atomically (temporary file, then
     /// rename), so a failed write never leaves half a file.
     pub fn save(&self, path: &Path) -> Result<(), MapError> {
-        let io = |source| MapError::Io { path: path.to_path_buf(), source };
-        let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(io)?;
-        std::io::Write::write_all(&mut tmp, self.to_toml_string().as_bytes()).map_err(io)?;
-        tmp.persist(path).map_err(|e| io(e.error))?;
-        Ok(())
+        crate::write_atomic(path, self.to_toml_string().as_bytes())
+            .map_err(|source| MapError::Io { path: path.to_path_buf(), source })
     }
 
     /// The robot profile for this map: the paper's defaults unless the map
