@@ -39,8 +39,8 @@ fn seek_collides_with_a_wall_across_its_way() {
     let mut map = open_map();
     map.obstacles.push(Shape::Wall { from: [15.0, 0.0], to: [15.0, 30.0], thickness: 0.1 });
     let mut w = World::new(&map).expect("world");
-    let rec = run_episode(&mut w, &StartGoal::facing_goal([5.0, 15.0], [25.0, 15.0]), &mut Seek::default(), 0)
-        .expect("run");
+    let rec =
+        run_episode(&mut w, &StartGoal::facing_goal([5.0, 15.0], [25.0, 15.0]), &mut Seek::default(), 0).expect("run");
     // Eq. (9) slows the robot to 0.001 m/step in front of the wall: it
     // never gets through, and either touches it or runs out of steps.
     assert_ne!(rec.outcome, Outcome::Reached);
@@ -52,8 +52,8 @@ fn a_small_step_budget_times_out() {
     let mut map = open_map();
     map.robot = Some(ftrnav_map::RobotProfile { max_steps: 5, ..Default::default() });
     let mut w = World::new(&map).expect("world");
-    let rec = run_episode(&mut w, &StartGoal::facing_goal([2.0, 2.0], [28.0, 28.0]), &mut Seek::default(), 0)
-        .expect("run");
+    let rec =
+        run_episode(&mut w, &StartGoal::facing_goal([2.0, 2.0], [28.0, 28.0]), &mut Seek::default(), 0).expect("run");
     assert_eq!(rec.outcome, Outcome::Timeout);
     assert_eq!(rec.steps.len(), 5);
 }
@@ -63,11 +63,11 @@ fn start_or_goal_inside_an_obstacle_is_an_error_not_an_episode() {
     let mut map = open_map();
     map.obstacles.push(Shape::Disc { center: [10.0, 10.0], radius: 2.0 });
     let mut w = World::new(&map).expect("world");
-    let e = run_episode(&mut w, &StartGoal::facing_goal([10.5, 10.0], [25.0, 25.0]), &mut Seek::default(), 0)
-        .unwrap_err();
+    let e =
+        run_episode(&mut w, &StartGoal::facing_goal([10.5, 10.0], [25.0, 25.0]), &mut Seek::default(), 0).unwrap_err();
     assert!(matches!(e, EngineError::BadTask { which: "start", .. }), "{e}");
-    let e = run_episode(&mut w, &StartGoal::facing_goal([2.0, 2.0], [10.0, 11.0]), &mut Seek::default(), 0)
-        .unwrap_err();
+    let e =
+        run_episode(&mut w, &StartGoal::facing_goal([2.0, 2.0], [10.0, 11.0]), &mut Seek::default(), 0).unwrap_err();
     assert!(e.to_string().contains("goal"), "{e}");
 }
 
@@ -88,13 +88,15 @@ fn malformed_maps_name_the_file_and_the_field_or_line() {
     // Negative and NaN sizes.
     let e = parse(&format!("{HEAD}[[obstacle]]\ntype = \"disc\"\ncenter = [5.0, 5.0]\nradius = -1.0\n")).unwrap_err();
     assert!(matches!(&e, MapError::Invalid { field, .. } if field == "obstacle[0]"), "{e}");
-    let e = parse(&format!("{HEAD}[[obstacle]]\ntype = \"box\"\ncenter = [5.0, 5.0]\nsize = [nan, 1.0]\n")).unwrap_err();
+    let e =
+        parse(&format!("{HEAD}[[obstacle]]\ntype = \"box\"\ncenter = [5.0, 5.0]\nsize = [nan, 1.0]\n")).unwrap_err();
     assert!(e.to_string().contains("finite"), "{e}");
     // Bounds the wrong way round.
     let e = parse("format = 1\nname = \"t\"\nbounds = { min = [5.0, 0.0], max = [1.0, 10.0] }\n").unwrap_err();
     assert!(e.to_string().contains("bounds"), "{e}");
     // Another version.
-    let e = parse("format = 2\nname = \"t\"\nbounds = { min = [0.0, 0.0], max = [1.0, 1.0] }\nfuture = 1\n").unwrap_err();
+    let e =
+        parse("format = 2\nname = \"t\"\nbounds = { min = [0.0, 0.0], max = [1.0, 1.0] }\nfuture = 1\n").unwrap_err();
     assert!(matches!(e, MapError::Version { found: 2, .. }), "{e}");
 }
 

@@ -1,1 +1,4 @@
 //! ftrnav integration tests, one module per area.
+
+mod determinism;
+mod engine;

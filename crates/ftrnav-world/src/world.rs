@@ -23,6 +23,17 @@ pub struct StepResult {
     pub reached: bool,
 }
 
+/// rapier's collision pipeline holds only scratch buffers and is not
+/// `Clone`; a cloned world starts with fresh ones.
+#[derive(Default)]
+struct Pipeline(CollisionPipeline);
+
+impl Clone for Pipeline {
+    fn clone(&self) -> Self {
+        Pipeline::default()
+    }
+}
+
 struct MoverBody {
     def: Mover,
     /// The mover's shape in its own frame (relative to its reference point).
@@ -46,9 +57,12 @@ pub struct World {
     broad_phase: BroadPhaseBvh,
     narrow_phase: NarrowPhase,
     islands: IslandManager,
+    pipeline: Pipeline,
     /// Current placement of every mover (for the lidar).
     mover_shapes: Vec<PlacedShape>,
     time: u32,
+    /// The collision world has been brought up to date at least once.
+    time_set: bool,
     map_name: String,
 }
 
@@ -104,8 +118,10 @@ impl World {
             broad_phase: BroadPhaseBvh::new(),
             narrow_phase: NarrowPhase::new(),
             islands: IslandManager::new(),
+            pipeline: Pipeline::default(),
             mover_shapes: Vec::new(),
             time: 0,
+            time_set: false,
             map_name: map.name.clone(),
         };
         world.set_time(0);
@@ -146,12 +162,17 @@ impl World {
     /// world's acceleration structures.
     pub fn set_time(&mut self, t: u32) {
         self.time = t;
+        if self.movers.is_empty() && self.time_set {
+            // Nothing moves: the acceleration structures built at t = 0 stay valid.
+            return;
+        }
+        self.time_set = true;
         for m in self.movers.iter() {
             if let Some(b) = self.bodies.get_mut(m.body) {
                 b.set_translation(m.def.position_at(t as f32), false);
             }
         }
-        CollisionPipeline::new().step(
+        self.pipeline.0.step(
             0.0,
             &mut self.islands,
             &mut self.broad_phase,
