@@ -38,7 +38,7 @@ mod shape;
 pub use error::GeomError;
 pub use lidar::{Lidar, LidarConfig, Sector, Sectors};
 pub use pose::{Pose, wrap_angle};
-pub use scene::StaticScene;
+pub use scene::{Fan, StaticScene};
 pub use shape::{PlacedShape, Shape};
 
 /// Re-exported `parry2d` math and shape types, so downstream crates use the

@@ -3,7 +3,7 @@ use rand::RngCore;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
 
-use crate::{GeomError, PlacedShape, Pose, StaticScene, Vec2};
+use crate::{Fan, GeomError, PlacedShape, Pose, StaticScene, Vec2};
 
 /// Scanner parameters. Defaults are the paper's Assumption 1.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -187,24 +187,38 @@ impl Lidar {
         let origin = Vec2::new(pose.x, pose.y);
         let (s, c) = pose.theta.sin_cos();
         let range = self.config.range;
-        for (o, &(dc, ds)) in out.iter_mut().zip(&self.dirs) {
+        let mut dirs = [Vec2::ZERO; 64];
+        let mut heap;
+        let dirs: &mut [Vec2] = if self.dirs.len() <= dirs.len() {
+            &mut dirs[..self.dirs.len()]
+        } else {
+            heap = vec![Vec2::ZERO; self.dirs.len()];
+            &mut heap
+        };
+        for (d, &(dc, ds)) in dirs.iter_mut().zip(&self.dirs) {
             // Rotate the beam direction by the heading.
-            let dir = Vec2::new(c * dc - s * ds, s * dc + c * ds);
-            let mut best = scene.cast_ray(origin, dir, range).unwrap_or(range);
-            if !movers.is_empty() {
-                let ray = Ray::new(origin, dir);
-                for m in movers {
-                    if let Some(t) = m.cast_ray(&ray, best) {
-                        best = best.min(t);
-                    }
+            *d = Vec2::new(c * dc - s * ds, s * dc + c * ds);
+        }
+        out.fill(range);
+        let fan = Fan {
+            origin,
+            first: pose.theta + self.angles[0],
+            step: self.angles[1] - self.angles[0],
+            count: self.dirs.len(),
+            range,
+        };
+        scene.cast_fan(&fan, dirs, out);
+        for m in movers {
+            for (o, d) in out.iter_mut().zip(dirs.iter()) {
+                if let Some(t) = m.cast_ray(&Ray::new(origin, *d), *o) {
+                    *o = o.min(t);
                 }
             }
-            if best < range
-                && let (Some(dist), Some(rng)) = (&self.noise, noise.as_deref_mut())
-            {
-                best = (best + dist.sample(rng)).clamp(0.0, range);
+        }
+        if let (Some(dist), Some(rng)) = (&self.noise, noise.as_deref_mut()) {
+            for o in out.iter_mut().filter(|o| **o < range) {
+                *o = (*o + dist.sample(rng)).clamp(0.0, range);
             }
-            *o = best;
         }
     }
 
