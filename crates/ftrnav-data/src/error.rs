@@ -1,0 +1,37 @@
+use std::path::PathBuf;
+
+use thiserror::Error;
+
+/// Why a data file could not be read or written. Every variant names the file.
+#[derive(Debug, Error)]
+pub enum DataError {
+    /// The file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The underlying error.
+        source: std::io::Error,
+    },
+    /// The file is not a valid file of this kind (truncated, corrupt, or
+    /// of another kind); the message says what was found.
+    #[error("{path}: {message}")]
+    Corrupt {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        message: String,
+    },
+    /// The file was written by an incompatible format version.
+    #[error("{path}: {kind} format version {found} is not supported (this build reads version {supported})")]
+    Version {
+        /// The file.
+        path: PathBuf,
+        /// "dataset" or "log".
+        kind: &'static str,
+        /// Version in the file.
+        found: u32,
+        /// Version this build reads.
+        supported: u32,
+    },
+}

@@ -1,0 +1,26 @@
+//! ftrnav's data files.
+//!
+//! - [`Dataset`]: the fuzzy controller's demonstrations (paper §4.3,
+//!   Table 3): one [`Sequence`] per episode, each step the seven inputs
+//!   `d_L, d_LM, d_M, d_RM, d_R, Angle_θ, r_GR` and the target ω, with the
+//!   episode's map, seed, start, goal, split and whether it is a mirror
+//!   image in its [`SequenceMeta`]. `ftrnav collect` writes it, `ftrnav
+//!   pretrain` reads exactly it.
+//!
+//! ```
+//! use ftrnav_data::{Sequence, SequenceMeta, Split};
+//!
+//! let meta = SequenceMeta::example();
+//! let seq = Sequence { meta, inputs: vec![[5.0, 4.0, 3.0, 2.0, 1.0, 0.5, 0.0]], omega: vec![0.2] };
+//! let m = seq.mirrored();
+//! assert_eq!(m.inputs[0], [1.0, 2.0, 3.0, 4.0, 5.0, -0.5, 0.0]);
+//! assert_eq!(m.omega[0], -0.2);
+//! assert_eq!(m.mirrored(), seq);
+//! assert_eq!(seq.meta.split, Split::Train);
+//! ```
+
+mod dataset;
+mod error;
+
+pub use dataset::{Dataset, DatasetInfo, FEATURES, Sequence, SequenceMeta, Split};
+pub use error::DataError;
