@@ -180,7 +180,7 @@ impl Lidar {
         scene: &StaticScene,
         movers: &[PlacedShape],
         pose: Pose,
-        mut noise: Option<&mut dyn RngCore>,
+        noise: Option<&mut dyn RngCore>,
         out: &mut [f32],
     ) {
         assert_eq!(out.len(), self.dirs.len(), "scan buffer length");
@@ -215,7 +215,7 @@ impl Lidar {
                 }
             }
         }
-        if let (Some(dist), Some(rng)) = (&self.noise, noise.as_deref_mut()) {
+        if let (Some(dist), Some(rng)) = (&self.noise, noise) {
             for o in out.iter_mut().filter(|o| **o < range) {
                 *o = (*o + dist.sample(rng)).clamp(0.0, range);
             }
