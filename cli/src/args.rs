@@ -25,6 +25,68 @@ pub enum Command {
     /// Inspect or draw a map of any supported format.
     #[command(subcommand)]
     Map(MapCommand),
+    /// Run the fuzzy controller over the collection maps and write the
+    /// training dataset (paper §4.3).
+    Collect(CollectArgs),
+    /// Inspect or export a dataset written by `collect`.
+    #[command(subcommand)]
+    Dataset(DatasetCommand),
+}
+
+/// The default collection maps (§4.3: obstacle-free, common, complex, U, multi-U).
+pub const COLLECT_MAPS: &str = "empty,collect-common,collect-complex,collect-u,collect-multi-u";
+
+/// `ftrnav collect`.
+#[derive(Debug, Args)]
+pub struct CollectArgs {
+    /// Output dataset file (MCAP).
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+    /// Successful training episodes to collect; each is also mirrored, so
+    /// the default gives 300 training sequences.
+    #[arg(long, default_value_t = 150, value_name = "N")]
+    pub episodes: usize,
+    /// Successful test episodes to collect (not mirrored).
+    #[arg(long, default_value_t = 30, value_name = "N")]
+    pub test_episodes: usize,
+    /// Master seed of every pair, noise seed and order.
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    pub seed: u64,
+    /// Maps, comma-separated: names of shipped maps (in maps/) or paths to
+    /// map files of any format. Episodes visit them in turn.
+    #[arg(long, default_value = COLLECT_MAPS, value_name = "LIST")]
+    pub maps: String,
+    /// Controllers used in turn, comma-separated (the paper uses both the
+    /// left-turn and the right-turn FL).
+    #[arg(long, default_value = "fl-left,fl-right", value_name = "LIST")]
+    pub controllers: String,
+    /// Keep failed episodes too (default: only episodes that reach the goal).
+    #[arg(long)]
+    pub keep_failures: bool,
+    /// Do not add the mirror image of each training sequence.
+    #[arg(long)]
+    pub no_mirror: bool,
+    /// Attempts allowed per wanted episode before giving up.
+    #[arg(long, default_value_t = 10, value_name = "N")]
+    pub attempts_per_episode: usize,
+}
+
+/// `ftrnav dataset …`.
+#[derive(Debug, Subcommand)]
+pub enum DatasetCommand {
+    /// Counts, steps and feature ranges per split.
+    Info {
+        /// Dataset file (MCAP) written by `collect`.
+        file: PathBuf,
+    },
+    /// Write one CSV per sequence plus an index.csv into a folder.
+    Export {
+        /// Dataset file (MCAP) written by `collect`.
+        file: PathBuf,
+        /// Output folder (created if missing).
+        #[arg(long, value_name = "DIR")]
+        csv: PathBuf,
+    },
 }
 
 /// `ftrnav run`.

@@ -11,6 +11,7 @@ use clap::Parser;
 mod args;
 mod commands;
 mod controllers;
+mod maps;
 mod output;
 
 fn main() -> ExitCode {

@@ -43,7 +43,7 @@ fn jobs(map: &Map) -> Vec<Job> {
         .expect("pairs")
         .into_iter()
         .enumerate()
-        .map(|(i, task)| Job { world: 0, task, seed: 1000 + i as u64 })
+        .map(|(i, task)| Job { world: 0, task, seed: 1000 + i as u64, tag: 0 })
         .collect()
 }
 

@@ -1,5 +1,6 @@
 //! ftrnav integration tests, one module per area.
 
+mod collect;
 mod determinism;
 mod engine;
 mod maps;

@@ -6,6 +6,8 @@ use anyhow::{Context, Result};
 
 use crate::args::{Cli, Command};
 
+mod collect;
+mod dataset;
 mod map;
 mod run;
 
@@ -20,5 +22,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Run(args) => run::run(args),
         Command::Map(cmd) => map::run(cmd),
+        Command::Collect(args) => collect::run(args),
+        Command::Dataset(cmd) => dataset::run(cmd),
     }
 }

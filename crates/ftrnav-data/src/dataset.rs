@@ -125,3 +125,57 @@ impl Dataset {
         self.sequences.iter().filter(move |s| s.meta.split == split)
     }
 }
+
+/// Per-split totals and per-column ranges, for `ftrnav dataset info`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SplitStats {
+    /// Sequences.
+    pub sequences: usize,
+    /// Of which mirrored copies.
+    pub mirrored: usize,
+    /// Total steps.
+    pub steps: usize,
+    /// Shortest and longest sequence (steps).
+    pub length_range: [usize; 2],
+    /// Min, max and mean of each column in [`FEATURES`] order.
+    pub columns: Vec<[f64; 3]>,
+    /// Sequences per map, by name.
+    pub maps: std::collections::BTreeMap<String, usize>,
+}
+
+impl Dataset {
+    /// Totals and ranges of one split.
+    pub fn stats(&self, split: Split) -> SplitStats {
+        let mut cols = vec![[f64::INFINITY, f64::NEG_INFINITY, 0.0]; FEATURES.len()];
+        let (mut n, mut mirrored, mut steps) = (0, 0, 0);
+        let (mut lo, mut hi) = (usize::MAX, 0);
+        let mut maps = std::collections::BTreeMap::new();
+        for s in self.split(split) {
+            n += 1;
+            mirrored += s.meta.mirrored as usize;
+            steps += s.len();
+            lo = lo.min(s.len());
+            hi = hi.max(s.len());
+            *maps.entry(s.meta.map.clone()).or_insert(0) += 1;
+            for (row, w) in s.inputs.iter().zip(&s.omega) {
+                for (c, v) in row.iter().chain(std::iter::once(w)).enumerate() {
+                    let v = *v as f64;
+                    cols[c][0] = cols[c][0].min(v);
+                    cols[c][1] = cols[c][1].max(v);
+                    cols[c][2] += v;
+                }
+            }
+        }
+        for c in &mut cols {
+            c[2] = if steps > 0 { c[2] / steps as f64 } else { f64::NAN };
+        }
+        SplitStats {
+            sequences: n,
+            mirrored,
+            steps,
+            length_range: [if n == 0 { 0 } else { lo }, hi],
+            columns: cols,
+            maps,
+        }
+    }
+}

@@ -1,11 +1,13 @@
-//! ftrnav's data files.
+//! ftrnav's data files, all in MCAP.
 //!
 //! - [`Dataset`]: the fuzzy controller's demonstrations (paper §4.3,
 //!   Table 3): one [`Sequence`] per episode, each step the seven inputs
 //!   `d_L, d_LM, d_M, d_RM, d_R, Angle_θ, r_GR` and the target ω, with the
 //!   episode's map, seed, start, goal, split and whether it is a mirror
-//!   image in its [`SequenceMeta`]. `ftrnav collect` writes it, `ftrnav
-//!   pretrain` reads exactly it.
+//!   image in its [`SequenceMeta`]. `ftrnav collect` writes it
+//!   ([`collect()`]), `ftrnav pretrain` reads exactly it. The file layout is
+//!   documented in [`dataset_file`].
+//! - [`mcap_io`]: the one MCAP layer every ftrnav file goes through.
 //!
 //! ```
 //! use ftrnav_data::{Sequence, SequenceMeta, Split};
@@ -19,8 +21,13 @@
 //! assert_eq!(seq.meta.split, Split::Train);
 //! ```
 
+pub mod collect;
 mod dataset;
+pub mod dataset_file;
 mod error;
+pub mod mcap_io;
 
-pub use dataset::{Dataset, DatasetInfo, FEATURES, Sequence, SequenceMeta, Split};
+pub use collect::{CollectConfig, CollectError, CollectProgress, collect};
+pub use dataset::{Dataset, DatasetInfo, FEATURES, Sequence, SequenceMeta, Split, SplitStats};
+pub use dataset_file::DATASET_FORMAT_VERSION;
 pub use error::DataError;

@@ -353,3 +353,41 @@ impl Map {
         Ok(out)
     }
 }
+
+impl Map {
+    /// The map reflected top to bottom (`y → min_y + max_y − y`): the world
+    /// in which every left turn of an episode becomes a right turn. Boxes
+    /// and headings change sign, polygons keep their winding. The sampler
+    /// is kept as it is (it draws other pairs in the mirrored world).
+    pub fn mirrored(&self) -> Map {
+        let (y0, y1) = (self.bounds.min[1], self.bounds.max[1]);
+        let flip = |p: [f32; 2]| [p[0], y0 + y1 - p[1]];
+        let mut m = self.clone();
+        m.name = format!("{}-mirrored", self.name);
+        m.obstacles = self.obstacles.iter().map(|s| mirror_shape(s, &flip)).collect();
+        for mv in &mut m.movers {
+            mv.shape = mirror_shape(&mv.shape, &|p: [f32; 2]| [p[0], -p[1]]);
+            mv.waypoints = mv.waypoints.iter().map(|p| flip(*p)).collect();
+        }
+        for p in &mut m.pairs {
+            p.start = flip(p.start);
+            p.goal = flip(p.goal);
+            p.heading_deg = p.heading_deg.map(|h| -h);
+            if let Some(path) = &mut p.reference_path {
+                *path = path.iter().map(|q| flip(*q)).collect();
+            }
+        }
+        m
+    }
+}
+
+fn mirror_shape(s: &Shape, flip: &dyn Fn([f32; 2]) -> [f32; 2]) -> Shape {
+    match s {
+        Shape::Box { center, size, angle_deg } => {
+            Shape::Box { center: flip(*center), size: *size, angle_deg: -angle_deg }
+        }
+        Shape::Disc { center, radius } => Shape::Disc { center: flip(*center), radius: *radius },
+        Shape::Polygon { points } => Shape::Polygon { points: points.iter().rev().map(|p| flip(*p)).collect() },
+        Shape::Wall { from, to, thickness } => Shape::Wall { from: flip(*from), to: flip(*to), thickness: *thickness },
+    }
+}

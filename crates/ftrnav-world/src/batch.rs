@@ -13,6 +13,8 @@ pub struct Job {
     /// Seed of the episode's sensor-noise RNG (and, through the factory,
     /// of the controller's own randomness).
     pub seed: u64,
+    /// The caller's label for the factory, e.g. which controller to build.
+    pub tag: usize,
 }
 
 /// Runs every job in parallel on the current rayon pool. Each episode gets

@@ -1,0 +1,138 @@
+//! The command line as a user meets it: outputs, exit codes, error messages.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn ftrnav(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ftrnav"))
+        .args(args)
+        .current_dir(root())
+        .env("RAYON_NUM_THREADS", "2")
+        .output()
+        .expect("runs")
+}
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+#[test]
+fn run_prints_the_outcome_and_writes_plot_and_json() {
+    let dir = tempfile::tempdir().unwrap();
+    let svg = dir.path().join("p.svg");
+    let json = dir.path().join("p.json");
+    let o = ftrnav(&[
+        "run",
+        "--map",
+        "maps/fig19e-multi-u.toml",
+        "--controller",
+        "fl",
+        "--plot",
+        svg.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.contains("outcome      reached"), "{out}");
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+    let rec: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    assert_eq!(rec["outcome"], "reached");
+    assert!(rec["steps"].as_array().unwrap().len() > 20);
+}
+
+#[test]
+fn map_info_reads_every_format() {
+    let data = root().join("../shared/data");
+    for (file, expect) in [
+        (root().join("maps/home.toml"), "pairs        100"),
+        (data.join("barn/grid/grid_1.txt"), "pairs        1"),
+        (data.join("rosmaps/depot.yaml"), "30.2 × 15.35"),
+        (data.join("movingai/scen/random-32-32-10-random-1.scen"), "32 × 32 m"),
+    ] {
+        let o = ftrnav(&["map", "info", file.to_str().unwrap()]);
+        assert!(o.status.success(), "{}: {}", file.display(), stderr(&o));
+        assert!(stdout(&o).contains(expect), "{}: {}", file.display(), stdout(&o));
+    }
+}
+
+#[test]
+fn map_render_writes_png() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("m.png");
+    let o = ftrnav(&["map", "render", "maps/home.toml", "-o", png.to_str().unwrap(), "--pairs", "5"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(&std::fs::read(&png).unwrap()[1..4], b"PNG");
+}
+
+/// Every bad input: non-zero exit, a message naming the problem, no panic,
+/// no output file left behind.
+#[test]
+fn bad_input_fails_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad_map = dir.path().join("bad.toml");
+    std::fs::write(&bad_map, "format = 1\nname = \"x\"\nbounds = { min = [0.0, 0.0], max = [10.0, 10.0] }\n[[obstacle]]\ntype = \"disc\"\ncenter = [5.0, 5.0]\nradius = nan\n").unwrap();
+    let out = dir.path().join("out.mcap");
+    let out_s = out.to_str().unwrap();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["run", "--map", bad_map.to_str().unwrap()], "obstacle[0]"),
+        (vec!["run", "--map", "maps/nope.toml"], "nope.toml"),
+        (vec!["run", "--map", "maps/home.toml", "--controller", "magic"], "unknown controller `magic`"),
+        (vec!["run", "--map", "maps/home.toml", "--start", "16,23", "--goal", "25,25"], "inside an obstacle"),
+        (vec!["run", "--map", "maps/home.toml", "--start", "1,x", "--goal", "5,5"], "--start"),
+        (vec!["run", "--map", "maps/home.toml", "--pair", "500"], "--pair 500"),
+        (vec!["collect", "--out", out_s, "--episodes", "0"], "--episodes"),
+        (vec!["collect", "--out", out_s, "--maps", "empty,atlantis"], "unknown map `atlantis`"),
+        (vec!["collect", "--out", "/nonexistent/dir/d.mcap", "--episodes", "1"], "cannot write"),
+        (vec!["dataset", "info", "maps/home.toml"], "not an MCAP file"),
+    ];
+    for (args, needle) in cases {
+        let o = ftrnav(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: expected `{needle}` in: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+    assert!(!out.exists(), "no partial dataset");
+    // An unknown flag is clap's usage error.
+    let o = ftrnav(&["run", "--map", "maps/home.toml", "--warp-speed"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--warp-speed"));
+}
+
+#[test]
+fn collect_then_dataset_info_and_export() {
+    let dir = tempfile::tempdir().unwrap();
+    let ds = dir.path().join("d.mcap");
+    let o =
+        ftrnav(&["collect", "--out", ds.to_str().unwrap(), "--episodes", "10", "--test-episodes", "4", "--seed", "5"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("20 training sequences (10 mirrored"), "{}", stdout(&o));
+    let o = ftrnav(&["dataset", "info", ds.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let info = stdout(&o);
+    assert!(info.contains("Train: 20 sequences (10 mirrored)") && info.contains("Test: 4 sequences"), "{info}");
+    let csv = dir.path().join("csv");
+    let o = ftrnav(&["dataset", "export", ds.to_str().unwrap(), "--csv", csv.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let index = std::fs::read_to_string(csv.join("index.csv")).unwrap();
+    assert_eq!(index.lines().count(), 1 + 24);
+    let first = index.lines().nth(1).unwrap().split(',').next().unwrap();
+    let rows = std::fs::read_to_string(csv.join(first)).unwrap();
+    assert!(rows.starts_with("d_L,d_LM,d_M,d_RM,d_R,angle,r_GR,omega\n"));
+    // A truncated copy is refused with the file's name.
+    let bytes = std::fs::read(&ds).unwrap();
+    let cut = dir.path().join("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let o = ftrnav(&["dataset", "info", cut.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("cut.mcap") && stderr(&o).contains("truncated"), "{}", stderr(&o));
+}
