@@ -1,14 +1,15 @@
 //! ftrnav's criterion benchmarks, one group per hot path.
 //!
 //! Run with `cargo bench -p ftrnav-benches` (add `-- scan` to filter).
-//! Goals on the 2-core reference machine: one 37-beam scan ≤ 5 µs.
+//! Goals on the 2-core reference machine: one 37-beam scan ≤ 5 µs, one
+//! FL decision ≤ 5 µs.
 
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use ftrnav_benches::{barn_map, shipped_map};
 use ftrnav_map::Map;
-use ftrnav_world::{Seek, World, run_episode};
+use ftrnav_world::{Controller, EpisodeSetup, Observation, Seek, World, run_episode};
 
 /// Scans from every pair's start pose of the map, round robin.
 fn bench_scan(c: &mut Criterion, label: &str, map: &Map) {
@@ -34,6 +35,44 @@ fn scans(c: &mut Criterion) {
     bench_scan(c, "barn_1 at 1 m per cell", &barn);
 }
 
+/// One decision of `ctl`, cycling through the observations of a recorded
+/// episode (so branches and caches see realistic inputs).
+fn bench_decision(c: &mut Criterion, label: &str, map: &Map, ctl: &mut dyn Controller) {
+    let world = World::new(map).expect("world");
+    let task = map.pairs(&map.robot_profile()).expect("pairs")[0].clone();
+    let rec =
+        run_episode(&mut world.clone(), &task, &mut ftrnav_fuzzy::by_name("fl").expect("fl"), 0).expect("episode");
+    let (profile, lidar) = (world.profile().clone(), world.lidar().clone());
+    let goal = ftrnav_geom::Vec2::from(task.goal);
+    ctl.reset(&EpisodeSetup { start: task.start, goal, profile: &profile, lidar: &lidar });
+    let mut i = 0;
+    c.bench_function(&format!("decision/{label}"), |b| {
+        b.iter(|| {
+            let s = &rec.steps[i];
+            i = (i + 1) % rec.steps.len();
+            let obs = Observation {
+                step: s.step as usize,
+                pose: s.pose,
+                goal,
+                scan: &s.scan,
+                features: s.features,
+                profile: &profile,
+                lidar: &lidar,
+            };
+            black_box(ctl.decide(black_box(&obs)).expect("decides"))
+        })
+    });
+}
+
+fn decisions(c: &mut Criterion) {
+    let map = shipped_map("fig19e-multi-u");
+    bench_decision(c, "seek", &map, &mut Seek::default());
+    for name in ["fl", "fl-right"] {
+        let mut fl = ftrnav_fuzzy::by_name(name).expect("known");
+        bench_decision(c, name, &map, &mut fl);
+    }
+}
+
 fn episodes(c: &mut Criterion) {
     let map = shipped_map("home");
     let task = map.pairs(&map.robot_profile()).expect("pairs")[0].clone();
@@ -43,5 +82,5 @@ fn episodes(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, scans, episodes);
+criterion_group!(benches, scans, decisions, episodes);
 criterion_main!(benches);
