@@ -7,6 +7,10 @@
 //!   image in its [`SequenceMeta`]. `ftrnav collect` writes it
 //!   ([`collect()`]), `ftrnav pretrain` reads exactly it. The file layout is
 //!   documented in [`dataset_file`].
+//! - [`LogWriter`] / [`read_log`]: episode logs (`--record`), with
+//!   Foxglove-compatible channels (`/scan` LaserScan, `/tf`, `/path`,
+//!   `/scene`, `/goal`) and our own `/features`; see [`log`] and
+//!   [`foxglove`].
 //! - [`mcap_io`]: the one MCAP layer every ftrnav file goes through.
 //!
 //! ```
@@ -25,9 +29,15 @@ pub mod collect;
 mod dataset;
 pub mod dataset_file;
 mod error;
+pub mod foxglove;
+pub mod log;
 pub mod mcap_io;
 
 pub use collect::{CollectConfig, CollectError, CollectProgress, collect};
 pub use dataset::{Dataset, DatasetInfo, FEATURES, Sequence, SequenceMeta, Split, SplitStats};
 pub use dataset_file::DATASET_FORMAT_VERSION;
 pub use error::DataError;
+pub use log::{
+    ChannelSummary, EpisodeSummary, LOG_FORMAT_VERSION, Log, LogSummary, LogWriter, LoggedEpisode, LoggedStep,
+    log_summary, read_log,
+};
