@@ -9,7 +9,9 @@ use clap::{Args, Parser, Subcommand};
 #[derive(Debug, Parser)]
 #[command(name = "ftrnav", version, about, long_about = None, propagate_version = true)]
 pub struct Cli {
-    /// Worker threads for parallel episodes (default: all cores).
+    /// Worker threads for parallel episodes and training (default: the
+    /// RAYON_NUM_THREADS environment variable, else all cores). Results do
+    /// not depend on it.
     #[arg(long, global = true, value_name = "N")]
     pub threads: Option<usize>,
 
@@ -31,6 +33,44 @@ pub enum Command {
     /// Inspect or export a dataset written by `collect`.
     #[command(subcommand)]
     Dataset(DatasetCommand),
+    /// Inspect an episode log written with `--record`.
+    #[command(subcommand)]
+    Log(LogCommand),
+    /// Train the LSTM planner on a dataset from `collect` → LSTM_FT (§4.4).
+    Pretrain(PretrainArgs),
+}
+
+/// `ftrnav pretrain`.
+#[derive(Debug, Args)]
+pub struct PretrainArgs {
+    /// Dataset file (MCAP) written by `collect`.
+    #[arg(long, value_name = "FILE")]
+    pub data: PathBuf,
+    /// Output model folder (model.safetensors + model.json).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Hidden layers as in the paper: LSTM layers `L<n>` first, then fully
+    /// connected `F<n>` (e.g. L128, L150, L100F50, L128F64, L100L50).
+    #[arg(long, default_value = "L128F64", value_name = "SPEC")]
+    pub hidden: String,
+    /// Adam learning rate.
+    #[arg(long, default_value_t = 0.005, value_name = "LR")]
+    pub lr: f64,
+    /// Sequences per mini-batch.
+    #[arg(long, default_value_t = 150, value_name = "N")]
+    pub batch: usize,
+    /// Training epochs.
+    #[arg(long, default_value_t = 600, value_name = "N")]
+    pub epochs: usize,
+    /// Seed of the initial weights and of the batch order.
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    pub seed: u64,
+    /// Map of the success-rate test (name in maps/ or a path).
+    #[arg(long, default_value = "fig10-success-test", value_name = "MAP")]
+    pub success_map: String,
+    /// Start–goal pairs of the success-rate test (0 skips it).
+    #[arg(long, default_value_t = 100, value_name = "N")]
+    pub success_pairs: usize,
 }
 
 /// The default collection maps (§4.3: obstacle-free, common, complex, U, multi-U).
@@ -122,6 +162,10 @@ pub struct RunArgs {
     /// Write the full episode record (every step) as JSON to this file.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
+    /// Record the episode as MCAP (scan, pose, path, scene, goal, features),
+    /// viewable in Foxglove; read back with `ftrnav log info`.
+    #[arg(long, value_name = "FILE.mcap")]
+    pub record: Option<PathBuf>,
 }
 
 /// `ftrnav map …`.
@@ -148,5 +192,15 @@ pub enum MapCommand {
         /// Draw at most this many of the map's start–goal pairs (default: all).
         #[arg(long, value_name = "N")]
         pairs: Option<usize>,
+    },
+}
+
+/// `ftrnav log …`.
+#[derive(Debug, Subcommand)]
+pub enum LogCommand {
+    /// Episodes, channels, message counts and outcomes of a log.
+    Info {
+        /// Log file (MCAP) written with `--record`.
+        file: PathBuf,
     },
 }

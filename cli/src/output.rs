@@ -27,3 +27,10 @@ pub fn parse_numbers(text: &str, what: &str, min: usize, max: usize) -> Result<V
     }
     Ok(vals)
 }
+
+/// Creates `dir` if needed and checks a file can be written in it, before
+/// minutes of work are spent.
+pub fn check_writable_dir(dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create folder", dir.display()))?;
+    tempfile::NamedTempFile::new_in(dir).map(drop).with_context(|| format!("{}: cannot write here", dir.display()))
+}

@@ -64,6 +64,15 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
         let text = serde_json::to_vec_pretty(&rec)?;
         write_atomic(path, &text)?;
     }
+    if let Some(path) = &args.record {
+        let mut log = ftrnav_data::LogWriter::new(true)?;
+        let extra = std::collections::BTreeMap::from([
+            ("program_version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
+            ("command".to_string(), "run".to_string()),
+        ]);
+        log.add_episode(0, &map, &rec, &extra)?;
+        log.finish_to(path)?;
+    }
     if let Some(path) = &args.plot {
         let fig = ftrnav_plot::MapFigure {
             map: &map,

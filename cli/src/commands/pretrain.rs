@@ -1,0 +1,84 @@
+//! `ftrnav pretrain`: fit the LSTM planner to the FL dataset → LSTM_FT.
+
+use std::process::ExitCode;
+
+use anyhow::{Context, Result, bail};
+use ftrnav_data::{Dataset, Sequence, Split};
+use ftrnav_lstm::{Arch, FastPlanner, TrainConfig, train};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::args::PretrainArgs;
+use crate::success::{SuccessReport, success_rate};
+
+/// Trains, saves the model and prints the Table 7-style report.
+pub fn run(args: PretrainArgs) -> Result<ExitCode> {
+    let arch: Arch = args.hidden.parse().with_context(|| format!("--hidden {}", args.hidden))?;
+    if args.epochs == 0 {
+        bail!("--epochs must be at least 1");
+    }
+    let ds = Dataset::read_mcap(&args.data)?;
+    let train_set: Vec<Sequence> = ds.split(Split::Train).cloned().collect();
+    let test_set: Vec<Sequence> = ds.split(Split::Test).cloned().collect();
+    if train_set.is_empty() {
+        bail!("{}: the dataset has no training sequences", args.data.display());
+    }
+    let mut config = TrainConfig {
+        learning_rate: args.lr,
+        batch_size: args.batch,
+        epochs: args.epochs,
+        seed: args.seed,
+        dataset_digest: ds.digest(),
+        ..TrainConfig::default()
+    };
+    config.model.arch = arch;
+    crate::output::check_writable_dir(&args.out)?;
+
+    let bar = ProgressBar::new(args.epochs as u64);
+    bar.set_style(
+        ProgressStyle::with_template("pretrain [{bar:40}] epoch {pos}/{len} {msg} ({elapsed}, eta {eta})")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+    let out = train(&config, &train_set, &test_set, &mut |r| {
+        bar.set_position(r.epoch as u64);
+        bar.set_message(format!("loss {:.5} rmse {:.4}", r.loss, r.rmse));
+    })?;
+    bar.finish_and_clear();
+    out.model.save(&args.out)?;
+
+    let success = if args.success_pairs == 0 {
+        None
+    } else {
+        let map = ftrnav_map::load(&crate::maps::resolve(&args.success_map)?, None)?;
+        let model = &out.model;
+        Some(success_rate(&map, args.success_pairs, |_| Box::new(FastPlanner::new(model, "lstm-ft")))?)
+    };
+    let last = out.history.last().map(|h| h.elapsed_s).unwrap_or_default();
+    let mut lines = vec![
+        format!("model       {} ({}, {} parameters)", args.out.display(), args.hidden, out.model.parameter_count()),
+        format!("data        {} ({} train / {} test sequences)", args.data.display(), train_set.len(), test_set.len()),
+        format!(
+            "training    {} epochs, lr {}, batch {}, seed {} in {:.1} s",
+            args.epochs, args.lr, args.batch, args.seed, last
+        ),
+        String::new(),
+        "| set   |     R² |   RMSE |     Loss |".into(),
+        "|-------|--------|--------|----------|".into(),
+        format!("| train | {:.4} | {:.4} | {:.6} |", out.train.r2, out.train.rmse, out.train.loss),
+        format!("| test  | {:.4} | {:.4} | {:.6} |", out.test.r2, out.test.rmse, out.test.loss),
+    ];
+    if let Some(SuccessReport { map, reached, total, path_length_mean }) = &success {
+        lines.push(String::new());
+        lines.push(format!(
+            "success     {reached}/{total} = {:.0} % on {map} (seeded pairs, like Table 6's last column); \
+             mean path of the successful ones {path_length_mean:.2} m",
+            100.0 * *reached as f64 / (*total).max(1) as f64
+        ));
+    }
+    lines.push(format!("digest      {}", out.model.digest()));
+    #[allow(clippy::print_stdout)]
+    for l in lines {
+        println!("{l}");
+    }
+    Ok(ExitCode::SUCCESS)
+}
