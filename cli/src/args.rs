@@ -71,6 +71,17 @@ pub struct PretrainArgs {
     /// Start–goal pairs of the success-rate test (0 skips it).
     #[arg(long, default_value_t = 100, value_name = "N")]
     pub success_pairs: usize,
+    /// Run the paper's orthogonal-array study instead of one training: the
+    /// L25(5⁴) array over LR {0.1, 0.05, 0.01, 0.005, 0.001} × batch {10,
+    /// 20, 50, 100, 150} × epochs {200…600} × hidden {L128, L150, L100F50,
+    /// L128F64, L100L50}, then the ANOVA (Tables 4–5). Results go to
+    /// --out as oed.md and oed.csv.
+    #[arg(long, conflicts_with_all = ["hidden", "lr", "batch", "epochs"])]
+    pub oed: bool,
+    /// With --oed: multiply every run's epochs by this (e.g. 0.05 runs the
+    /// whole study in a few minutes).
+    #[arg(long, default_value_t = 1.0, value_name = "F", requires = "oed")]
+    pub epoch_scale: f64,
 }
 
 /// The default collection maps (§4.3: obstacle-free, common, complex, U, multi-U).

@@ -10,6 +10,7 @@ mod collect;
 mod dataset;
 mod log;
 mod map;
+mod oed;
 mod pretrain;
 mod run;
 

@@ -12,6 +12,9 @@ use crate::success::{SuccessReport, success_rate};
 
 /// Trains, saves the model and prints the Table 7-style report.
 pub fn run(args: PretrainArgs) -> Result<ExitCode> {
+    if args.oed {
+        return crate::commands::oed::run(&args);
+    }
     let arch: Arch = args.hidden.parse().with_context(|| format!("--hidden {}", args.hidden))?;
     if args.epochs == 0 {
         bail!("--epochs must be at least 1");
