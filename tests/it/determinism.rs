@@ -81,3 +81,19 @@ fn batch_digests_do_not_depend_on_thread_count() {
     let distinct: std::collections::BTreeSet<_> = one.iter().collect();
     assert_eq!(distinct.len(), jobs.len());
 }
+
+/// Golden digest: a fixed seeded scene (static shapes, two movers, a noisy
+/// lidar) stepped by the fuzzy controller. Any change to the lidar, the
+/// collision sweep, the movers, the features or FL shows up here; when the
+/// change is intended, update the constant and say why in the commit.
+#[test]
+fn golden_episode_digest() {
+    let map = busy_map();
+    let task = map.pairs(&map.robot_profile()).expect("pairs")[5].clone();
+    let mut fl = ftrnav_fuzzy::by_name("fl").expect("fl");
+    let rec = run_episode(&mut World::new(&map).expect("world"), &task, &mut fl, 2024).expect("run");
+    assert!(rec.steps.len() > 10);
+    assert_eq!(rec.digest(), GOLDEN, "outcome {:?} after {} steps", rec.outcome, rec.steps.len());
+}
+
+const GOLDEN: &str = "4f99a72c1b6e32aef9bbef8013050f7d1503d0a56658942f908678e50b70b022";
