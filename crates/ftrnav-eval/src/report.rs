@@ -1,0 +1,371 @@
+//! The evaluation report: JSON with stable field names, and markdown
+//! tables laid out like the paper's.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use crate::EvalError;
+use crate::metrics::ControllerMetrics;
+use crate::run::ControllerSpec;
+use crate::suite::{Suite, SuiteKind};
+
+/// The `format` field of the JSON report.
+pub const REPORT_FORMAT: &str = "ftrnav.evaluate";
+/// The `version` field of the JSON report; bumped when a field changes
+/// meaning or disappears (new fields may appear without a bump).
+pub const REPORT_VERSION: u32 = 1;
+
+/// A controller that was asked for but could not run (e.g. its model is
+/// missing), and why.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Missing {
+    /// The controller's name.
+    pub controller: String,
+    /// What is missing, and how to make it.
+    pub reason: String,
+}
+
+/// What a suite ran on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SuiteInfo {
+    /// The suite's name.
+    pub suite: String,
+    /// What it measures.
+    pub description: String,
+    /// Episodes per controller.
+    pub episodes: usize,
+    /// Its maps' names.
+    pub maps: Vec<String>,
+    /// Its settings (seed, scale, speeds …).
+    pub settings: BTreeMap<String, Value>,
+    /// What the reader should know (skipped maps …).
+    #[serde(skip_serializing_if = "Vec::is_empty", default)]
+    pub notes: Vec<String>,
+}
+
+/// Everything an evaluation measured.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Report {
+    /// Always [`REPORT_FORMAT`].
+    pub format: String,
+    /// [`REPORT_VERSION`].
+    pub version: u32,
+    /// The version of the program that wrote it.
+    pub program_version: String,
+    /// The controllers that ran, in order.
+    pub controllers: Vec<String>,
+    /// The controllers that were asked for but could not run.
+    pub missing: Vec<Missing>,
+    /// The suites, in order.
+    pub suites: Vec<SuiteInfo>,
+    /// One entry per suite and controller (suite-major).
+    pub results: Vec<ControllerMetrics>,
+}
+
+impl Report {
+    /// A report of `results` (suite-major, controllers in order); fills in
+    /// each suite's decision time saved against `fl`.
+    pub fn new(suites: &[Suite], controllers: &[ControllerSpec], mut results: Vec<ControllerMetrics>) -> Report {
+        let fl: BTreeMap<String, f64> = results
+            .iter()
+            .filter(|r| r.controller == "fl" && r.decision_us_mean > 0.0)
+            .map(|r| (r.suite.clone(), r.decision_us_mean))
+            .collect();
+        for r in &mut results {
+            if r.controller != "fl"
+                && let Some(t) = fl.get(&r.suite)
+            {
+                r.decision_time_saved_vs_fl_pct = Some(100.0 * (1.0 - r.decision_us_mean / t));
+            }
+        }
+        Report {
+            format: REPORT_FORMAT.into(),
+            version: REPORT_VERSION,
+            program_version: env!("CARGO_PKG_VERSION").into(),
+            controllers: controllers.iter().map(|c| c.name.clone()).collect(),
+            missing: Vec::new(),
+            suites: suites
+                .iter()
+                .map(|s| SuiteInfo {
+                    suite: s.name().into(),
+                    description: s.description.clone(),
+                    episodes: s.episodes(),
+                    maps: s.maps.iter().map(|m| m.map.name.clone()).collect(),
+                    settings: s.settings.clone(),
+                    notes: s.notes.clone(),
+                })
+                .collect(),
+            results,
+        }
+    }
+
+    /// The report as pretty-printed JSON.
+    pub fn to_json(&self) -> Result<String, EvalError> {
+        Ok(serde_json::to_string_pretty(self)?)
+    }
+
+    /// The results of one suite, in controller order.
+    pub fn suite_results(&self, suite: &str) -> Vec<&ControllerMetrics> {
+        self.results.iter().filter(|r| r.suite == suite).collect()
+    }
+
+    /// Every suite's tables, then the controllers that did not run.
+    pub fn markdown(&self) -> String {
+        let mut out = String::new();
+        for (i, s) in self.suites.iter().enumerate() {
+            if i > 0 {
+                out.push('\n');
+            }
+            out.push_str(&self.suite_markdown(&s.suite));
+        }
+        if !self.missing.is_empty() {
+            out.push_str("\nNot run:\n");
+            for m in &self.missing {
+                let _ = writeln!(out, "- {}", m.reason);
+            }
+        }
+        out
+    }
+
+    /// One suite's tables: the paper's layout where the paper has one
+    /// (Table 9 for `paper-static`, Table 10 for `home`), the speed sweep
+    /// for `dynamic`, the BARN score for `barn`, then every metric.
+    pub fn suite_markdown(&self, suite: &str) -> String {
+        let Some(info) = self.suites.iter().find(|s| s.suite == suite) else {
+            return String::new();
+        };
+        let rows = self.suite_results(suite);
+        let mut out = String::new();
+        let _ = writeln!(out, "## {suite}\n\n{}.\n", info.description);
+        for n in &info.notes {
+            let _ = writeln!(out, "Note: {n}.\n");
+        }
+        match SuiteKind::from_name(suite) {
+            Some(SuiteKind::PaperStatic) => table9(&mut out, &rows),
+            Some(SuiteKind::Home) => table10(&mut out, &rows, info.episodes),
+            Some(SuiteKind::Dynamic) => dynamic_table(&mut out, &rows),
+            Some(SuiteKind::Barn) => barn_table(&mut out, &rows, info),
+            _ => {}
+        }
+        metrics_table(&mut out, &rows);
+        out
+    }
+}
+
+/// The paper's names for the paper's controllers; others as they are.
+pub fn display_name(controller: &str) -> String {
+    match controller {
+        "fl" => "FL".into(),
+        "lstm-ft" => "LSTM_FT".into(),
+        "lstm-ftr" => "LSTM_FTR".into(),
+        "dwa" => "DWA".into(),
+        "apf" => "APF".into(),
+        other => other.into(),
+    }
+}
+
+/// `fig19a-near-target` → `a (fig19a-near-target)`: Table 9 names its
+/// rows by the figure's panel letter.
+fn panel_label(map: &str) -> String {
+    match map.strip_prefix("fig19").and_then(|r| r.chars().next()).filter(char::is_ascii_lowercase) {
+        Some(letter) => format!("{letter} ({map})"),
+        None => map.to_string(),
+    }
+}
+
+fn header(out: &mut String, cols: &[String]) {
+    let _ = writeln!(out, "| {} |", cols.join(" | "));
+    let _ = writeln!(out, "|{}|", cols.iter().map(|_| "---").collect::<Vec<_>>().join("|"));
+}
+
+fn row(out: &mut String, cells: &[String]) {
+    let _ = writeln!(out, "| {} |", cells.join(" | "));
+}
+
+fn opt(v: Option<f64>, decimals: usize) -> String {
+    v.map_or_else(|| "—".into(), |v| format!("{v:.decimals$}"))
+}
+
+fn pct(v: f64) -> String {
+    format!("{:.0} %", 100.0 * v)
+}
+
+fn us(v: f64) -> String {
+    if v >= 100.0 { format!("{v:.0}") } else { format!("{v:.2}") }
+}
+
+/// Table 9: one row per map, path length and mean decision time per
+/// controller; a failed episode shows its outcome instead of a length.
+fn table9(out: &mut String, rows: &[&ControllerMetrics]) {
+    let _ = writeln!(
+        out,
+        "Table 9 layout: path length (m) of the episode, its mean decision time (µs); A* = shortest path.\n"
+    );
+    let mut cols = vec!["Figure 19".to_string(), "A* (m)".to_string()];
+    for r in rows {
+        let n = display_name(&r.controller);
+        cols.push(format!("{n} path (m)"));
+        cols.push(format!("{n} decision (µs)"));
+    }
+    header(out, &cols);
+    let Some(first) = rows.first() else { return };
+    for (i, ep) in first.per_episode.iter().enumerate() {
+        let mut cells = vec![panel_label(&ep.map), opt(ep.shortest_length.map(f64::from), 2)];
+        for r in rows {
+            match r.per_episode.get(i) {
+                Some(e) if e.reached() => cells.push(format!("{:.2}", e.path_length)),
+                Some(e) => cells.push(format!("{} ({:.1})", e.outcome.as_str(), e.path_length)),
+                None => cells.push("—".into()),
+            }
+            cells.push(r.per_episode.get(i).map_or_else(|| "—".into(), |e| us(e.decision_us_mean)));
+        }
+        row(out, &cells);
+    }
+    let _ = writeln!(
+        out,
+        "\nPaper (MATLAB on a Pentium G3260, decision times 0.36–0.79 s): path lengths FL / LSTM_FT / LSTM_FTR \
+         a 29.54 / 29.59 / 29.55, b 37.45 / 37.52 / 36.88, c 46.31 / 46.75 / 40.92, d 38.25 / 39.90 / 33.75, \
+         e 70.10 / 71.14 / 72.07, f — / — / 59.11 m.\n"
+    );
+}
+
+/// Table 10: one row per controller.
+fn table10(out: &mut String, rows: &[&ControllerMetrics], episodes: usize) {
+    header(
+        out,
+        &[
+            format!("home ({episodes} pairs)"),
+            "Success rate".into(),
+            "Average decision time (µs)".into(),
+            "% of time saving than FL".into(),
+            "Max turning angle (rad)".into(),
+            "Avg turning angle (rad)".into(),
+        ],
+    );
+    for r in rows {
+        row(
+            out,
+            &[
+                display_name(&r.controller),
+                pct(r.success_rate),
+                us(r.decision_us_mean),
+                r.decision_time_saved_vs_fl_pct.map_or_else(String::new, |p| format!("{p:.1}")),
+                format!("{:.4}", r.turn_max_rad),
+                format!("{:.4}", r.turn_mean_rad),
+            ],
+        );
+    }
+    let _ = writeln!(
+        out,
+        "\nPaper (3-D home simulation, MATLAB): FL 64 %, 0.1396 s, max 2.2825 / mean 0.2616 rad; LSTM_FT 68 %, \
+         0.0256 s, 81.66 % saved, 1.0297 / 0.1771 rad; LSTM_FTR 93 %, 0.0253 s, 81.88 % saved, 0.8500 / 0.1202 rad.\n"
+    );
+}
+
+/// Success and collision rates per movers' speed factor.
+fn dynamic_table(out: &mut String, rows: &[&ControllerMetrics]) {
+    let Some(first) = rows.first() else { return };
+    let factors: Vec<f32> = first.by_speed_factor.iter().map(|f| f.speed_factor).collect();
+    let mut cols = vec!["movers' speed × robot mean".to_string()];
+    for f in &factors {
+        cols.push(format!("{f}× success"));
+        cols.push(format!("{f}× collision"));
+    }
+    header(out, &cols);
+    for r in rows {
+        let mut cells = vec![display_name(&r.controller)];
+        for f in &factors {
+            match r.by_speed_factor.iter().find(|x| x.speed_factor == *f) {
+                Some(x) => {
+                    cells.push(pct(x.rates.success_rate));
+                    cells.push(pct(x.rates.collision_rate));
+                }
+                None => cells.extend(["—".to_string(), "—".to_string()]),
+            }
+        }
+        row(out, &cells);
+    }
+    out.push('\n');
+}
+
+/// The BARN Challenge's own summary: success, collision, timeout, score.
+fn barn_table(out: &mut String, rows: &[&ControllerMetrics], info: &SuiteInfo) {
+    let k = info.settings.get("k").and_then(Value::as_f64).unwrap_or(4.0);
+    header(
+        out,
+        &[
+            "BARN".into(),
+            "worlds".into(),
+            "success".into(),
+            "collision".into(),
+            "timeout".into(),
+            format!("score (k = {k}, max {:.3})", 1.0 / k),
+            "SPL".into(),
+        ],
+    );
+    for r in rows {
+        row(
+            out,
+            &[
+                display_name(&r.controller),
+                r.episodes.to_string(),
+                pct(r.success_rate),
+                pct(r.collision_rate),
+                pct(r.timeout_rate),
+                opt(r.barn_score, 3),
+                opt(r.spl, 3),
+            ],
+        );
+    }
+    let _ = writeln!(
+        out,
+        "\nPublished reference (BARN, ROS move_base DWA, 50 worlds × 10 runs at 0.15 m/cell): success 0.88, \
+         collision 0.048, timeout 0.072, score 0.169 (k = 4).\n"
+    );
+}
+
+/// Every metric, one row per controller.
+fn metrics_table(out: &mut String, rows: &[&ControllerMetrics]) {
+    header(
+        out,
+        &[
+            "controller",
+            "episodes",
+            "success",
+            "collision",
+            "timeout",
+            "path (m, successes)",
+            "SPL",
+            "steps",
+            "decision µs mean",
+            "p50",
+            "p99",
+            "turn max (rad)",
+            "turn mean (rad)",
+        ]
+        .map(String::from),
+    );
+    for r in rows {
+        row(
+            out,
+            &[
+                display_name(&r.controller),
+                r.episodes.to_string(),
+                pct(r.success_rate),
+                pct(r.collision_rate),
+                pct(r.timeout_rate),
+                opt(r.path_length_mean, 2),
+                opt(r.spl, 3),
+                format!("{:.1}", r.steps_mean),
+                us(r.decision_us_mean),
+                us(r.decision_us_p50),
+                us(r.decision_us_p99),
+                format!("{:.4}", r.turn_max_rad),
+                format!("{:.4}", r.turn_mean_rad),
+            ],
+        );
+    }
+}

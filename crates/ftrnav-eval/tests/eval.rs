@@ -1,0 +1,341 @@
+//! The evaluation library on hand-made rows and small maps: metric
+//! aggregation, the BARN score, suites, thread-count independence and the
+//! report's tables.
+
+// Helpers may unwrap too: a panic in a test is a failed test.
+#![allow(clippy::unwrap_used)]
+
+use std::collections::BTreeMap;
+
+use ftrnav_eval::{
+    Aggregator, BarnSettings, ControllerSpec, EpisodeRow, Report, Suite, SuiteInfo, SuiteKind, barn_score, evaluate,
+    percentile,
+};
+use ftrnav_map::{Map, Mover, Sampler, Shape};
+use ftrnav_world::{Outcome, Seek};
+
+fn row(outcome: Outcome, path: f32, shortest: Option<f32>, steps: usize, decision_us: f64) -> EpisodeRow {
+    let spl = shortest.map(|l| ftrnav_baselines::metrics::spl(outcome == Outcome::Reached, l, path));
+    EpisodeRow {
+        map: "m".into(),
+        task: 0,
+        seed: 0,
+        start: [0.0, 0.0],
+        start_heading_rad: 0.0,
+        goal: [1.0, 1.0],
+        outcome,
+        steps,
+        path_length: path,
+        shortest_length: shortest,
+        reference_length: None,
+        spl,
+        turn_max_rad: 0.5,
+        turn_mean_rad: 0.1,
+        decision_us_mean: decision_us,
+        speed_factor: None,
+        barn_score: None,
+    }
+}
+
+#[test]
+fn percentiles_use_the_nearest_rank() {
+    let v: Vec<f64> = (1..=100).map(f64::from).collect();
+    assert_eq!(percentile(&v, 50.0), Some(50.0));
+    assert_eq!(percentile(&v, 99.0), Some(99.0));
+    assert_eq!(percentile(&v, 100.0), Some(100.0));
+    assert_eq!(percentile(&v, 0.0), Some(1.0));
+    assert_eq!(percentile(&[1.0, 2.0, 3.0, 4.0], 50.0), Some(2.0));
+    assert_eq!(percentile(&[7.0], 99.0), Some(7.0));
+    assert_eq!(percentile(&[], 50.0), None);
+}
+
+#[test]
+fn aggregation_of_hand_made_rows() {
+    let mut agg = Aggregator::new();
+    // Two successes (SPL 1 and 0.8), a collision, a timeout; decision times
+    // 1, 2, 3, 4 µs on 10 steps each.
+    agg.add_row(row(Outcome::Reached, 10.0, Some(10.0), 10, 1.0));
+    agg.add_row(row(Outcome::Reached, 20.0, Some(16.0), 10, 2.0));
+    agg.add_row(row(Outcome::Collision, 5.0, Some(12.0), 10, 3.0));
+    agg.add_row(row(Outcome::Timeout, 30.0, None, 10, 4.0));
+    let m = agg.finish("home", "fl", None);
+    assert_eq!(m.episodes, 4);
+    assert_eq!((m.success_rate, m.collision_rate, m.timeout_rate), (0.5, 0.25, 0.25));
+    // Path length over the successes only.
+    assert_eq!(m.path_length_mean, Some(15.0));
+    // SPL over the three episodes with a shortest path: (1 + 0.8 + 0) / 3.
+    assert!((m.spl.unwrap() - 0.6).abs() < 1e-6, "{:?}", m.spl);
+    assert_eq!(m.steps_mean, 10.0);
+    // 40 steps: 10 × 1 µs, 10 × 2, 10 × 3, 10 × 4.
+    assert!((m.decision_us_mean - 2.5).abs() < 1e-9);
+    assert_eq!(m.decision_us_p50, 2.0);
+    assert_eq!(m.decision_us_p99, 4.0);
+    assert_eq!(m.turn_max_rad, 0.5);
+    assert!((m.turn_mean_rad - 0.1).abs() < 1e-6);
+    assert_eq!(m.per_episode.len(), 4);
+}
+
+#[test]
+fn no_success_gives_no_path_length_and_no_shortest_gives_no_spl() {
+    let mut agg = Aggregator::new();
+    agg.add_row(row(Outcome::Timeout, 30.0, None, 150, 1.0));
+    let m = agg.finish("s", "c", None);
+    assert_eq!(m.success_rate, 0.0);
+    assert_eq!(m.path_length_mean, None);
+    assert_eq!(m.spl, None);
+    let json = serde_json::to_value(&m).unwrap();
+    assert!(json["path_length_mean"].is_null() && json["spl"].is_null());
+}
+
+#[test]
+fn barn_score_follows_the_challenge_formula() {
+    // T_opt = 50 steps, k = 4: anything faster than 200 steps scores 1/4.
+    assert_eq!(barn_score(true, 50.0, 60.0, 4.0), 0.25);
+    assert_eq!(barn_score(true, 50.0, 300.0, 4.0), 50.0 / 300.0);
+    assert_eq!(barn_score(true, 50.0, 1000.0, 4.0), 0.125);
+    assert_eq!(barn_score(true, 50.0, 75.0, 1.0), 50.0 / 75.0);
+    assert_eq!(barn_score(false, 50.0, 60.0, 4.0), 0.0);
+    assert_eq!(barn_score(true, 0.0, 60.0, 4.0), 0.0);
+}
+
+fn room(pairs: usize) -> Map {
+    let mut map = Map::new("room", [0.0, 0.0], [20.0, 20.0]);
+    map.obstacles.push(Shape::Box { center: [10.0, 10.0], size: [2.0, 6.0], angle_deg: 0.0 });
+    map.sampler = Some(Sampler::new(pairs, 11));
+    map
+}
+
+#[test]
+fn home_suite_takes_the_first_pairs_and_shares_a_star_lengths() {
+    let all = Suite::home(room(6), None, 0).unwrap();
+    let four = Suite::home(room(6), Some(4), 0).unwrap();
+    assert_eq!((all.episodes(), four.episodes()), (6, 4));
+    assert_eq!(all.maps[0].tasks[..4], four.maps[0].tasks[..]);
+    for t in &all.maps[0].tasks {
+        let l = t.shortest_length.unwrap();
+        let straight = ((t.task.goal[0] - t.task.start.x).powi(2) + (t.task.goal[1] - t.task.start.y).powi(2)).sqrt();
+        assert!(l >= straight - 0.05, "{l} < {straight}");
+    }
+    // Another evaluation seed draws other pairs; seed 0 keeps the map's own.
+    let other = Suite::home(room(6), None, 5).unwrap();
+    assert_ne!(other.maps[0].tasks[0].task, all.maps[0].tasks[0].task);
+    assert!(Suite::home(room(6), Some(0), 0).is_err());
+}
+
+#[test]
+fn dynamic_suite_scales_the_fastest_mover_to_the_factor() {
+    let mut map = room(3);
+    for (speed, y) in [(0.1, 3.0), (0.2, 17.0)] {
+        map.movers.push(Mover {
+            name: String::new(),
+            shape: Shape::Disc { center: [0.0, 0.0], radius: 0.3 },
+            waypoints: vec![[2.0, y], [18.0, y]],
+            speed,
+            mode: Default::default(),
+            phase: 0.0,
+        });
+    }
+    let suite = Suite::dynamic(map, &[0.5, 1.5], 0.6, None, 0).unwrap();
+    assert_eq!(suite.maps.len(), 2);
+    assert_eq!(suite.episodes(), 6);
+    let speeds: Vec<Vec<f32>> = suite.maps.iter().map(|m| m.map.movers.iter().map(|v| v.speed).collect()).collect();
+    assert!((speeds[0][1] - 0.3).abs() < 1e-6 && (speeds[0][0] - 0.15).abs() < 1e-6, "{speeds:?}");
+    assert!((speeds[1][1] - 0.9).abs() < 1e-6 && (speeds[1][0] - 0.45).abs() < 1e-6, "{speeds:?}");
+    assert_eq!(suite.maps[0].map.name, "room@0.5x");
+    assert_eq!(
+        suite.maps[0].tasks.iter().map(|t| &t.task).collect::<Vec<_>>(),
+        suite.maps[1].tasks.iter().map(|t| &t.task).collect::<Vec<_>>()
+    );
+    // Without movers there is nothing to sweep.
+    assert!(Suite::dynamic(room(3), &[1.0], 0.6, None, 0).is_err());
+}
+
+#[test]
+fn barn_suite_reads_a_folder_and_checks_its_settings() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut grid = String::new();
+    for r in 0..30 {
+        let line: String =
+            (0..30).map(|c| if r == 0 || r == 29 || (c == 15 && (5..12).contains(&r)) { '1' } else { '0' }).collect();
+        grid.push_str(&line);
+        grid.push('\n');
+    }
+    for n in [10, 2] {
+        std::fs::write(dir.path().join(format!("grid_{n}.txt")), &grid).unwrap();
+    }
+    std::fs::write(dir.path().join("notes.txt"), "not a grid").unwrap();
+    let suite = Suite::barn(dir.path(), BarnSettings::new(), None, 0).unwrap();
+    let names: Vec<&str> = suite.maps.iter().map(|m| m.map.name.as_str()).collect();
+    assert_eq!(names, ["grid_2", "grid_10"]); // numeric order, other files ignored
+    assert!(suite.barn.is_some());
+    let one = Suite::barn(dir.path(), BarnSettings::new(), Some(1), 0).unwrap();
+    assert_eq!(one.episodes(), 1);
+    let bad = BarnSettings { k: 9.0, ..BarnSettings::new() };
+    assert!(Suite::barn(dir.path(), bad, None, 0).unwrap_err().to_string().contains("--barn-k"));
+}
+
+fn report_json(suites: &[Suite], threads: usize) -> serde_json::Value {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let controllers = [ControllerSpec::new("seek"), ControllerSpec::new("dwa")];
+    let report = pool
+        .install(|| {
+            evaluate(
+                suites,
+                &controllers,
+                |i| if i == 0 { Box::new(Seek::default()) } else { ftrnav_baselines::by_name("dwa").unwrap() },
+                &mut |_| {},
+            )
+        })
+        .unwrap();
+    let mut v = serde_json::to_value(&report).unwrap();
+    strip_decision_times(&mut v);
+    v
+}
+
+/// Decision times are wall-clock: drop every field named `decision…`.
+fn strip_decision_times(v: &mut serde_json::Value) {
+    match v {
+        serde_json::Value::Object(map) => {
+            map.retain(|k, _| !k.starts_with("decision"));
+            map.values_mut().for_each(strip_decision_times);
+        }
+        serde_json::Value::Array(items) => items.iter_mut().for_each(strip_decision_times),
+        _ => {}
+    }
+}
+
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let suites = [Suite::home(room(12), None, 3).unwrap()];
+    let one = report_json(&suites, 1);
+    let two = report_json(&suites, 2);
+    let four = report_json(&suites, 4);
+    assert_eq!(one, two);
+    assert_eq!(one, four);
+    assert_eq!(one["results"].as_array().unwrap().len(), 2);
+    assert_eq!(one["results"][1]["per_episode"].as_array().unwrap().len(), 12);
+}
+
+#[test]
+fn progress_arrives_in_job_order_with_every_record() {
+    let suites = [Suite::home(room(3), None, 0).unwrap()];
+    let controllers = [ControllerSpec::new("a"), ControllerSpec::new("b")];
+    let mut seen = Vec::new();
+    evaluate(&suites, &controllers, |_| Box::new(Seek::default()), &mut |ep| {
+        assert_eq!(ep.total, 6);
+        assert_eq!(ep.record.task, ep.task.task);
+        seen.push((ep.done, ep.task_index, ep.controller_index));
+    })
+    .unwrap();
+    assert_eq!(seen, [(1, 0, 0), (2, 0, 1), (3, 1, 0), (4, 1, 1), (5, 2, 0), (6, 2, 1)]);
+}
+
+#[test]
+fn seek_goes_straight_in_an_empty_room() {
+    let mut map = Map::new("empty", [0.0, 0.0], [30.0, 30.0]);
+    map.sampler = Some(Sampler::new(5, 1));
+    let suites = [Suite::home(map, None, 0).unwrap()];
+    let report = evaluate(&suites, &[ControllerSpec::new("seek")], |_| Box::new(Seek::default()), &mut |_| {}).unwrap();
+    let m = &report.results[0];
+    assert_eq!(m.success_rate, 1.0);
+    assert!(m.spl.unwrap() > 0.97, "{:?}", m.spl);
+}
+
+fn metrics(suite: &str, controller: &str, rows: Vec<EpisodeRow>) -> ftrnav_eval::ControllerMetrics {
+    let mut agg = Aggregator::new();
+    rows.into_iter().for_each(|r| agg.add_row(r));
+    agg.finish(suite, controller, None)
+}
+
+fn info(suite: &str, episodes: usize) -> SuiteInfo {
+    SuiteInfo {
+        suite: suite.into(),
+        description: format!("the {suite} suite"),
+        episodes,
+        maps: vec![],
+        settings: BTreeMap::new(),
+        notes: vec![],
+    }
+}
+
+#[test]
+fn tables_are_laid_out_like_the_papers() {
+    let fig = |name: &str, outcome| {
+        let mut r = row(outcome, 29.5, Some(29.0), 40, 0.2);
+        r.map = name.into();
+        r
+    };
+    let results = vec![
+        metrics(
+            "paper-static",
+            "fl",
+            vec![fig("fig19a-near-target", Outcome::Reached), fig("fig19f-complex", Outcome::Timeout)],
+        ),
+        metrics(
+            "paper-static",
+            "lstm-ftr",
+            vec![fig("fig19a-near-target", Outcome::Reached), fig("fig19f-complex", Outcome::Reached)],
+        ),
+        metrics("home", "fl", vec![row(Outcome::Reached, 10.0, Some(10.0), 10, 1.0)]),
+        metrics("home", "lstm-ftr", vec![row(Outcome::Reached, 10.0, Some(10.0), 10, 0.25)]),
+    ];
+    let mut report = Report {
+        format: ftrnav_eval::REPORT_FORMAT.into(),
+        version: ftrnav_eval::REPORT_VERSION,
+        program_version: "test".into(),
+        controllers: vec!["fl".into(), "lstm-ftr".into()],
+        missing: vec![ftrnav_eval::Missing {
+            controller: "lstm-ft".into(),
+            reason: "lstm-ft: model not found at x".into(),
+        }],
+        suites: vec![info("paper-static", 2), info("home", 1)],
+        results: vec![],
+    };
+    // Report::new fills in the time saved against FL; do the same here.
+    report.results = results;
+    let saved = Report::new(&[], &[], report.results.clone()).results;
+    report.results = saved;
+    let md = report.markdown();
+    for needle in [
+        "## paper-static",
+        "| Figure 19 | A* (m) | FL path (m) | FL decision (µs) | LSTM_FTR path (m) | LSTM_FTR decision (µs) |",
+        "| a (fig19a-near-target) | 29.00 | 29.50 | 0.20 | 29.50 | 0.20 |",
+        "| f (fig19f-complex) | 29.00 | timeout (29.5) |",
+        "## home",
+        "| home (1 pairs) | Success rate | Average decision time (µs) | % of time saving than FL | Max turning angle (rad) | Avg turning angle (rad) |",
+        "| LSTM_FTR | 100 % | 0.25 | 75.0 | 0.5000 | 0.1000 |",
+        "| controller | episodes | success | collision | timeout | path (m, successes) | SPL | steps | decision µs mean | p50 | p99 | turn max (rad) | turn mean (rad) |",
+        "Not run:\n- lstm-ft: model not found at x",
+    ] {
+        assert!(md.contains(needle), "missing {needle:?} in\n{md}");
+    }
+    assert_eq!(SuiteKind::from_name("paper-static"), Some(SuiteKind::PaperStatic));
+}
+
+#[test]
+fn json_field_names_are_stable() {
+    let m = metrics("home", "fl", vec![row(Outcome::Reached, 10.0, Some(10.0), 10, 1.0)]);
+    let v = serde_json::to_value(&m).unwrap();
+    for key in [
+        "suite",
+        "controller",
+        "episodes",
+        "success_rate",
+        "collision_rate",
+        "timeout_rate",
+        "path_length_mean",
+        "spl",
+        "decision_us_mean",
+        "decision_us_p50",
+        "decision_us_p99",
+        "turn_max_rad",
+        "turn_mean_rad",
+        "per_episode",
+    ] {
+        assert!(v.get(key).is_some(), "no {key} in {v}");
+    }
+    for key in ["map", "task", "seed", "outcome", "steps", "path_length", "shortest_length", "spl"] {
+        assert!(v["per_episode"][0].get(key).is_some(), "no per_episode.{key}");
+    }
+    assert_eq!(v["per_episode"][0]["outcome"], "reached");
+}
