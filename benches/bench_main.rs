@@ -71,6 +71,10 @@ fn decisions(c: &mut Criterion) {
         let mut fl = ftrnav_fuzzy::by_name(name).expect("known");
         bench_decision(c, name, &map, &mut fl);
     }
+    for name in ftrnav_baselines::NAMES {
+        let mut ctl = ftrnav_baselines::by_name(name).expect("known");
+        bench_decision(c, name, &map, ctl.as_mut());
+    }
 }
 
 fn episodes(c: &mut Criterion) {

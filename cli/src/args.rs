@@ -38,6 +38,96 @@ pub enum Command {
     Log(LogCommand),
     /// Train the LSTM planner on a dataset from `collect` → LSTM_FT (§4.4).
     Pretrain(PretrainArgs),
+    /// Run the benchmark suites (the paper's Tables 9–10, Fig. 22's speed
+    /// sweep, BARN, MovingAI, ROS maps) for every controller and print the
+    /// tables.
+    Evaluate(EvaluateArgs),
+    /// Reinforcement refinement of a pretrained LSTM planner: exploring
+    /// rollouts, eq. (15) path selection and fine-tuning → LSTM_FTR (§5).
+    Refine(RefineArgs),
+}
+
+/// `ftrnav evaluate`.
+#[derive(Debug, Args)]
+pub struct EvaluateArgs {
+    /// Suite to run; repeat the flag or comma-separate. paper-static: the six
+    /// Fig. 19 maps, one episode each (Table 9); home: the home plan's 100
+    /// seeded pairs (Table 10); dynamic: Fig. 22's map with the movers at
+    /// 0.5×, 1× and 1.5× the robot's mean speed (0.6 m/step); barn: BARN
+    /// grids with the BARN score; movingai, rosmap: the --map files.
+    /// Default: paper-static and home, or with --map the suites its files
+    /// belong to.
+    #[arg(
+        long = "suite",
+        value_name = "NAME",
+        value_delimiter = ',',
+        value_parser = ["paper-static", "home", "dynamic", "barn", "movingai", "rosmap"],
+    )]
+    pub suites: Vec<String>,
+    /// Controllers, comma-separated: fl, lstm-ft, lstm-ftr, dwa, apf, or any
+    /// other name `ftrnav run --controller` knows. An LSTM whose model is
+    /// missing is reported and skipped; the others still run.
+    #[arg(long, default_value = "fl,lstm-ft,lstm-ftr,dwa,apf", value_name = "LIST")]
+    pub controllers: String,
+    /// Model folder of lstm-ft (default: models/lstm-ft in the current
+    /// folder, else in the repository this binary was built from).
+    #[arg(long, value_name = "DIR")]
+    pub model_ft: Option<PathBuf>,
+    /// Model folder of lstm-ftr (default: models/lstm-ftr, found like
+    /// --model-ft's).
+    #[arg(long, value_name = "DIR")]
+    pub model_ftr: Option<PathBuf>,
+    /// Write every metric and every episode's row as JSON to this file.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Folder for the figures: per map every controller's path over the
+    /// map (Fig. 19 style) and per suite a decision-time bar chart.
+    #[arg(long, default_value = "out", value_name = "DIR")]
+    pub plots: PathBuf,
+    /// Draw no figures.
+    #[arg(long, conflicts_with = "plots")]
+    pub no_plots: bool,
+    /// Image format of the figures.
+    #[arg(long, default_value = "svg", value_parser = ["svg", "png"], value_name = "FORMAT")]
+    pub plot_format: String,
+    /// Evaluation seed: mixed into every episode seed; a value other than 0
+    /// also re-draws the seeded start–goal pairs (0 keeps each map's own:
+    /// the home plan's 100 pairs).
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    pub seed: u64,
+    /// Record every episode as MCAP (scan, pose, path, scene, goal,
+    /// features), with suite, controller, seed, model digest and program
+    /// version in each episode's metadata; read back with `ftrnav log info`.
+    #[arg(long, value_name = "FILE.mcap")]
+    pub record: Option<PathBuf>,
+    /// Folder of BARN grids (grid_N.txt, with path_N.npy in ../path).
+    /// Default: ../shared/data/barn/grid (from the current folder, else
+    /// from the repository).
+    #[arg(long, value_name = "DIR")]
+    pub barn_dir: Option<PathBuf>,
+    /// Metres per BARN cell (the original worlds use 0.15 m for a 0.5 m
+    /// robot; 1 m gives the paper's 30 m field).
+    #[arg(long, default_value_t = ftrnav_eval::DEFAULT_BARN_SCALE, value_name = "M")]
+    pub barn_scale: f32,
+    /// The k of the BARN score success · T_opt / clip(T, k·T_opt, 8·T_opt),
+    /// T_opt = reference path length / 0.6 m/step, T = steps (the score's
+    /// maximum is 1/k).
+    #[arg(long, default_value_t = 4.0, value_name = "K")]
+    pub barn_k: f32,
+    /// Map for the movingai (.map, .scen) and rosmap (.yaml) suites; repeat
+    /// for several. Default: the files in ../shared/data/movingai/scen and
+    /// ../shared/data/rosmaps.
+    #[arg(long = "map", value_name = "FILE")]
+    pub maps: Vec<PathBuf>,
+    /// Metres per cell for --map grid files (default: the importer's, 1 m
+    /// for MovingAI; a ROS map's own resolution).
+    #[arg(long, value_name = "M")]
+    pub scale: Option<f32>,
+    /// At most N tasks per map (home, dynamic, movingai, rosmap; default:
+    /// all of the map's, 100 samples for a map without pairs) and at most N
+    /// BARN worlds.
+    #[arg(long, value_name = "N")]
+    pub pairs: Option<usize>,
 }
 
 /// `ftrnav pretrain`.
@@ -214,4 +304,102 @@ pub enum LogCommand {
         /// Log file (MCAP) written with `--record`.
         file: PathBuf,
     },
+}
+
+/// `ftrnav refine`.
+#[derive(Debug, Args)]
+pub struct RefineArgs {
+    /// The pretrained model folder to start from (LSTM_FT, from `pretrain`).
+    #[arg(long, value_name = "DIR")]
+    pub model: PathBuf,
+    /// Output folder: iter-NNN/ checkpoints, state.json, best/ (LSTM_FTR),
+    /// curve.csv and the Figs. 16–17 images.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Continue the refinement in --out after its last finished iteration
+    /// (same settings; only --rounds may change). Without a state there,
+    /// starts afresh.
+    #[arg(long)]
+    pub resume: bool,
+    /// Stop once this iteration is finished (continue later with --resume).
+    #[arg(long, value_name = "N")]
+    pub stop_after: Option<usize>,
+    /// Record the chosen path of each pair per iteration as MCAP, with the
+    /// iteration, pair, attempt and reward in each episode's metadata (only
+    /// the iterations this invocation runs).
+    #[arg(long, value_name = "FILE.mcap")]
+    pub record: Option<PathBuf>,
+    /// Master seed of the pairs, the roulette, the FL picks and the
+    /// fine-tuning shuffles.
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    pub seed: u64,
+    /// Perturbation ε of eq. (14): the actions are ω − ε, ω, ω + ε (rad/step;
+    /// not given by the paper, chosen on the test scenario's learning curve).
+    #[arg(long, default_value_t = 0.05, value_name = "RAD")]
+    pub epsilon: f32,
+    /// Initial exploration factor e_i (Table 8).
+    #[arg(long, default_value_t = 0.5, value_name = "E")]
+    pub exploration_start: f64,
+    /// Decrease of e per iteration, Δe (Table 8).
+    #[arg(long, default_value_t = 0.1, value_name = "E")]
+    pub exploration_step: f64,
+    /// Final exploration factor e_t of a round (Table 8).
+    #[arg(long, default_value_t = 0.1, value_name = "E")]
+    pub exploration_end: f64,
+    /// Rounds of (e_i − e_t)/Δe + 1 iterations each (5 by default); 9 rounds
+    /// = 45 iterations, past the paper's peak at 36–44.
+    #[arg(long, default_value_t = 9, value_name = "N")]
+    pub rounds: usize,
+    /// Reachable paths wanted per start–goal pair (§5.3).
+    #[arg(long, default_value_t = 20, value_name = "N")]
+    pub paths: usize,
+    /// Rollouts allowed per pair before it is given up with the paths found.
+    #[arg(long, default_value_t = 60, value_name = "N")]
+    pub attempts: usize,
+    /// A path is reachable when it reaches the goal within this many steps.
+    #[arg(long, default_value_t = 150, value_name = "STEPS")]
+    pub max_steps: usize,
+    /// Discrete, dense learning map (Fig. 15(a)): name in maps/ or a path.
+    #[arg(long, default_value = "fig15a-discrete-dense", value_name = "MAP")]
+    pub dense_map: String,
+    /// Start–goal pairs per iteration on the dense map.
+    #[arg(long, default_value_t = 20, value_name = "N")]
+    pub dense_pairs: usize,
+    /// Mixed learning map (Fig. 15(b)): name in maps/ or a path.
+    #[arg(long, default_value = "fig15b-mixed", value_name = "MAP")]
+    pub mixed_map: String,
+    /// Start–goal pairs per iteration on the mixed map.
+    #[arg(long, default_value_t = 15, value_name = "N")]
+    pub mixed_pairs: usize,
+    /// Maps of the FL sequences, comma-separated (obstacle-free and multi-U).
+    #[arg(long, default_value = "empty,collect-multi-u", value_name = "LIST")]
+    pub fl_maps: String,
+    /// FL sequences added per iteration.
+    #[arg(long, default_value_t = 15, value_name = "N")]
+    pub fl_sequences: usize,
+    /// FL episodes collected once at the start; each iteration draws its FL
+    /// sequences from them.
+    #[arg(long, default_value_t = 60, value_name = "N")]
+    pub fl_pool: usize,
+    /// Do not add the mirror image of every sequence (50 → 100 by default).
+    #[arg(long)]
+    pub no_mirror: bool,
+    /// Adam learning rate of each fine-tuning (Table 8).
+    #[arg(long, default_value_t = 0.005, value_name = "LR")]
+    pub lr: f64,
+    /// Fine-tuning epochs per iteration (Table 8's "training times").
+    #[arg(long, default_value_t = 20, value_name = "N")]
+    pub epochs: usize,
+    /// Sequences per fine-tuning mini-batch.
+    #[arg(long, default_value_t = 150, value_name = "N")]
+    pub batch: usize,
+    /// Clip the fine-tuning gradients to this global L2 norm (default: off).
+    #[arg(long, value_name = "NORM")]
+    pub grad_clip: Option<f64>,
+    /// Test scenario measured after every iteration: name in maps/ or a path.
+    #[arg(long, default_value = "fig10-success-test", value_name = "MAP")]
+    pub test_map: String,
+    /// Start–goal pairs of the test scenario (its first ones).
+    #[arg(long, default_value_t = 100, value_name = "N")]
+    pub test_pairs: usize,
 }

@@ -8,10 +8,12 @@ use crate::args::{Cli, Command};
 
 mod collect;
 mod dataset;
+mod evaluate;
 mod log;
 mod map;
 mod oed;
 mod pretrain;
+mod refine;
 mod run;
 
 /// Dispatches a parsed command line.
@@ -26,5 +28,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Dataset(cmd) => dataset::run(cmd),
         Command::Pretrain(args) => pretrain::run(args),
         Command::Log(cmd) => log::run(cmd),
+        Command::Evaluate(args) => evaluate::run(args),
+        Command::Refine(args) => refine::run(args),
     }
 }

@@ -1,0 +1,467 @@
+//! `ftrnav evaluate`: the benchmark suites for every controller → markdown
+//! tables on stdout, optionally JSON, figures and an MCAP log.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use ftrnav_data::LogWriter;
+use ftrnav_eval::{BarnSettings, ControllerSpec, EpisodeDone, Missing, Suite, SuiteKind, evaluate};
+use ftrnav_lstm::{FastPlanner, Model};
+use ftrnav_world::{Controller, EpisodeRecord, Outcome};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::args::EvaluateArgs;
+use crate::output::write_atomic;
+use crate::{controllers, maps};
+
+/// The Fig. 19 maps of `paper-static`, in the figure's order (a–f).
+const PAPER_STATIC_MAPS: [&str; 6] =
+    ["fig19a-near-target", "fig19b-discrete", "fig19c-l-shape", "fig19d-u-shape", "fig19e-multi-u", "fig19f-complex"];
+
+/// Figures per map (its first tasks) and per suite, so that a 250-world
+/// BARN run or 100 home pairs do not write hundreds of files.
+const PLOT_TASKS_PER_MAP: usize = 3;
+const PLOTS_PER_SUITE: usize = 12;
+
+/// One episode on its way to the log writer.
+struct LogItem {
+    index: u32,
+    /// Suite and map index, to find the map in the suites.
+    map: (usize, usize),
+    record: EpisodeRecord,
+    extra: BTreeMap<String, String>,
+}
+
+/// The metadata an episode's log record carries besides map, controller
+/// and outcome.
+fn log_extra(ep: &EpisodeDone<'_>, evaluation_seed: u64) -> BTreeMap<String, String> {
+    let mut extra = BTreeMap::from([
+        ("command".to_string(), "evaluate".to_string()),
+        ("suite".to_string(), ep.suite.name().to_string()),
+        ("task".to_string(), ep.task_index.to_string()),
+        ("seed".to_string(), ep.record.seed.to_string()),
+        ("evaluation_seed".to_string(), evaluation_seed.to_string()),
+        ("program_version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
+    ]);
+    if let Some(d) = &ep.controller.model_digest {
+        extra.insert("model_digest".into(), d.clone());
+    }
+    if let Some(f) = ep.map.speed_factor {
+        extra.insert("speed_factor".into(), f.to_string());
+    }
+    extra
+}
+
+/// How to build one of the controllers.
+enum Factory {
+    /// By name, through [`controllers::make`].
+    Named(String),
+    /// An LSTM planner on a loaded model.
+    Lstm { name: String, model: Box<Model> },
+}
+
+impl Factory {
+    fn make(&self) -> Box<dyn Controller> {
+        match self {
+            Factory::Named(name) => controllers::make(name).expect("every name was built once when the list was read"),
+            Factory::Lstm { name, model } => Box::new(FastPlanner::new(model, name.as_str())),
+        }
+    }
+}
+
+/// Runs the evaluation.
+pub fn run(args: EvaluateArgs) -> Result<ExitCode> {
+    let (factories, specs, missing) = resolve_controllers(&args)?;
+    for m in &missing {
+        #[allow(clippy::print_stderr)]
+        {
+            eprintln!("warning: {}", m.reason);
+        }
+    }
+    if factories.is_empty() {
+        bail!("no controller can run: {}", missing.iter().map(|m| m.reason.as_str()).collect::<Vec<_>>().join("; "));
+    }
+    if let Some(path) = &args.record {
+        check_writable(path)?;
+    }
+    if let Some(path) = &args.json {
+        check_writable(path)?;
+    }
+    let plots = (!args.no_plots).then_some(args.plots.as_path());
+    if let Some(dir) = plots {
+        crate::output::check_writable_dir(dir)?;
+    }
+
+    let suites = build_suites(&args)?;
+    let total: usize = suites.iter().map(Suite::episodes).sum::<usize>() * factories.len();
+    let bar = ProgressBar::new(total as u64);
+    bar.set_style(
+        ProgressStyle::with_template("evaluate [{bar:40}] {pos}/{len} episodes {msg} ({elapsed}, eta {eta})")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+    );
+
+    let wanted = plot_tasks(&suites);
+    let mut paths = Paths::new();
+    let suite_index = |s: &Suite| suites.iter().position(|x| std::ptr::eq(x, s)).unwrap_or(0);
+
+    let t0 = Instant::now();
+    // The log is written on its own thread, fed in episode order through a
+    // bounded channel, so encoding overlaps the simulation.
+    let (report, log) = std::thread::scope(|scope| -> Result<(ftrnav_eval::Report, Option<LogWriter>)> {
+        let (tx, rx) = std::sync::mpsc::sync_channel::<LogItem>(256);
+        let writer = args.record.as_ref().map(|_| {
+            let (seed, suites) = (args.seed, &suites);
+            scope.spawn(move || -> Result<LogWriter> {
+                let mut log = LogWriter::new(true)?;
+                log.set_file_entry("command", "evaluate");
+                log.set_file_entry("program_version", env!("CARGO_PKG_VERSION"));
+                log.set_file_entry("seed", seed.to_string());
+                for item in rx {
+                    log.add_episode(item.index, &suites[item.map.0].maps[item.map.1].map, &item.record, &item.extra)
+                        .context("--record: cannot log an episode")?;
+                }
+                Ok(log)
+            })
+        });
+        let report = evaluate(&suites, &specs, |i| factories[i].make(), &mut |ep: &EpisodeDone<'_>| {
+            bar.set_position(ep.done as u64);
+            bar.set_message(format!("({} on {})", ep.controller.name, ep.suite.name()));
+            let key = (suite_index(ep.suite), ep.map_index, ep.task_index);
+            if wanted.contains(&key) {
+                paths.entry(key).or_default().push(PlottedPath {
+                    controller: ep.controller_index,
+                    outcome: ep.record.outcome,
+                    length: ep.record.summary.path_length,
+                    points: ep.record.path(),
+                });
+            }
+            if writer.is_some() {
+                // A send fails only when the writer has stopped on an
+                // error, which its join below reports.
+                let _ = tx.send(LogItem {
+                    index: (ep.done - 1) as u32,
+                    map: (key.0, key.1),
+                    record: ep.record.clone(),
+                    extra: log_extra(ep, args.seed),
+                });
+            }
+        });
+        drop(tx);
+        let log = match writer {
+            Some(w) => Some(w.join().map_err(|_| anyhow::anyhow!("--record: the log writer panicked"))??),
+            None => None,
+        };
+        Ok((report?, log))
+    })?;
+    let mut report = report;
+    let elapsed = t0.elapsed();
+    bar.finish_and_clear();
+    report.missing = missing;
+
+    #[allow(clippy::print_stdout)]
+    {
+        print!("{}", report.markdown());
+        println!(
+            "\n_{total} episodes ({} controllers) in {:.2} s on {} threads._",
+            specs.len(),
+            elapsed.as_secs_f64(),
+            rayon::current_num_threads()
+        );
+    }
+    if let (Some(log), Some(path)) = (log, &args.record) {
+        log.finish_to(path).with_context(|| format!("{}: cannot write the log", path.display()))?;
+    }
+    if let Some(path) = &args.json {
+        write_atomic(path, report.to_json()?.as_bytes())?;
+    }
+    if let Some(dir) = plots {
+        let written = draw(dir, &args.plot_format, &suites, &specs, &report, &paths)?;
+        #[allow(clippy::print_stderr)]
+        {
+            eprintln!("wrote {written} figures to {}", dir.display());
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The controllers to run, and those that cannot (missing models).
+fn resolve_controllers(args: &EvaluateArgs) -> Result<(Vec<Factory>, Vec<ControllerSpec>, Vec<Missing>)> {
+    let names: Vec<String> =
+        args.controllers.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
+    if names.is_empty() {
+        bail!("--controllers: no controller given");
+    }
+    let (mut factories, mut specs, mut missing) = (Vec::new(), Vec::new(), Vec::new());
+    for (i, name) in names.iter().enumerate() {
+        if names[..i].contains(name) {
+            bail!("--controllers: `{name}` is listed twice");
+        }
+        let lstm = match name.as_str() {
+            "lstm-ft" => Some((args.model_ft.as_deref(), "models/lstm-ft", pretrain_hint())),
+            "lstm-ftr" => Some((args.model_ftr.as_deref(), "models/lstm-ftr", refine_hint())),
+            _ => None,
+        };
+        match lstm {
+            Some((given, default, hint)) => {
+                let dir = model_dir(given, default);
+                if !dir.is_dir() {
+                    missing.push(Missing {
+                        controller: name.clone(),
+                        reason: format!("{name}: model not found at {} (run {hint})", dir.display()),
+                    });
+                    continue;
+                }
+                match Model::load(&dir) {
+                    Ok(model) => {
+                        specs.push(ControllerSpec { name: name.clone(), model_digest: Some(model.digest()) });
+                        factories.push(Factory::Lstm { name: name.clone(), model: Box::new(model) });
+                    }
+                    Err(e) => missing.push(Missing {
+                        controller: name.clone(),
+                        reason: format!("{name}: cannot load the model at {}: {e} (run {hint})", dir.display()),
+                    }),
+                }
+            }
+            None => {
+                controllers::make(name).with_context(|| "--controllers")?;
+                specs.push(ControllerSpec::new(name.clone()));
+                factories.push(Factory::Named(name.clone()));
+            }
+        }
+    }
+    Ok((factories, specs, missing))
+}
+
+fn pretrain_hint() -> &'static str {
+    "`ftrnav collect --out data/fl.mcap` then `ftrnav pretrain --data data/fl.mcap --out models/lstm-ft`, \
+     or give --model-ft DIR"
+}
+
+fn refine_hint() -> &'static str {
+    "`ftrnav refine --model models/lstm-ft --out models/lstm-ftr`, or give --model-ftr DIR"
+}
+
+/// A model folder: the one given, else `default` in the current folder,
+/// else in the repository this binary was built from (like shipped maps).
+/// When none exists, the path as the user would create it.
+fn model_dir(given: Option<&Path>, default: &str) -> PathBuf {
+    if let Some(p) = given {
+        return p.to_path_buf();
+    }
+    let local = PathBuf::from(default);
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(default);
+    if !local.is_dir() && repo.is_dir() { repo } else { local }
+}
+
+/// `relative` from the current folder, else from the repository this
+/// binary was built from, whichever is a folder.
+fn shared_dir(relative: &str) -> Option<PathBuf> {
+    let local = PathBuf::from(relative);
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(relative);
+    [local, repo].into_iter().find(|p| p.is_dir())
+}
+
+/// Files in `dir` whose name ends in one of `exts`, sorted.
+fn files_with(dir: &Path, exts: &[&str]) -> Result<Vec<PathBuf>> {
+    let mut out: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("{}: cannot list", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().and_then(|e| e.to_str()).is_some_and(|e| exts.contains(&e)))
+        .collect();
+    out.sort();
+    Ok(out)
+}
+
+fn kind_of_file(path: &Path) -> Option<SuiteKind> {
+    match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some("map" | "scen") => Some(SuiteKind::Movingai),
+        Some("yaml" | "yml") => Some(SuiteKind::Rosmap),
+        _ => None,
+    }
+}
+
+/// The suites asked for, with their maps loaded and tasks drawn.
+fn build_suites(args: &EvaluateArgs) -> Result<Vec<Suite>> {
+    let mut kinds: Vec<SuiteKind> = Vec::new();
+    let mut add = |k: SuiteKind| {
+        if !kinds.contains(&k) {
+            kinds.push(k);
+        }
+    };
+    for s in &args.suites {
+        add(SuiteKind::from_name(s).with_context(|| format!("--suite {s}: unknown suite"))?);
+    }
+    for m in &args.maps {
+        let Some(k) = kind_of_file(m) else {
+            bail!("--map {}: the movingai suite takes .map/.scen files, rosmap .yaml files", m.display());
+        };
+        if args.suites.is_empty() {
+            add(k);
+        }
+    }
+    if kinds.is_empty() {
+        kinds = vec![SuiteKind::PaperStatic, SuiteKind::Home];
+    }
+    let load = |name: &str| -> Result<ftrnav_map::Map> { Ok(ftrnav_map::load(&maps::resolve(name)?, None)?) };
+    let mut suites = Vec::new();
+    for kind in kinds {
+        let suite = match kind {
+            SuiteKind::PaperStatic => {
+                let maps = PAPER_STATIC_MAPS.iter().map(|n| load(n)).collect::<Result<Vec<_>>>()?;
+                Suite::paper_static(maps, args.seed)?
+            }
+            SuiteKind::Home => Suite::home(load("home")?, args.pairs, args.seed)?,
+            SuiteKind::Dynamic => Suite::dynamic(
+                load("fig22-dynamic")?,
+                &ftrnav_eval::DYNAMIC_FACTORS,
+                ftrnav_eval::ROBOT_MEAN_SPEED,
+                args.pairs,
+                args.seed,
+            )?,
+            SuiteKind::Barn => {
+                let dir = match &args.barn_dir {
+                    Some(d) => d.clone(),
+                    None => shared_dir("../shared/data/barn/grid").context(
+                        "suite barn: no BARN folder at ../shared/data/barn/grid; give --barn-dir DIR (grid_N.txt files)",
+                    )?,
+                };
+                let settings = BarnSettings { scale: args.barn_scale, k: args.barn_k, ..BarnSettings::new() };
+                Suite::barn(&dir, settings, args.pairs, args.seed)?
+            }
+            SuiteKind::Movingai | SuiteKind::Rosmap => {
+                let mut files: Vec<PathBuf> =
+                    args.maps.iter().filter(|m| kind_of_file(m) == Some(kind)).cloned().collect();
+                if files.is_empty() {
+                    let (rel, exts): (&str, &[&str]) = if kind == SuiteKind::Movingai {
+                        ("../shared/data/movingai/scen", &["scen"])
+                    } else {
+                        ("../shared/data/rosmaps", &["yaml", "yml"])
+                    };
+                    let dir = shared_dir(rel)
+                        .with_context(|| format!("suite {}: no --map given and no {rel} folder", kind.name()))?;
+                    files = files_with(&dir, exts)?;
+                }
+                let maps = files
+                    .iter()
+                    .map(|f| Ok(ftrnav_map::load(f, args.scale)?))
+                    .collect::<Result<Vec<ftrnav_map::Map>>>()?;
+                Suite::sampled(kind, maps, args.pairs, args.seed)?
+            }
+        };
+        suites.push(suite);
+    }
+    Ok(suites)
+}
+
+/// The (suite, map, task) triples that get a figure.
+fn plot_tasks(suites: &[Suite]) -> Vec<(usize, usize, usize)> {
+    let mut out = Vec::new();
+    for (s, suite) in suites.iter().enumerate() {
+        let mut n = 0;
+        'maps: for (m, sm) in suite.maps.iter().enumerate() {
+            for t in 0..sm.tasks.len().min(PLOT_TASKS_PER_MAP) {
+                if n == PLOTS_PER_SUITE {
+                    break 'maps;
+                }
+                out.push((s, m, t));
+                n += 1;
+            }
+        }
+    }
+    out
+}
+
+/// A controller's colour in every figure: the paper's (FL blue, LSTM_FT
+/// purple, LSTM_FTR red), then the palette's others.
+fn colour(name: &str, index: usize) -> (u8, u8, u8) {
+    match name {
+        "fl" => ftrnav_plot::palette(8),
+        "lstm-ft" => ftrnav_plot::palette(3),
+        "lstm-ftr" => ftrnav_plot::palette(0),
+        "dwa" => ftrnav_plot::palette(2),
+        "apf" => ftrnav_plot::palette(1),
+        _ => ftrnav_plot::palette(4 + index),
+    }
+}
+
+/// A file-name-safe version of a map name (`fig22-dynamic@0.5x` →
+/// `fig22-dynamic-0.5x`).
+fn file_stem(name: &str) -> String {
+    name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '.' || c == '_' || c == '-' { c } else { '-' }).collect()
+}
+
+/// One controller's path on a plotted task.
+struct PlottedPath {
+    controller: usize,
+    outcome: Outcome,
+    length: f32,
+    points: Vec<[f32; 2]>,
+}
+
+/// The plotted paths by (suite, map, task).
+type Paths = BTreeMap<(usize, usize, usize), Vec<PlottedPath>>;
+
+/// Writes the path figures and the decision-time charts; returns how many.
+fn draw(
+    dir: &Path,
+    ext: &str,
+    suites: &[Suite],
+    specs: &[ControllerSpec],
+    report: &ftrnav_eval::Report,
+    paths: &Paths,
+) -> Result<usize> {
+    let mut written = 0;
+    for (&(s, m, t), layers) in paths {
+        let suite = &suites[s];
+        let sm = &suite.maps[m];
+        let task = &sm.tasks[t].task;
+        let one = sm.tasks.len() == 1;
+        let stem = file_stem(&sm.map.name);
+        let file = if one {
+            dir.join(format!("{}-{stem}.{ext}", suite.name()))
+        } else {
+            dir.join(format!("{}-{stem}-pair{t}.{ext}", suite.name()))
+        };
+        let mut fig = ftrnav_plot::MapFigure::new(&sm.map);
+        fig.title = Some(if one { sm.map.name.clone() } else { format!("{} — pair {t}", sm.map.name) });
+        fig.tasks.push(([task.start.x, task.start.y], task.goal));
+        for p in layers {
+            let name = &specs[p.controller].name;
+            let label = match p.outcome {
+                Outcome::Reached => format!("{} {:.1} m", ftrnav_eval::display_name(name), p.length),
+                other => format!("{} {}", ftrnav_eval::display_name(name), other.as_str()),
+            };
+            fig.paths.push(ftrnav_plot::PathLayer::new(label, colour(name, p.controller), p.points.clone()));
+        }
+        ftrnav_plot::render_map(&fig, &file)?;
+        written += 1;
+    }
+    for suite in suites {
+        let bars: Vec<(String, f64)> = report
+            .suite_results(suite.name())
+            .iter()
+            .map(|r| (ftrnav_eval::display_name(&r.controller), r.decision_us_mean))
+            .collect();
+        let file = dir.join(format!("{}-decision-time.{ext}", suite.name()));
+        ftrnav_plot::render_bars(
+            &format!("{}: mean decision time per step", suite.name()),
+            "decision time (µs)",
+            &bars,
+            &file,
+        )?;
+        written += 1;
+    }
+    Ok(written)
+}
+
+/// Fails early, before minutes of simulation, when an output file cannot
+/// be written.
+fn check_writable(out: &Path) -> Result<()> {
+    let dir = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create folder", dir.display()))?;
+    tempfile::NamedTempFile::new_in(dir).map(drop).with_context(|| format!("{}: cannot write here", out.display()))
+}

@@ -1,0 +1,379 @@
+use std::time::Instant;
+
+use candle_core::backprop::GradStore;
+use candle_core::{DType, Var};
+use candle_nn::{AdamW, Optimizer, ParamsAdamW};
+use ftrnav_data::Sequence;
+use rand::SeedableRng;
+use rand::seq::SliceRandom;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::kernel::Kernel;
+use crate::model::{Model, Normalization, StageKind, TrainingStage};
+use crate::net::{Batch, Net};
+use crate::{Arch, LstmError};
+
+/// What network to build.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct ModelConfig {
+    /// Hidden layers (default `L128F64`, the paper's choice).
+    pub arch: Arch,
+    /// Also z-score the target ω (fitted on the training split). Off by
+    /// default: ω already lies in ±π/2, and the paper trains on raw ω.
+    /// Losses and RMSE are always reported in rad/step, whatever this says.
+    pub scale_target: bool,
+}
+
+/// Supervised pretraining settings; the defaults are the paper's (§4.4,
+/// Table 7): Adam, LR 0.005, 150 sequences per batch, 600 epochs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrainConfig {
+    /// The network.
+    pub model: ModelConfig,
+    /// Adam learning rate (constant).
+    pub learning_rate: f64,
+    /// Sequences per mini-batch.
+    pub batch_size: usize,
+    /// Passes over the training set.
+    pub epochs: usize,
+    /// Seeds the initial weights and the per-epoch shuffles.
+    pub seed: u64,
+    /// Rescale the gradients when their global L2 norm exceeds this (off
+    /// by default, as in the paper).
+    pub grad_clip: Option<f64>,
+    /// Identifies the training data; recorded in the model file.
+    pub dataset_digest: String,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        TrainConfig {
+            model: ModelConfig::default(),
+            learning_rate: 0.005,
+            batch_size: 150,
+            epochs: 600,
+            seed: 0,
+            grad_clip: None,
+            dataset_digest: String::new(),
+        }
+    }
+}
+
+/// Settings for continuing to train an existing model (the reinforcement
+/// stage, §5.4): the defaults follow Table 8 (LR 0.005, 20 epochs).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FineTuneConfig {
+    /// Adam learning rate (constant; the optimiser state starts fresh).
+    pub learning_rate: f64,
+    /// Sequences per mini-batch.
+    pub batch_size: usize,
+    /// Passes over the new sequences.
+    pub epochs: usize,
+    /// Seeds the per-epoch shuffles.
+    pub seed: u64,
+    /// Global gradient-norm clip, if any.
+    pub grad_clip: Option<f64>,
+    /// Identifies the new data; recorded in the model's history.
+    pub dataset_digest: String,
+}
+
+impl Default for FineTuneConfig {
+    fn default() -> Self {
+        FineTuneConfig {
+            learning_rate: 0.005,
+            batch_size: 150,
+            epochs: 20,
+            seed: 0,
+            grad_clip: None,
+            dataset_digest: String::new(),
+        }
+    }
+}
+
+/// Progress after one epoch.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct EpochReport {
+    /// This epoch, from 1.
+    pub epoch: usize,
+    /// Epochs in the run.
+    pub epochs: usize,
+    /// Mini-batches (optimiser steps) so far.
+    pub iteration: usize,
+    /// Mean squared error over the epoch's mini-batches, each batch's loss
+    /// taken before its update and weighted by its number of steps
+    /// (rad²/step², MATLAB's "mini-batch loss").
+    pub loss: f64,
+    /// `√loss` (rad/step).
+    pub rmse: f64,
+    /// The learning rate in force.
+    pub learning_rate: f64,
+    /// Seconds since the run started.
+    pub elapsed_s: f64,
+}
+
+/// Fit of a model on a set of sequences, pooled over every step.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct Metrics {
+    /// Coefficient of determination, eq. (12): `1 − Σ(y−h)² / Σ(y−ȳ)²`.
+    /// When every target is equal it is 1 for a perfect fit, else 0; 0 for
+    /// an empty set.
+    pub r2: f64,
+    /// Root mean squared error (rad/step).
+    pub rmse: f64,
+    /// Mean squared error, the training loss (rad²/step²). The paper's
+    /// Tables 4 and 6 report this (`Loss = RMSE²`).
+    pub loss: f64,
+    /// Number of steps evaluated.
+    pub steps: usize,
+}
+
+/// The result of [`train`] or [`fine_tune`].
+#[derive(Debug, Clone)]
+pub struct TrainOutcome {
+    /// The trained model.
+    pub model: Model,
+    /// Fit on the training sequences at the end.
+    pub train: Metrics,
+    /// Fit on the test sequences at the end.
+    pub test: Metrics,
+    /// One report per epoch.
+    pub history: Vec<EpochReport>,
+}
+
+/// Trains a fresh network on `train` (§4.4) — BPTT over mini-batches of
+/// whole sequences, Adam (candle-nn `AdamW` with weight decay 0), MSE —
+/// and measures it on `train` and `test` at the end.
+///
+/// Normalisation is fitted on `train`. Every random choice (initial
+/// weights, the shuffle before each epoch) follows `config.seed`; the same
+/// call gives the same model bit for bit. Empty sequences are skipped.
+/// `progress` is called after every epoch.
+pub fn train(
+    config: &TrainConfig,
+    train: &[Sequence],
+    test: &[Sequence],
+    progress: &mut dyn FnMut(EpochReport),
+) -> Result<TrainOutcome, LstmError> {
+    check_settings(config.learning_rate, config.batch_size, config.grad_clip)?;
+    let train_refs = usable(train, "training")?;
+    usable(test, "test")?;
+    if train_refs.is_empty() {
+        return Err(LstmError::BadData("the training set has no steps".into()));
+    }
+    let norm = Normalization::fit(train, config.model.scale_target);
+    let mut model = Model::new(config.model.arch.clone(), norm, config.seed);
+    let settings = Settings {
+        learning_rate: config.learning_rate,
+        batch_size: config.batch_size,
+        epochs: config.epochs,
+        seed: config.seed,
+        grad_clip: config.grad_clip,
+    };
+    let (weights, history) = fit(&model, &train_refs, &settings, DType::F32, progress)?;
+    model.weights = weights;
+    model.stages.push(stage(StageKind::Pretrain, &settings, &config.dataset_digest, &train_refs, &history));
+    Ok(TrainOutcome { train: evaluate(&model, train), test: evaluate(&model, test), model, history })
+}
+
+/// Continues training `model` on new sequences (the reinforcement stage,
+/// §5.4) and measures it on `train` and `test` at the end. The model's
+/// normalisation is kept; the Adam state starts fresh. The returned model
+/// records the run in its [`Model::stages`].
+pub fn fine_tune(
+    model: &Model,
+    config: &FineTuneConfig,
+    train: &[Sequence],
+    test: &[Sequence],
+    progress: &mut dyn FnMut(EpochReport),
+) -> Result<TrainOutcome, LstmError> {
+    check_settings(config.learning_rate, config.batch_size, config.grad_clip)?;
+    let train_refs = usable(train, "fine-tuning")?;
+    usable(test, "test")?;
+    if train_refs.is_empty() && config.epochs > 0 {
+        return Err(LstmError::BadData("the fine-tuning set has no steps".into()));
+    }
+    let settings = Settings {
+        learning_rate: config.learning_rate,
+        batch_size: config.batch_size,
+        epochs: config.epochs,
+        seed: config.seed,
+        grad_clip: config.grad_clip,
+    };
+    let (weights, history) = fit(model, &train_refs, &settings, DType::F32, progress)?;
+    let mut tuned = model.clone();
+    tuned.weights = weights;
+    tuned.stages.push(stage(StageKind::FineTune, &settings, &config.dataset_digest, &train_refs, &history));
+    Ok(TrainOutcome { train: evaluate(&tuned, train), test: evaluate(&tuned, test), model: tuned, history })
+}
+
+/// R², RMSE and loss of `model` over every step of `seqs` (eq. 12), each
+/// sequence run from a zero state. Uses the fast kernel (the network output
+/// before the ±π/2 clamp, so it matches the training loss); sums in f64.
+pub fn evaluate(model: &Model, seqs: &[Sequence]) -> Metrics {
+    let mut kernel = Kernel::new(model);
+    let mut pairs = Vec::new();
+    for s in seqs {
+        kernel.reset();
+        for (x, &y) in s.inputs.iter().zip(&s.omega) {
+            pairs.push((f64::from(y), f64::from(kernel.step_raw(x))));
+        }
+    }
+    metrics(&pairs)
+}
+
+/// Metrics of `(target, prediction)` pairs.
+pub(crate) fn metrics(pairs: &[(f64, f64)]) -> Metrics {
+    let n = pairs.len();
+    if n == 0 {
+        return Metrics::default();
+    }
+    let mean = pairs.iter().map(|p| p.0).sum::<f64>() / n as f64;
+    let sse: f64 = pairs.iter().map(|(y, h)| (y - h) * (y - h)).sum();
+    let sst: f64 = pairs.iter().map(|(y, _)| (y - mean) * (y - mean)).sum();
+    let r2 = if sst > 0.0 {
+        1.0 - sse / sst
+    } else if sse == 0.0 {
+        1.0
+    } else {
+        0.0
+    };
+    let loss = sse / n as f64;
+    Metrics { r2, rmse: loss.sqrt(), loss, steps: n }
+}
+
+/// The knobs [`fit`] needs.
+pub(crate) struct Settings {
+    pub(crate) learning_rate: f64,
+    pub(crate) batch_size: usize,
+    pub(crate) epochs: usize,
+    pub(crate) seed: u64,
+    pub(crate) grad_clip: Option<f64>,
+}
+
+fn check_settings(lr: f64, batch: usize, clip: Option<f64>) -> Result<(), LstmError> {
+    if !(lr.is_finite() && lr > 0.0) {
+        return Err(LstmError::BadConfig(format!("learning rate must be > 0, got {lr}")));
+    }
+    if batch == 0 {
+        return Err(LstmError::BadConfig("batch size must be at least 1".into()));
+    }
+    if let Some(c) = clip
+        && !(c.is_finite() && c > 0.0)
+    {
+        return Err(LstmError::BadConfig(format!("gradient clip must be > 0, got {c}")));
+    }
+    Ok(())
+}
+
+/// The non-empty sequences, after checking that each has one target per
+/// input row and only finite values.
+fn usable<'a>(seqs: &'a [Sequence], what: &str) -> Result<Vec<&'a Sequence>, LstmError> {
+    for (i, s) in seqs.iter().enumerate() {
+        if s.inputs.len() != s.omega.len() {
+            return Err(LstmError::BadData(format!(
+                "{what} sequence {i} has {} input rows but {} targets",
+                s.inputs.len(),
+                s.omega.len()
+            )));
+        }
+        if s.inputs.iter().flatten().chain(&s.omega).any(|v| !v.is_finite()) {
+            return Err(LstmError::BadData(format!("{what} sequence {i} contains a non-finite value")));
+        }
+    }
+    Ok(seqs.iter().filter(|s| !s.is_empty()).collect())
+}
+
+/// The training loop shared by [`train`] and [`fine_tune`]: starts from
+/// `model`'s weights, returns the new weights and the epoch reports.
+pub(crate) fn fit(
+    model: &Model,
+    seqs: &[&Sequence],
+    s: &Settings,
+    dtype: DType,
+    progress: &mut dyn FnMut(EpochReport),
+) -> Result<(crate::Weights, Vec<EpochReport>), LstmError> {
+    let start = Instant::now();
+    let net = Net::new(&model.weights, dtype, true)?;
+    let params = ParamsAdamW { lr: s.learning_rate, beta1: 0.9, beta2: 0.999, eps: 1e-8, weight_decay: 0.0 };
+    let mut opt = AdamW::new(net.vars().to_vec(), params)?;
+    // Stream 0 of this seed drew the initial weights; shuffles use stream 1.
+    let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
+    rng.set_stream(1);
+    let scale = f64::from(model.norm.target_std).powi(2);
+    let mut order: Vec<usize> = (0..seqs.len()).collect();
+    let mut history = Vec::with_capacity(s.epochs);
+    let mut iteration = 0;
+    for epoch in 1..=s.epochs {
+        order.shuffle(&mut rng);
+        let (mut sse, mut steps) = (0.0, 0usize);
+        for chunk in order.chunks(s.batch_size) {
+            let members: Vec<&Sequence> = chunk.iter().map(|&i| seqs[i]).collect();
+            let batch = Batch::new(&members, &model.norm, dtype, net.device())?;
+            let loss = net.loss(&batch)?;
+            let value = loss.to_dtype(DType::F64)?.to_scalar::<f64>()?;
+            iteration += 1;
+            if !value.is_finite() {
+                return Err(LstmError::Diverged { epoch, iteration });
+            }
+            let mut grads = loss.backward()?;
+            if let Some(max) = s.grad_clip {
+                clip_gradients(&mut grads, net.vars(), max)?;
+            }
+            opt.step(&grads)?;
+            sse += value * batch.steps as f64;
+            steps += batch.steps;
+        }
+        let loss = if steps > 0 { sse / steps as f64 * scale } else { 0.0 };
+        let report = EpochReport {
+            epoch,
+            epochs: s.epochs,
+            iteration,
+            loss,
+            rmse: loss.sqrt(),
+            learning_rate: s.learning_rate,
+            elapsed_s: start.elapsed().as_secs_f64(),
+        };
+        history.push(report);
+        progress(report);
+    }
+    let weights = net.weights()?;
+    if !weights.is_finite() {
+        return Err(LstmError::Diverged { epoch: s.epochs, iteration });
+    }
+    Ok((weights, history))
+}
+
+/// Scales all gradients by `max / ‖g‖₂` when the global norm exceeds `max`.
+fn clip_gradients(grads: &mut GradStore, vars: &[Var], max: f64) -> Result<(), LstmError> {
+    let mut total = 0.0;
+    for v in vars {
+        if let Some(g) = grads.get(v.as_tensor()) {
+            total += g.sqr()?.sum_all()?.to_dtype(DType::F64)?.to_scalar::<f64>()?;
+        }
+    }
+    let norm = total.sqrt();
+    if norm > max {
+        for v in vars {
+            if let Some(g) = grads.remove(v.as_tensor()) {
+                grads.insert(v.as_tensor(), (g * (max / norm))?);
+            }
+        }
+    }
+    Ok(())
+}
+
+fn stage(kind: StageKind, s: &Settings, digest: &str, seqs: &[&Sequence], history: &[EpochReport]) -> TrainingStage {
+    TrainingStage {
+        kind,
+        learning_rate: s.learning_rate,
+        batch_size: s.batch_size,
+        epochs: s.epochs,
+        seed: s.seed,
+        grad_clip: s.grad_clip,
+        dataset_digest: digest.to_string(),
+        sequences: seqs.len(),
+        steps: seqs.iter().map(|q| q.len()).sum(),
+        final_loss: history.last().map(|r| r.loss),
+    }
+}
