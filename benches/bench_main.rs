@@ -2,7 +2,8 @@
 //!
 //! Run with `cargo bench -p ftrnav-benches` (add `-- scan` to filter).
 //! Goals on the 2-core reference machine: one 37-beam scan ≤ 5 µs, one
-//! FL decision ≤ 5 µs.
+//! FL decision ≤ 5 µs, one LSTM decision ≤ 3 µs. Run with
+//! `RAYON_NUM_THREADS` set (candle re-reads /proc/cpuinfo otherwise).
 
 use std::hint::black_box;
 
@@ -71,6 +72,11 @@ fn decisions(c: &mut Criterion) {
         let mut fl = ftrnav_fuzzy::by_name(name).expect("known");
         bench_decision(c, name, &map, &mut fl);
     }
+    // The shipped LSTM_FT through the hand kernel and through candle.
+    let model = ftrnav_lstm::Model::load(&ftrnav_benches::repo_root().join("models/lstm-ft")).expect("shipped model");
+    bench_decision(c, "lstm-ft (fast kernel)", &map, &mut ftrnav_lstm::FastPlanner::new(&model, "lstm-ft"));
+    let mut candle = ftrnav_lstm::CandlePlanner::new(&model, "lstm-ft").expect("candle planner");
+    bench_decision(c, "lstm-ft (candle)", &map, &mut candle);
     for name in ftrnav_baselines::NAMES {
         let mut ctl = ftrnav_baselines::by_name(name).expect("known");
         bench_decision(c, name, &map, ctl.as_mut());

@@ -8,7 +8,7 @@
 //! | `iter-NNN/` | the model after iteration NNN (`model.safetensors`, `model.json`) and `iteration.json` (its curve point, per-pair rollout summary, FL picks); `iter-000/` is the starting model |
 //! | `state.json` | the run's settings, map names, the starting model's digest, the last finished iteration, the best so far and the whole curve ([`RefineState`]) |
 //! | `best/` | a copy of the best iteration's model plus `best.json` |
-//! | `curve.csv` | the learning curve ([`to_csv`](crate::to_csv)) |
+//! | `curve.csv` | the learning curve ([`to_csv`](crate::to_csv())) |
 //!
 //! Each `iter-NNN/` is written into a temporary folder and renamed into
 //! place; `state.json` is written atomically after it and is the commit
