@@ -1,29 +1,14 @@
 //! `ftrnav refine` as a user meets it, on a tiny configuration: files
 //! written, kill-and-resume, thread-count independence, recording.
 
-// Test helpers: a failed unwrap is a failed test.
-#![allow(clippy::unwrap_used)]
-
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
-fn ftrnav(args: &[&str], threads: &str) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ftrnav"))
-        .args(args)
-        .current_dir(root())
-        .env("RAYON_NUM_THREADS", threads)
-        .output()
-        .expect("runs")
-}
+use crate::ftrnav_threads as ftrnav;
 
 fn ok(args: &[&str], threads: &str) -> String {
     let o = ftrnav(args, threads);
     assert!(o.status.success(), "ftrnav {args:?}: {}", String::from_utf8_lossy(&o.stderr));
     String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
 }
 
 fn s(p: &Path) -> &str {

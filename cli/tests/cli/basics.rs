@@ -1,28 +1,6 @@
-//! The command line as a user meets it: outputs, exit codes, error messages.
+//! `run`, `map`, `collect`, `dataset`: outputs, exit codes, error messages.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn ftrnav(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ftrnav"))
-        .args(args)
-        .current_dir(root())
-        .env("RAYON_NUM_THREADS", "2")
-        .output()
-        .expect("runs")
-}
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
+use crate::{ftrnav, root, stderr, stdout};
 
 #[test]
 fn run_prints_the_outcome_and_writes_plot_and_json() {

@@ -1,32 +1,9 @@
 //! `ftrnav evaluate` as a user meets it: tables, JSON, figures, logs,
 //! missing models, thread-count independence.
 
-// Helpers may unwrap too: a panic in a test is a failed test.
-#![allow(clippy::unwrap_used)]
+use std::path::Path;
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn ftrnav(args: &[&str], threads: &str) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ftrnav"))
-        .args(args)
-        .current_dir(root())
-        .env("RAYON_NUM_THREADS", threads)
-        .output()
-        .expect("runs")
-}
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
+use crate::{ftrnav_threads as ftrnav, root, stderr, stdout};
 
 /// Decision times are wall-clock: drop every field named `decision…`.
 fn strip_decision_times(v: &mut serde_json::Value) {
