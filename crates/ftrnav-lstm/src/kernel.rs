@@ -11,12 +11,14 @@
 //!   accumulators live in SIMD registers while the weights stream through
 //!   strictly sequentially, one cache line after the other.
 //! - **Fixed-size arrays.** The inner loops run over `[f32; BLOCK]` and
-//!   `[f32; 4]` arrays (each input pre-splatted over four lanes), so there
+//!   `[f32; 8]` arrays (each input pre-splatted over eight lanes), so there
 //!   are no bounds checks inside and the compiler keeps the accumulators
-//!   in SIMD registers (baseline x86-64 SSE2; no `unsafe`, no
-//!   target-specific flags). Without FMA that costs a multiply and an add
-//!   per four weights, which bounds an `L128F64` step at ~4–5 µs on this
-//!   machine (69k multiply–adds); see the crate docs for measurements.
+//!   in SIMD registers. The binary targets baseline x86-64 (SSE2); where
+//!   the CPU has AVX, the matrix–vector product runs a copy of the same
+//!   code compiled for 256-bit vectors (picked at run time; one audited
+//!   `unsafe` call). No fused multiply–add: both paths give bit-identical
+//!   results. A multiply and an add per lane-weight bound an `L128F64`
+//!   step (69k multiply–adds) at ~5 µs with SSE2 and about half with AVX.
 //! - **Activations** are [`crate::fastmath`]'s branch-free rational tanh
 //!   and the sigmoid built on it, the same the training cell uses.
 //! - **State** (`h`, `c` per layer and the matrix–vector buffers) is
@@ -27,6 +29,13 @@ use crate::model::{INPUTS, Model, Normalization, OMEGA_LIMIT};
 
 /// Outputs computed together by one pass over the input vector.
 pub const BLOCK: usize = 32;
+
+/// Width of the accumulator vectors: 8 lanes, one 256-bit register with
+/// AVX, two 128-bit ones without.
+const LANES: usize = 8;
+
+/// One accumulator vector.
+type Lanes = [f32; LANES];
 
 /// A row-blocked matrix with its bias: `y = W·v + b`.
 #[derive(Debug, Clone)]
@@ -60,25 +69,52 @@ impl Packed {
 
     /// `out = W·v + b` over whole blocks (`out.len() = blocks·BLOCK`);
     /// `splat` is scratch of at least `k` entries.
+    ///
+    /// On x86-64 CPUs with AVX the same code runs compiled for 256-bit
+    /// vectors. The arithmetic is unchanged — the same multiplies and adds
+    /// in the same order in every lane, no fused multiply–add — so both
+    /// paths give bit-identical results and a model behaves the same on
+    /// every machine.
     #[inline]
-    fn matvec(&self, v: &[f32], splat: &mut [[f32; 4]], out: &mut [[f32; BLOCK]]) {
-        // Each input repeated over four lanes once, so the inner loop loads
+    fn matvec(&self, v: &[f32], splat: &mut [Lanes], out: &mut [[f32; BLOCK]]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: `matvec_avx` only needs the AVX instructions its
+            // `target_feature` enables, and the check above found them on
+            // this CPU.
+            #[allow(unsafe_code)]
+            unsafe {
+                return self.matvec_avx(v, splat, out);
+            }
+        }
+        self.matvec_portable(v, splat, out);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn matvec_avx(&self, v: &[f32], splat: &mut [Lanes], out: &mut [[f32; BLOCK]]) {
+        self.matvec_portable(v, splat, out);
+    }
+
+    #[inline(always)]
+    fn matvec_portable(&self, v: &[f32], splat: &mut [Lanes], out: &mut [[f32; BLOCK]]) {
+        // Each input repeated over the lanes once, so the inner loop loads
         // it as one vector instead of broadcasting it for every block.
         let splat = &mut splat[..self.k];
         for (s, &x) in splat.iter_mut().zip(&v[..self.k]) {
-            *s = [x; 4];
+            *s = [x; LANES];
         }
         for ((wb, b), o) in self.w.chunks_exact(self.k).zip(&self.b).zip(out.iter_mut()) {
-            let mut acc: [[f32; 4]; BLOCK / 4] = std::array::from_fn(|q| std::array::from_fn(|l| b[4 * q + l]));
+            let mut acc: [Lanes; BLOCK / LANES] = std::array::from_fn(|q| std::array::from_fn(|l| b[LANES * q + l]));
             for (wk, x) in wb.iter().zip(splat.iter()) {
-                let (wk, _) = wk.as_chunks::<4>();
+                let (wk, _) = wk.as_chunks::<LANES>();
                 for (a, w) in acc.iter_mut().zip(wk) {
-                    for l in 0..4 {
+                    for l in 0..LANES {
                         a[l] += w[l] * x[l];
                     }
                 }
             }
-            *o = std::array::from_fn(|r| acc[r / 4][r % 4]);
+            *o = std::array::from_fn(|r| acc[r / LANES][r % LANES]);
         }
     }
 
@@ -113,7 +149,7 @@ pub(crate) struct Kernel {
     /// The previous cell state of the layer being stepped.
     c_prev: Vec<f32>,
     /// Matrix–vector scratch (inputs repeated over four lanes).
-    splat: Vec<[f32; 4]>,
+    splat: Vec<Lanes>,
 }
 
 impl Kernel {
@@ -148,7 +184,7 @@ impl Kernel {
             a: vec![0.0; widest],
             b: vec![0.0; widest],
             c_prev,
-            splat: vec![[0.0; 4]; k_max],
+            splat: vec![[0.0; LANES]; k_max],
         }
     }
 
@@ -203,4 +239,33 @@ impl Kernel {
 /// Views a flat slice whose length is a multiple of [`BLOCK`] as blocks.
 fn as_blocks(s: &mut [f32]) -> &mut [[f32; BLOCK]] {
     s.as_chunks_mut::<BLOCK>().0
+}
+
+#[cfg(test)]
+mod avx_tests {
+    use super::*;
+
+    /// The AVX copy of the matrix–vector product must give the very bits of
+    /// the portable one, so a model behaves the same on every CPU.
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn avx_and_portable_products_are_bit_identical() {
+        if !std::arch::is_x86_feature_detected!("avx") {
+            return;
+        }
+        let (rows, k) = (512, 136);
+        let w = |r: usize, j: usize| ((r * 31 + j * 17) % 97) as f32 / 97.0 - 0.5;
+        let p = Packed::new(rows, k, w, |r| (r % 7) as f32 * 0.01);
+        let v: Vec<f32> = (0..k).map(|j| ((j * 13) % 11) as f32 * 0.3 - 1.4).collect();
+        let mut splat = vec![[0.0; LANES]; k];
+        let (mut a, mut b) = (vec![[0.0; BLOCK]; p.blocks()], vec![[0.0; BLOCK]; p.blocks()]);
+        p.matvec_portable(&v, &mut splat, &mut a);
+        #[allow(unsafe_code)]
+        // SAFETY: AVX was detected above.
+        unsafe {
+            p.matvec_avx(&v, &mut splat, &mut b)
+        };
+        let bits = |x: &[[f32; BLOCK]]| x.iter().flatten().map(|f| f.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&a), bits(&b));
+    }
 }
