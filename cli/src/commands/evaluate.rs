@@ -245,16 +245,10 @@ fn refine_hint() -> &'static str {
     "`ftrnav refine --model models/lstm-ft --out models/lstm-ftr`, or give --model-ftr DIR"
 }
 
-/// A model folder: the one given, else `default` in the current folder,
-/// else in the repository this binary was built from (like shipped maps).
-/// When none exists, the path as the user would create it.
+/// A model folder: the one given, else the shipped one (see
+/// [`crate::controllers::shipped_model_dir`]).
 fn model_dir(given: Option<&Path>, default: &str) -> PathBuf {
-    if let Some(p) = given {
-        return p.to_path_buf();
-    }
-    let local = PathBuf::from(default);
-    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(default);
-    if !local.is_dir() && repo.is_dir() { repo } else { local }
+    given.map_or_else(|| crate::controllers::shipped_model_dir(default), Path::to_path_buf)
 }
 
 /// `relative` from the current folder, else from the repository this

@@ -114,3 +114,13 @@ fn collect_then_dataset_info_and_export() {
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("cut.mcap") && stderr(&o).contains("truncated"), "{}", stderr(&o));
 }
+
+#[test]
+fn run_drives_the_shipped_lstm_planners() {
+    for name in ["lstm-ft", "lstm-ftr"] {
+        let o = ftrnav(&["run", "--map", "maps/fig19a-near-target.toml", "--controller", name]);
+        assert!(o.status.success(), "{name}: {}", stderr(&o));
+        let out = stdout(&o);
+        assert!(out.contains(&format!("controller   {name}")) && out.contains("outcome      reached"), "{out}");
+    }
+}
