@@ -8,10 +8,10 @@
 //! three backward (through candle's CPU gemm), plus one pass for the bias
 //! and the ReLU.
 
-use candle_core::backend::BackendStorage;
 use candle_core::{CpuStorage, CustomOp3, Device, Layout, Result, Shape, Storage, Tensor, bail};
 
 use crate::cell::CellFloat;
+use crate::layer::{mm, view, view_t};
 
 /// `(x [N × in], W [in × out], b [1 × out]) → act(x·W + b) [N × out]`, with
 /// `act` ReLU or the identity.
@@ -24,20 +24,6 @@ fn cpu(s: &Storage) -> Result<&CpuStorage> {
         Storage::Cpu(c) => Ok(c),
         _ => bail!("the dense op runs on the CPU only"),
     }
-}
-
-fn view(rows: usize, cols: usize, offset: usize) -> Layout {
-    Layout::new(Shape::from((rows, cols)), vec![cols, 1], offset)
-}
-
-fn view_t(rows: usize, cols: usize, offset: usize) -> Layout {
-    Layout::new(Shape::from((cols, rows)), vec![1, cols], offset)
-}
-
-fn mm(a: &CpuStorage, al: &Layout, b: &CpuStorage, bl: &Layout) -> Result<CpuStorage> {
-    let (m, k) = (al.dims()[0], al.dims()[1]);
-    let n = bl.dims()[1];
-    a.matmul(b, (1, m, n, k), al, bl)
 }
 
 /// `(rows, in, out)` of the arguments, checking shapes and contiguity.

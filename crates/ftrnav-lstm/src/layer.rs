@@ -212,17 +212,17 @@ impl Drop for LstmLayerOp {
 }
 
 /// A row-major `[rows × cols]` view starting at element `offset`.
-fn view(rows: usize, cols: usize, offset: usize) -> Layout {
+pub(crate) fn view(rows: usize, cols: usize, offset: usize) -> Layout {
     Layout::new(Shape::from((rows, cols)), vec![cols, 1], offset)
 }
 
 /// The transpose of a row-major `[rows × cols]` block at `offset`.
-fn view_t(rows: usize, cols: usize, offset: usize) -> Layout {
+pub(crate) fn view_t(rows: usize, cols: usize, offset: usize) -> Layout {
     Layout::new(Shape::from((cols, rows)), vec![1, cols], offset)
 }
 
 /// `[m × k]·[k × n]` on CPU storages.
-fn mm(a: &CpuStorage, al: &Layout, b: &CpuStorage, bl: &Layout) -> Result<CpuStorage> {
+pub(crate) fn mm(a: &CpuStorage, al: &Layout, b: &CpuStorage, bl: &Layout) -> Result<CpuStorage> {
     let (m, k) = (al.dims()[0], al.dims()[1]);
     let n = bl.dims()[1];
     a.matmul(b, (1, m, n, k), al, bl)
