@@ -136,3 +136,33 @@ fn sampled_pairs_are_free_seeded_and_separated() {
     let e = parse(&text).expect("valid").pairs(&p).unwrap_err();
     assert!(e.to_string().contains("sampler"), "{e}");
 }
+
+#[test]
+fn an_episode_stepped_by_hand_equals_run_episode_and_refuses_steps_after_the_end() {
+    use ftrnav_world::{Controller, Episode};
+    let map = ftrnav_map::load(&ftrnav_tests::maps_dir().join("fig19b-discrete.toml"), None).expect("map");
+    let task = map.pairs(&map.robot_profile()).expect("pairs")[0].clone();
+    let mut w = World::new(&map).expect("world");
+    let mut fl = ftrnav_fuzzy::by_name("fl").expect("fl");
+    let straight = run_episode(&mut w, &task, &mut fl, 3).expect("run");
+
+    let mut fl = ftrnav_fuzzy::by_name("fl").expect("fl");
+    let mut ep = Episode::start(&mut w, &task, 3, "fl").expect("start");
+    fl.reset(&ep.setup());
+    while ep.outcome().is_none() {
+        let a = fl.decide(&ep.observation()).expect("decide");
+        ep.apply(&mut w, a, 1).expect("step");
+    }
+    // The terminal observation is the scan at the final pose.
+    assert_eq!(ep.observation().pose, ep.pose());
+    assert_eq!(ep.observation().step, straight.steps.len());
+    let after = ep.apply(&mut w, ftrnav_world::Action::default(), 0);
+    assert!(matches!(after, Err(EngineError::Finished { .. })), "{after:?}");
+    let by_hand = ep.finish(&w);
+    assert_eq!(by_hand.digest(), straight.digest());
+    assert_eq!(by_hand.outcome, straight.outcome);
+
+    let mut ep = Episode::start(&mut w, &task, 3, "nan").expect("start");
+    let bad = ep.apply(&mut w, ftrnav_world::Action { v: f32::NAN, omega: 0.0 }, 0);
+    assert!(matches!(bad, Err(EngineError::NonFiniteAction { .. })), "{bad:?}");
+}

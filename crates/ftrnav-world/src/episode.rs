@@ -1,13 +1,14 @@
 use std::time::Instant;
 
+use ftrnav_geom::Lidar;
 use ftrnav_geom::{Pose, Vec2};
-use ftrnav_map::StartGoal;
+use ftrnav_map::{RobotProfile, StartGoal};
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
-use crate::{Action, Controller, EngineError, EpisodeSetup, Features, Observation, World};
+use crate::{Action, Controller, EngineError, EpisodeSetup, Features, Observation, StepResult, World};
 
 /// How an episode ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -125,6 +126,225 @@ impl EpisodeRecord {
     }
 }
 
+/// An episode in progress, driven one step at a time by a caller that
+/// chooses the commands itself (a Python policy, a Gymnasium environment).
+/// [`run_episode`] is exactly this loop with a [`Controller`] deciding.
+///
+/// The episode borrows nothing: every call that moves time takes the
+/// [`World`] it was started on.
+///
+/// ```
+/// use ftrnav_map::{Map, StartGoal};
+/// use ftrnav_world::{Action, Episode, World};
+///
+/// let map = Map::new("open", [0.0, 0.0], [20.0, 20.0]);
+/// let mut world = World::new(&map).unwrap();
+/// let task = StartGoal::facing_goal([2.0, 2.0], [10.0, 2.0]);
+/// let mut ep = Episode::start(&mut world, &task, 0, "straight").unwrap();
+/// while ep.outcome().is_none() {
+///     assert_eq!(ep.observation().scan.len(), 37);
+///     ep.apply(&mut world, Action { v: 0.5, omega: 0.0 }, 0).unwrap();
+/// }
+/// let rec = ep.finish(&world);
+/// assert_eq!(rec.outcome.as_str(), "reached");
+/// assert_eq!(rec.summary.steps, 15); // 7.5 m at 0.5 m/step, goal radius 0.5 m
+/// ```
+#[derive(Debug, Clone)]
+pub struct Episode {
+    controller: String,
+    task: StartGoal,
+    goal: Vec2,
+    seed: u64,
+    profile: RobotProfile,
+    lidar: Lidar,
+    rng: ChaCha8Rng,
+    pose: Pose,
+    last_distance: Option<f32>,
+    scan: Vec<f32>,
+    features: Features,
+    steps: Vec<StepRecord>,
+    path_length: f32,
+    turn_max: f32,
+    turn_sum: f64,
+    decision_ns: u64,
+    outcome: Option<Outcome>,
+}
+
+impl Episode {
+    /// Starts an episode of `task` on `world` (its clock reset to 0) and
+    /// takes the first scan. `seed` seeds the sensor-noise RNG (used only
+    /// when the lidar has noise); `controller` names whoever drives it in
+    /// the record and in errors.
+    ///
+    /// Errors: a start or goal that is not free or not finite.
+    pub fn start(world: &mut World, task: &StartGoal, seed: u64, controller: &str) -> Result<Episode, EngineError> {
+        world.set_time(0);
+        let goal = Vec2::from(task.goal);
+        if !task.start.is_finite() {
+            return Err(EngineError::BadTask {
+                which: "start",
+                at: [task.start.x, task.start.y],
+                reason: "not a finite pose".into(),
+            });
+        }
+        if let Some(reason) = world.blocked(task.start.position()) {
+            return Err(EngineError::BadTask { which: "start", at: [task.start.x, task.start.y], reason });
+        }
+        if !(goal.x.is_finite() && goal.y.is_finite()) {
+            return Err(EngineError::BadTask { which: "goal", at: task.goal, reason: "not a finite point".into() });
+        }
+        if world.scene().distance_to_point(goal) <= 0.0 {
+            return Err(EngineError::BadTask { which: "goal", at: task.goal, reason: "inside an obstacle".into() });
+        }
+        let profile = world.profile().clone();
+        let lidar = world.lidar().clone();
+        let mut ep = Episode {
+            controller: controller.to_string(),
+            task: task.clone(),
+            goal,
+            seed,
+            steps: Vec::with_capacity(profile.max_steps),
+            scan: vec![0.0; lidar.beam_count()],
+            profile,
+            lidar,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            pose: task.start,
+            last_distance: None,
+            features: Features::default(),
+            path_length: 0.0,
+            turn_max: 0.0,
+            turn_sum: 0.0,
+            decision_ns: 0,
+            outcome: None,
+        };
+        if ep.profile.max_steps == 0 {
+            ep.outcome = Some(Outcome::Timeout);
+        }
+        ep.sense(world);
+        Ok(ep)
+    }
+
+    /// Scans from the current pose and computes the features.
+    fn sense(&mut self, world: &World) {
+        let noisy = self.lidar.config().noise_std > 0.0;
+        world.scan(self.pose, if noisy { Some(&mut self.rng as &mut dyn RngCore) } else { None }, &mut self.scan);
+        self.features = Features::compute(self.lidar.sectors(&self.scan), self.pose, self.goal, self.last_distance);
+    }
+
+    /// What the robot sees now: the scan and features at the current pose
+    /// (after the last step too, for a terminal observation).
+    pub fn observation(&self) -> Observation<'_> {
+        Observation {
+            step: self.steps.len(),
+            pose: self.pose,
+            goal: self.goal,
+            scan: &self.scan,
+            features: self.features,
+            profile: &self.profile,
+            lidar: &self.lidar,
+        }
+    }
+
+    /// What a controller is told before the first step.
+    pub fn setup(&self) -> EpisodeSetup<'_> {
+        EpisodeSetup { start: self.task.start, goal: self.goal, profile: &self.profile, lidar: &self.lidar }
+    }
+
+    /// How the episode ended, or `None` while it runs.
+    pub fn outcome(&self) -> Option<Outcome> {
+        self.outcome
+    }
+
+    /// The robot's current pose.
+    pub fn pose(&self) -> Pose {
+        self.pose
+    }
+
+    /// The steps taken so far.
+    pub fn steps(&self) -> &[StepRecord] {
+        &self.steps
+    }
+
+    /// The task being run.
+    pub fn task(&self) -> &StartGoal {
+        &self.task
+    }
+
+    /// Executes `command` for one step: clamps it to the robot's limits
+    /// (`v` to `[0, max_speed]`, `ω` to `±max_turn`), records the step,
+    /// moves the robot and the movers, and scans again. `decision_ns` is
+    /// the time the command took to decide, for the record.
+    ///
+    /// Errors: a non-finite command, or a call after the episode ended.
+    pub fn apply(&mut self, world: &mut World, command: Action, decision_ns: u64) -> Result<StepResult, EngineError> {
+        let k = self.steps.len();
+        if let Some(outcome) = self.outcome {
+            return Err(EngineError::Finished { name: self.controller.clone(), outcome: outcome.as_str() });
+        }
+        if !(command.v.is_finite() && command.omega.is_finite()) {
+            return Err(EngineError::NonFiniteAction {
+                name: self.controller.clone(),
+                step: k,
+                v: command.v,
+                omega: command.omega,
+            });
+        }
+        let action = Action {
+            v: command.v.clamp(0.0, self.profile.max_speed),
+            omega: command.omega.clamp(-self.profile.max_turn, self.profile.max_turn),
+        };
+        self.last_distance = Some((self.goal - self.pose.position()).length());
+        self.steps.push(StepRecord {
+            step: k as u32,
+            pose: self.pose,
+            scan: self.scan.clone(),
+            features: self.features,
+            action,
+            decision_ns,
+        });
+        self.decision_ns += decision_ns;
+        let r = world.step(self.pose, action.v, action.omega, self.goal);
+        self.path_length += r.travelled;
+        self.turn_max = self.turn_max.max(action.omega.abs());
+        self.turn_sum += action.omega.abs() as f64;
+        self.pose = r.pose;
+        self.outcome = if r.collided {
+            Some(Outcome::Collision)
+        } else if r.reached {
+            Some(Outcome::Reached)
+        } else if self.steps.len() >= self.profile.max_steps {
+            Some(Outcome::Timeout)
+        } else {
+            None
+        };
+        self.sense(world);
+        Ok(r)
+    }
+
+    /// The record of the episode so far (an unfinished one counts as a
+    /// timeout). `world` names the map.
+    pub fn finish(self, world: &World) -> EpisodeRecord {
+        let n = self.steps.len().max(1);
+        let summary = Summary {
+            steps: self.steps.len(),
+            path_length: self.path_length,
+            turn_max: self.turn_max,
+            turn_mean: (self.turn_sum / n as f64) as f32,
+            decision_us_mean: self.decision_ns as f64 / n as f64 / 1000.0,
+        };
+        EpisodeRecord {
+            map: world.map_name().to_string(),
+            controller: self.controller,
+            task: self.task,
+            seed: self.seed,
+            steps: self.steps,
+            final_pose: self.pose,
+            outcome: self.outcome.unwrap_or(Outcome::Timeout),
+            summary,
+        }
+    }
+}
+
 /// Runs one episode of `controller` on `world` from `task.start` to
 /// `task.goal`. `seed` seeds the sensor-noise RNG (used only when the
 /// lidar has noise). The world's clock is reset to 0 first.
@@ -137,93 +357,18 @@ pub fn run_episode(
     controller: &mut dyn Controller,
     seed: u64,
 ) -> Result<EpisodeRecord, EngineError> {
-    world.set_time(0);
-    let goal = Vec2::from(task.goal);
-    if !task.start.is_finite() {
-        return Err(EngineError::BadTask {
-            which: "start",
-            at: [task.start.x, task.start.y],
-            reason: "not a finite pose".into(),
-        });
-    }
-    if let Some(reason) = world.blocked(task.start.position()) {
-        return Err(EngineError::BadTask { which: "start", at: [task.start.x, task.start.y], reason });
-    }
-    if !(goal.x.is_finite() && goal.y.is_finite()) {
-        return Err(EngineError::BadTask { which: "goal", at: task.goal, reason: "not a finite point".into() });
-    }
-    if world.scene().distance_to_point(goal) <= 0.0 {
-        return Err(EngineError::BadTask { which: "goal", at: task.goal, reason: "inside an obstacle".into() });
-    }
-    let profile = world.profile().clone();
-    let lidar = world.lidar().clone();
-    controller.reset(&EpisodeSetup { start: task.start, goal, profile: &profile, lidar: &lidar });
-
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let noisy = lidar.config().noise_std > 0.0;
-    let mut pose = task.start;
-    let mut last_distance = None;
-    let mut steps = Vec::with_capacity(profile.max_steps);
-    let mut scan = vec![0.0; lidar.beam_count()];
-    let (mut path_length, mut turn_max, mut turn_sum, mut decision_ns) = (0.0f32, 0.0f32, 0.0f64, 0u64);
-    let mut outcome = Outcome::Timeout;
-    for k in 0..profile.max_steps {
-        world.scan(pose, if noisy { Some(&mut rng as &mut dyn RngCore) } else { None }, &mut scan);
-        let features = Features::compute(lidar.sectors(&scan), pose, goal, last_distance);
-        let obs = Observation { step: k, pose, goal, scan: &scan, features, profile: &profile, lidar: &lidar };
+    let mut ep = Episode::start(world, task, seed, controller.name())?;
+    controller.reset(&ep.setup());
+    while ep.outcome().is_none() {
         let t0 = Instant::now();
-        let decided = controller.decide(&obs);
+        let decided = controller.decide(&ep.observation());
         let ns = t0.elapsed().as_nanos() as u64;
-        let raw = decided.map_err(|source| EngineError::Controller {
+        let command = decided.map_err(|source| EngineError::Controller {
             name: controller.name().to_string(),
-            step: k,
+            step: ep.steps().len(),
             source,
         })?;
-        if !(raw.v.is_finite() && raw.omega.is_finite()) {
-            return Err(EngineError::NonFiniteAction {
-                name: controller.name().to_string(),
-                step: k,
-                v: raw.v,
-                omega: raw.omega,
-            });
-        }
-        let action = Action {
-            v: raw.v.clamp(0.0, profile.max_speed),
-            omega: raw.omega.clamp(-profile.max_turn, profile.max_turn),
-        };
-        last_distance = Some((goal - pose.position()).length());
-        steps.push(StepRecord { step: k as u32, pose, scan: scan.clone(), features, action, decision_ns: ns });
-        decision_ns += ns;
-        let r = world.step(pose, action.v, action.omega, goal);
-        path_length += r.travelled;
-        turn_max = turn_max.max(action.omega.abs());
-        turn_sum += action.omega.abs() as f64;
-        pose = r.pose;
-        if r.collided {
-            outcome = Outcome::Collision;
-            break;
-        }
-        if r.reached {
-            outcome = Outcome::Reached;
-            break;
-        }
+        ep.apply(world, command, ns)?;
     }
-    let n = steps.len().max(1);
-    let summary = Summary {
-        steps: steps.len(),
-        path_length,
-        turn_max,
-        turn_mean: (turn_sum / n as f64) as f32,
-        decision_us_mean: decision_ns as f64 / n as f64 / 1000.0,
-    };
-    Ok(EpisodeRecord {
-        map: world.map_name().to_string(),
-        controller: controller.name().to_string(),
-        task: task.clone(),
-        seed,
-        steps,
-        final_pose: pose,
-        outcome,
-        summary,
-    })
+    Ok(ep.finish(world))
 }

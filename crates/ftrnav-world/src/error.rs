@@ -40,4 +40,12 @@ pub enum EngineError {
         /// Angular speed returned.
         omega: f32,
     },
+    /// A command was given after the episode had ended.
+    #[error("episode of `{name}` is over ({outcome}); start a new one")]
+    Finished {
+        /// Who drives the episode.
+        name: String,
+        /// How it ended.
+        outcome: &'static str,
+    },
 }

@@ -11,7 +11,8 @@
 //! - [`Controller`]: one observation in, `(v, ω)` out, reset at each
 //!   episode start. [`Seek`] is the trivial one (turn toward the goal, no
 //!   avoidance).
-//! - [`run_episode`] records every step (pose, scan, the seven features of
+//! - [`Episode`] is one episode driven a step at a time by the caller;
+//!   [`run_episode`] drives it with a controller and records every step (pose, scan, the seven features of
 //!   §3.2, action, decision time) and returns an [`EpisodeRecord`] with its
 //!   [`Outcome`] and [`Summary`]; [`run_batch`] runs many in parallel with
 //!   results that do not depend on the thread count.
@@ -37,7 +38,7 @@ mod world;
 
 pub use batch::{Job, run_batch};
 pub use controller::{Action, Controller, ControllerError, EpisodeSetup, Observation, Seek};
-pub use episode::{EpisodeRecord, Outcome, StepRecord, Summary, run_episode};
+pub use episode::{Episode, EpisodeRecord, Outcome, StepRecord, Summary, run_episode};
 pub use error::EngineError;
 pub use features::{FEATURE_NAMES, Features};
 pub use kinematics::{integrate, speed_law};
