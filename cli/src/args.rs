@@ -233,8 +233,8 @@ pub enum DatasetCommand {
 /// `ftrnav run`.
 #[derive(Debug, Args)]
 pub struct RunArgs {
-    /// Map file: native .toml, ROS .yaml, BARN grid_N.txt, MovingAI .map/.scen.
-    #[arg(long, value_name = "FILE")]
+    /// Map file (native .toml, ROS .yaml, BARN grid_N.txt, MovingAI .map/.scen) or a shipped map's name (`home`).
+    #[arg(long, value_name = "FILE|NAME")]
     pub map: PathBuf,
     /// Controller to drive the robot (see `--help` of the controller list below).
     #[arg(long, default_value = "seek", value_name = "NAME", help = crate::controllers::HELP)]

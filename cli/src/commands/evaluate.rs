@@ -2,24 +2,19 @@
 //! tables on stdout, optionally JSON, figures and an MCAP log.
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::ExitCode;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
 use ftrnav_data::LogWriter;
-use ftrnav_eval::{BarnSettings, ControllerSpec, EpisodeDone, Missing, Suite, SuiteKind, evaluate};
-use ftrnav_lstm::{FastPlanner, Model};
-use ftrnav_world::{Controller, EpisodeRecord, Outcome};
+use ftrnav_eval::registry::{self, ControllerFactory, ModelDirs, SuiteOptions};
+use ftrnav_eval::{ControllerSpec, EpisodeDone, Suite, evaluate};
+use ftrnav_world::{EpisodeRecord, Outcome};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::args::EvaluateArgs;
 use crate::output::write_atomic;
-use crate::{controllers, maps};
-
-/// The Fig. 19 maps of `paper-static`, in the figure's order (a–f).
-const PAPER_STATIC_MAPS: [&str; 6] =
-    ["fig19a-near-target", "fig19b-discrete", "fig19c-l-shape", "fig19d-u-shape", "fig19e-multi-u", "fig19f-complex"];
 
 /// Figures per map (its first tasks) and per suite, so that a 250-world
 /// BARN run or 100 home pairs do not write hundreds of files.
@@ -55,26 +50,13 @@ fn log_extra(ep: &EpisodeDone<'_>, evaluation_seed: u64) -> BTreeMap<String, Str
     extra
 }
 
-/// How to build one of the controllers.
-enum Factory {
-    /// By name, through [`controllers::make`].
-    Named(String),
-    /// An LSTM planner on a loaded model.
-    Lstm { name: String, model: Box<Model> },
-}
-
-impl Factory {
-    fn make(&self) -> Box<dyn Controller> {
-        match self {
-            Factory::Named(name) => controllers::make(name).expect("every name was built once when the list was read"),
-            Factory::Lstm { name, model } => Box::new(FastPlanner::new(model, name.as_str())),
-        }
-    }
-}
-
 /// Runs the evaluation.
 pub fn run(args: EvaluateArgs) -> Result<ExitCode> {
-    let (factories, specs, missing) = resolve_controllers(&args)?;
+    let names: Vec<String> =
+        args.controllers.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
+    let models = ModelDirs { ft: args.model_ft.clone(), ftr: args.model_ftr.clone() };
+    let (factories, missing) = registry::resolve_controllers(&names, &models).context("--controllers")?;
+    let specs: Vec<ControllerSpec> = factories.iter().map(ControllerFactory::spec).collect();
     for m in &missing {
         #[allow(clippy::print_stderr)]
         {
@@ -95,7 +77,16 @@ pub fn run(args: EvaluateArgs) -> Result<ExitCode> {
         crate::output::check_writable_dir(dir)?;
     }
 
-    let suites = build_suites(&args)?;
+    let options = SuiteOptions {
+        pairs: args.pairs,
+        seed: args.seed,
+        maps: args.maps.clone(),
+        scale: args.scale,
+        barn_dir: args.barn_dir.clone(),
+        barn_scale: args.barn_scale,
+        barn_k: args.barn_k,
+    };
+    let suites = registry::build_suites(&args.suites, &options)?;
     let total: usize = suites.iter().map(Suite::episodes).sum::<usize>() * factories.len();
     let bar = ProgressBar::new(total as u64);
     bar.set_style(
@@ -186,169 +177,6 @@ pub fn run(args: EvaluateArgs) -> Result<ExitCode> {
         }
     }
     Ok(ExitCode::SUCCESS)
-}
-
-/// The controllers to run, and those that cannot (missing models).
-fn resolve_controllers(args: &EvaluateArgs) -> Result<(Vec<Factory>, Vec<ControllerSpec>, Vec<Missing>)> {
-    let names: Vec<String> =
-        args.controllers.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
-    if names.is_empty() {
-        bail!("--controllers: no controller given");
-    }
-    let (mut factories, mut specs, mut missing) = (Vec::new(), Vec::new(), Vec::new());
-    for (i, name) in names.iter().enumerate() {
-        if names[..i].contains(name) {
-            bail!("--controllers: `{name}` is listed twice");
-        }
-        let lstm = match name.as_str() {
-            "lstm-ft" => Some((args.model_ft.as_deref(), "models/lstm-ft", pretrain_hint())),
-            "lstm-ftr" => Some((args.model_ftr.as_deref(), "models/lstm-ftr", refine_hint())),
-            _ => None,
-        };
-        match lstm {
-            Some((given, default, hint)) => {
-                let dir = model_dir(given, default);
-                if !dir.is_dir() {
-                    missing.push(Missing {
-                        controller: name.clone(),
-                        reason: format!("{name}: model not found at {} (run {hint})", dir.display()),
-                    });
-                    continue;
-                }
-                match Model::load(&dir) {
-                    Ok(model) => {
-                        specs.push(ControllerSpec { name: name.clone(), model_digest: Some(model.digest()) });
-                        factories.push(Factory::Lstm { name: name.clone(), model: Box::new(model) });
-                    }
-                    Err(e) => missing.push(Missing {
-                        controller: name.clone(),
-                        reason: format!("{name}: cannot load the model at {}: {e} (run {hint})", dir.display()),
-                    }),
-                }
-            }
-            None => {
-                controllers::make(name).with_context(|| "--controllers")?;
-                specs.push(ControllerSpec::new(name.clone()));
-                factories.push(Factory::Named(name.clone()));
-            }
-        }
-    }
-    Ok((factories, specs, missing))
-}
-
-fn pretrain_hint() -> &'static str {
-    "`ftrnav collect --out data/fl.mcap` then `ftrnav pretrain --data data/fl.mcap --out models/lstm-ft`, \
-     or give --model-ft DIR"
-}
-
-fn refine_hint() -> &'static str {
-    "`ftrnav refine --model models/lstm-ft --out models/lstm-ftr`, or give --model-ftr DIR"
-}
-
-/// A model folder: the one given, else the shipped one (see
-/// [`crate::controllers::shipped_model_dir`]).
-fn model_dir(given: Option<&Path>, default: &str) -> PathBuf {
-    given.map_or_else(|| crate::controllers::shipped_model_dir(default), Path::to_path_buf)
-}
-
-/// `relative` from the current folder, else from the repository this
-/// binary was built from, whichever is a folder.
-fn shared_dir(relative: &str) -> Option<PathBuf> {
-    let local = PathBuf::from(relative);
-    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("..").join(relative);
-    [local, repo].into_iter().find(|p| p.is_dir())
-}
-
-/// Files in `dir` whose name ends in one of `exts`, sorted.
-fn files_with(dir: &Path, exts: &[&str]) -> Result<Vec<PathBuf>> {
-    let mut out: Vec<PathBuf> = std::fs::read_dir(dir)
-        .with_context(|| format!("{}: cannot list", dir.display()))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().and_then(|e| e.to_str()).is_some_and(|e| exts.contains(&e)))
-        .collect();
-    out.sort();
-    Ok(out)
-}
-
-fn kind_of_file(path: &Path) -> Option<SuiteKind> {
-    match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
-        Some("map" | "scen") => Some(SuiteKind::Movingai),
-        Some("yaml" | "yml") => Some(SuiteKind::Rosmap),
-        _ => None,
-    }
-}
-
-/// The suites asked for, with their maps loaded and tasks drawn.
-fn build_suites(args: &EvaluateArgs) -> Result<Vec<Suite>> {
-    let mut kinds: Vec<SuiteKind> = Vec::new();
-    let mut add = |k: SuiteKind| {
-        if !kinds.contains(&k) {
-            kinds.push(k);
-        }
-    };
-    for s in &args.suites {
-        add(SuiteKind::from_name(s).with_context(|| format!("--suite {s}: unknown suite"))?);
-    }
-    for m in &args.maps {
-        let Some(k) = kind_of_file(m) else {
-            bail!("--map {}: the movingai suite takes .map/.scen files, rosmap .yaml files", m.display());
-        };
-        if args.suites.is_empty() {
-            add(k);
-        }
-    }
-    if kinds.is_empty() {
-        kinds = vec![SuiteKind::PaperStatic, SuiteKind::Home];
-    }
-    let load = |name: &str| -> Result<ftrnav_map::Map> { Ok(ftrnav_map::load(&maps::resolve(name)?, None)?) };
-    let mut suites = Vec::new();
-    for kind in kinds {
-        let suite = match kind {
-            SuiteKind::PaperStatic => {
-                let maps = PAPER_STATIC_MAPS.iter().map(|n| load(n)).collect::<Result<Vec<_>>>()?;
-                Suite::paper_static(maps, args.seed)?
-            }
-            SuiteKind::Home => Suite::home(load("home")?, args.pairs, args.seed)?,
-            SuiteKind::Dynamic => Suite::dynamic(
-                load("fig22-dynamic")?,
-                &ftrnav_eval::DYNAMIC_FACTORS,
-                ftrnav_eval::ROBOT_MEAN_SPEED,
-                args.pairs,
-                args.seed,
-            )?,
-            SuiteKind::Barn => {
-                let dir = match &args.barn_dir {
-                    Some(d) => d.clone(),
-                    None => shared_dir("../shared/data/barn/grid").context(
-                        "suite barn: no BARN folder at ../shared/data/barn/grid; give --barn-dir DIR (grid_N.txt files)",
-                    )?,
-                };
-                let settings = BarnSettings { scale: args.barn_scale, k: args.barn_k, ..BarnSettings::new() };
-                Suite::barn(&dir, settings, args.pairs, args.seed)?
-            }
-            SuiteKind::Movingai | SuiteKind::Rosmap => {
-                let mut files: Vec<PathBuf> =
-                    args.maps.iter().filter(|m| kind_of_file(m) == Some(kind)).cloned().collect();
-                if files.is_empty() {
-                    let (rel, exts): (&str, &[&str]) = if kind == SuiteKind::Movingai {
-                        ("../shared/data/movingai/scen", &["scen"])
-                    } else {
-                        ("../shared/data/rosmaps", &["yaml", "yml"])
-                    };
-                    let dir = shared_dir(rel)
-                        .with_context(|| format!("suite {}: no --map given and no {rel} folder", kind.name()))?;
-                    files = files_with(&dir, exts)?;
-                }
-                let maps = files
-                    .iter()
-                    .map(|f| Ok(ftrnav_map::load(f, args.scale)?))
-                    .collect::<Result<Vec<ftrnav_map::Map>>>()?;
-                Suite::sampled(kind, maps, args.pairs, args.seed)?
-            }
-        };
-        suites.push(suite);
-    }
-    Ok(suites)
 }
 
 /// The (suite, map, task) triples that get a figure.

@@ -41,11 +41,7 @@ pub fn run(args: &PretrainArgs) -> Result<ExitCode> {
         bail!("{}: the dataset has no training sequences", args.data.display());
     }
     check_writable_dir(&args.out)?;
-    let map = if args.success_pairs > 0 {
-        Some(ftrnav_map::load(&crate::maps::resolve(&args.success_map)?, None)?)
-    } else {
-        None
-    };
+    let map = if args.success_pairs > 0 { Some(ftrnav_map::load_named(&args.success_map, None)?) } else { None };
     let bar = ProgressBar::new(L25.len() as u64);
     bar.set_style(
         ProgressStyle::with_template("oed [{bar:30}] run {pos}/{len} {msg} ({elapsed}, eta {eta})")

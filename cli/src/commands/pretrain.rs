@@ -52,7 +52,7 @@ pub fn run(args: PretrainArgs) -> Result<ExitCode> {
     let success = if args.success_pairs == 0 {
         None
     } else {
-        let map = ftrnav_map::load(&crate::maps::resolve(&args.success_map)?, None)?;
+        let map = ftrnav_map::load_named(&args.success_map, None)?;
         let model = &out.model;
         Some(success_rate(&map, args.success_pairs, |_| Box::new(FastPlanner::new(model, "lstm-ft")))?)
     };

@@ -47,7 +47,7 @@ pub fn run(args: RefineArgs) -> Result<ExitCode> {
         test_pairs: args.test_pairs,
     };
     config.validate()?;
-    let load = |name: &str| -> Result<Map> { Ok(ftrnav_map::load(&crate::maps::resolve(name)?, None)?) };
+    let load = |name: &str| -> Result<Map> { Ok(ftrnav_map::load_named(name, None)?) };
     let maps = RefineMaps {
         dense: load(&args.dense_map)?,
         mixed: load(&args.mixed_map)?,

@@ -12,7 +12,7 @@ use crate::output::{parse_numbers, write_atomic};
 
 /// Runs one episode.
 pub fn run(args: RunArgs) -> Result<ExitCode> {
-    let map = ftrnav_map::load(&args.map, args.scale)?;
+    let map = ftrnav_map::load_named(&args.map.to_string_lossy(), args.scale)?;
     let mut controller = controllers::make(&args.controller)?;
     let task = match (&args.start, &args.goal) {
         (Some(s), Some(g)) => {

@@ -1,6 +1,7 @@
 use std::path::PathBuf;
 
 use ftrnav_baselines::BaselineError;
+use ftrnav_lstm::LstmError;
 use ftrnav_map::MapError;
 use ftrnav_world::EngineError;
 
@@ -64,6 +65,55 @@ pub enum EvalError {
         name: String,
         /// What is wrong with it.
         reason: String,
+    },
+    /// A controller name that no controller has; the message lists the
+    /// known ones ([`crate::registry::controller_names`]).
+    #[error("unknown controller `{name}` (known: {})", crate::registry::controller_names().join(", "))]
+    UnknownController {
+        /// The name as given.
+        name: String,
+    },
+    /// A controller that runs a model given by its folder (`lstm`) was
+    /// named without one.
+    #[error("controller `{name}` needs a model folder")]
+    NeedsModel {
+        /// The controller's name.
+        name: String,
+    },
+    /// A controller that has no model was given a model folder.
+    #[error("controller `{name}` takes no model folder (only lstm, lstm-ft and lstm-ftr do)")]
+    TakesNoModel {
+        /// The controller's name.
+        name: String,
+    },
+    /// An LSTM controller's model folder could not be loaded.
+    #[error("controller `{name}`: cannot load the model at {}: {error}", dir.display())]
+    Model {
+        /// The controller's name.
+        name: String,
+        /// The model folder.
+        dir: PathBuf,
+        /// What went wrong; part of the message (naming the file), so it
+        /// is not repeated as the error's source.
+        error: Box<LstmError>,
+    },
+    /// A list of controllers names one twice.
+    #[error("controller `{name}` is listed twice")]
+    DuplicateController {
+        /// The name listed twice.
+        name: String,
+    },
+    /// A list of controllers is empty.
+    #[error("no controller given")]
+    NoController,
+    /// A suite name that no suite has; the message lists the known ones.
+    #[error(
+        "unknown suite `{name}` (known: {})",
+        crate::SuiteKind::ALL.map(crate::SuiteKind::name).join(", ")
+    )]
+    UnknownSuite {
+        /// The name as given.
+        name: String,
     },
     /// The report could not be serialised.
     #[error("report serialisation: {0}")]

@@ -27,6 +27,8 @@
 //!   ([`Report::to_json`], format [`REPORT_FORMAT`] version
 //!   [`REPORT_VERSION`]) and markdown tables laid out like the paper's
 //!   ([`Report::markdown`]).
+//! - **By name** ([`registry`]): controllers and suites as the command
+//!   line and the Python module name them.
 //!
 //! ```
 //! use ftrnav_eval::{ControllerSpec, Suite, evaluate};
@@ -55,6 +57,8 @@ mod metrics;
 mod report;
 mod run;
 mod suite;
+
+pub mod registry;
 
 pub use error::EvalError;
 pub use metrics::{Aggregator, ControllerMetrics, EpisodeRow, FactorRates, Rates, barn_score, percentile};

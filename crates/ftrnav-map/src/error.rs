@@ -42,6 +42,20 @@ pub enum MapError {
         /// The version this build reads.
         supported: u32,
     },
+    /// A map asked for by name that is no shipped map ([`crate::shipped`])
+    /// and, through [`crate::load_named`], no file either. The message
+    /// lists the shipped maps' names.
+    #[error(
+        "unknown map `{name}`: {}no shipped map of that name (known: {})",
+        if *.not_a_file { "not a file, and " } else { "" },
+        crate::shipped::NAMES.join(", ")
+    )]
+    UnknownName {
+        /// The name as given.
+        name: String,
+        /// Whether a file of that name was looked for, too (and not found).
+        not_a_file: bool,
+    },
     /// The file name does not say which format it is.
     #[error("{path}: unknown map format (expected .toml, .yaml/.yml, BARN grid_N.txt, MovingAI .map or .scen)")]
     UnknownFormat {

@@ -17,6 +17,10 @@
 //! | `*.map`                      | MovingAI map (no pairs)              |
 //! | `*.scen`                     | MovingAI scenario: its map + pairs   |
 //!
+//! [`load_named`] also takes the name of a shipped map (`home` →
+//! `maps/home.toml`), found in the current folder or else in the copy of
+//! `maps/` embedded in the build ([`shipped`]).
+//!
 //! ```
 //! let text = r#"
 //! format = 1
@@ -43,6 +47,7 @@ mod profile;
 mod sampler;
 
 pub mod import;
+pub mod shipped;
 
 pub use atomic::write_atomic;
 pub use error::MapError;
@@ -59,4 +64,59 @@ use std::path::Path;
 /// (`None` uses each importer's documented default).
 pub fn load(path: &Path, scale: Option<f32>) -> Result<Map, MapError> {
     import::load_any(path, scale)
+}
+
+/// A map argument as users give it: a path, or the name of a shipped map.
+///
+/// - `arg` with an extension or a `/` is a path, read by [`load`]
+///   (`scale` as there);
+/// - else `maps/{arg}.toml` in the current folder, when it is a file (so a
+///   checkout's edited maps win);
+/// - else the shipped map of that name embedded in the build
+///   ([`shipped::load`]);
+/// - else [`MapError::UnknownName`], which lists the shipped maps.
+///
+/// ```
+/// let home = ftrnav_map::load_named("home", None)?;
+/// assert_eq!(home.name, ftrnav_map::shipped::load("home")?.name);
+/// let e = ftrnav_map::load_named("atlantis", None).unwrap_err();
+/// assert!(e.to_string().starts_with("unknown map `atlantis`: not a file, and no shipped map of that name (known: "));
+/// # Ok::<(), ftrnav_map::MapError>(())
+/// ```
+pub fn load_named(arg: &str, scale: Option<f32>) -> Result<Map, MapError> {
+    let path = Path::new(arg);
+    if path.extension().is_some() || arg.contains('/') {
+        return load(path, scale);
+    }
+    let local = Path::new("maps").join(format!("{arg}.toml"));
+    if local.is_file() {
+        return load(&local, scale);
+    }
+    match shipped::text(arg) {
+        Some(text) => Map::from_toml_str(text, local),
+        None => Err(MapError::UnknownName { name: arg.to_string(), not_a_file: true }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn load_named_takes_paths_and_shipped_names() {
+        // Unit tests run in the crate's folder, which has no maps/: the
+        // embedded copy answers.
+        let home = load_named("home", None).unwrap();
+        assert_eq!(home.source, Path::new("maps/home.toml"));
+        // A path is a path, even when a shipped map has its stem.
+        let e = load_named("maps/home.toml", None).unwrap_err();
+        assert!(matches!(e, MapError::Io { .. }), "{e}");
+        let e = load_named("home.toml", None).unwrap_err();
+        assert!(matches!(e, MapError::Io { .. }), "{e}");
+        let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../maps/empty.toml");
+        assert_eq!(load_named(file.to_str().unwrap(), None).unwrap().source, file);
+        let e = load_named("atlantis", None).unwrap_err().to_string();
+        assert!(e.starts_with("unknown map `atlantis`: not a file, and no shipped map of that name (known: "), "{e}");
+        assert!(e.contains("fig19a-near-target") && e.ends_with("home)"), "{e}");
+    }
 }

@@ -1,0 +1,515 @@
+//! Controllers and benchmark suites by name, as `ftrnav run`, `ftrnav
+//! evaluate` and the Python module take them.
+//!
+//! - **Controllers**: [`controller`] turns a name (`seek`, `fl` and its
+//!   variants, `dwa`, `apf`, `lstm-ft`, `lstm-ftr`, or `lstm` with a model
+//!   folder) into a [`ControllerFactory`], which makes a fresh controller
+//!   per episode; [`resolve_controllers`] does a whole list the way
+//!   `ftrnav evaluate --controllers` does, reporting LSTM planners whose
+//!   model is missing as [`Missing`] while the others still run.
+//! - **Suites**: [`build_suites`] loads the maps and draws the tasks of the
+//!   named suites ([`SuiteKind`]) from [`SuiteOptions`].
+//!
+//! ```
+//! use ftrnav_eval::registry::{self, ModelDirs};
+//!
+//! let fl = registry::controller("fl", None)?;
+//! assert_eq!(fl.make().name(), "fl");
+//! let names = ["fl".to_string(), "dwa".to_string()];
+//! let (factories, missing) = registry::resolve_controllers(&names, &ModelDirs::default())?;
+//! assert_eq!((factories.len(), missing.len()), (2, 0));
+//! assert!(registry::controller("warp", None).unwrap_err().to_string().contains("known: seek, fl"));
+//! # Ok::<(), ftrnav_eval::EvalError>(())
+//! ```
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use ftrnav_lstm::{FastPlanner, Model};
+use ftrnav_map::Map;
+use ftrnav_world::{Controller, Seek};
+
+use crate::{BarnSettings, ControllerSpec, DEFAULT_BARN_SCALE, EvalError, Missing, Suite, SuiteKind};
+
+/// Help text for a controller argument: every name [`controller`] knows
+/// without a model folder.
+pub const CONTROLLER_HELP: &str = "Controller: seek (turn toward the goal, no avoidance); fl / fl-left (fuzzy, left-turn \
+variant, multi-U escape on), fl-right (right-turn variant), fl-no-trap, fl-left-no-trap, fl-right-no-trap (escape off); dwa (dynamic window approach); apf (artificial potential field); lstm-ft, lstm-ftr (the shipped LSTM planners in models/)";
+
+/// The shipped LSTM planners, each with its model folder under `models/`.
+const SHIPPED_LSTMS: [&str; 2] = ["lstm-ft", "lstm-ftr"];
+
+/// The LSTM planner on a model folder given by the caller.
+const LSTM: &str = "lstm";
+
+/// The Fig. 19 maps of `paper-static`, in the figure's order (a–f).
+const PAPER_STATIC_MAPS: [&str; 6] =
+    ["fig19a-near-target", "fig19b-discrete", "fig19c-l-shape", "fig19d-u-shape", "fig19e-multi-u", "fig19f-complex"];
+
+/// How to make `lstm-ft` when its model is missing.
+const PRETRAIN_HINT: &str = "`ftrnav collect --out data/fl.mcap` then `ftrnav pretrain --data data/fl.mcap --out models/lstm-ft`, \
+     or give --model-ft DIR";
+
+/// How to make `lstm-ftr` when its model is missing.
+const REFINE_HINT: &str = "`ftrnav refine --model models/lstm-ft --out models/lstm-ftr`, or give --model-ftr DIR";
+
+/// Every name [`controller`] accepts without a model folder: `seek`, the
+/// FL variants, the baselines, then `lstm-ft` and `lstm-ftr`. (`lstm`
+/// takes a model folder and is not listed.)
+pub fn controller_names() -> Vec<&'static str> {
+    std::iter::once("seek").chain(ftrnav_fuzzy::NAMES).chain(ftrnav_baselines::NAMES).chain(SHIPPED_LSTMS).collect()
+}
+
+/// The model folder of a shipped LSTM planner (`lstm-ft` →
+/// `models/lstm-ft`): in the current folder, else in the repository this
+/// crate was built from. When neither exists, the current folder's path,
+/// as the user would create it.
+pub fn shipped_model_dir(name: &str) -> PathBuf {
+    let local = Path::new("models").join(name);
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models").join(name);
+    if !local.is_dir() && repo.is_dir() { repo } else { local }
+}
+
+/// A controller without a model, by name.
+fn named(name: &str) -> Option<Box<dyn Controller>> {
+    if name == "seek" {
+        return Some(Box::new(Seek::default()));
+    }
+    if let Some(fl) = ftrnav_fuzzy::by_name(name) {
+        return Some(Box::new(fl));
+    }
+    ftrnav_baselines::by_name(name)
+}
+
+/// How to make one controller, afresh for every episode. Cheap to clone:
+/// a model is shared, not copied.
+#[derive(Clone)]
+pub enum ControllerFactory {
+    /// A controller without a model (`seek`, `fl` …, `dwa`, `apf`).
+    /// Build it with [`controller`], which checks the name.
+    Named(String),
+    /// An LSTM planner on a loaded model.
+    Lstm {
+        /// Its name, as records and reports show it.
+        name: String,
+        /// The model.
+        model: Arc<Model>,
+    },
+}
+
+impl ControllerFactory {
+    /// A fresh controller.
+    ///
+    /// [`controller`] only builds a [`ControllerFactory::Named`] of a name
+    /// it knows, so this cannot fail. A `Named` built by hand with another
+    /// name makes a [`Seek`], whose records say `seek` rather than the
+    /// name.
+    pub fn make(&self) -> Box<dyn Controller> {
+        match self {
+            ControllerFactory::Named(name) => named(name).unwrap_or_else(|| Box::new(Seek::default())),
+            ControllerFactory::Lstm { name, model } => Box::new(FastPlanner::new(model, name.as_str())),
+        }
+    }
+
+    /// The controller's name.
+    pub fn name(&self) -> &str {
+        match self {
+            ControllerFactory::Named(name) | ControllerFactory::Lstm { name, .. } => name,
+        }
+    }
+
+    /// The controller as [`crate::evaluate`] and the reports take it, with
+    /// the model's digest for an LSTM planner.
+    pub fn spec(&self) -> ControllerSpec {
+        match self {
+            ControllerFactory::Named(name) => ControllerSpec::new(name.clone()),
+            ControllerFactory::Lstm { name, model } => {
+                ControllerSpec { name: name.clone(), model_digest: Some(model.digest()) }
+            }
+        }
+    }
+}
+
+impl fmt::Debug for ControllerFactory {
+    /// The name, not the model's weights.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ControllerFactory::Named(name) => f.debug_tuple("Named").field(name).finish(),
+            ControllerFactory::Lstm { name, .. } => f.debug_struct("Lstm").field("name", name).finish_non_exhaustive(),
+        }
+    }
+}
+
+/// Loads the model in `dir` for the LSTM planner `name`.
+fn lstm(name: &str, dir: &Path) -> Result<ControllerFactory, EvalError> {
+    match Model::load(dir) {
+        Ok(model) => Ok(ControllerFactory::Lstm { name: name.to_string(), model: Arc::new(model) }),
+        Err(e) => Err(EvalError::Model { name: name.to_string(), dir: dir.to_path_buf(), error: Box::new(e) }),
+    }
+}
+
+/// The controller called `name`:
+///
+/// - `seek`, `fl` and its variants, `dwa`, `apf`: by name (a `model`
+///   folder is refused);
+/// - `lstm-ft`, `lstm-ftr`: the LSTM planner on `model`, else on the
+///   shipped model ([`shipped_model_dir`]);
+/// - `lstm`: the LSTM planner on `model`, which it requires.
+///
+/// Fails on an unknown name (the error lists [`controller_names`]), and
+/// when a model cannot be loaded (the error names the folder).
+pub fn controller(name: &str, model: Option<&Path>) -> Result<ControllerFactory, EvalError> {
+    if name == LSTM {
+        let dir = model.ok_or_else(|| EvalError::NeedsModel { name: name.to_string() })?;
+        return lstm(name, dir);
+    }
+    if SHIPPED_LSTMS.contains(&name) {
+        return lstm(name, &model.map_or_else(|| shipped_model_dir(name), Path::to_path_buf));
+    }
+    if named(name).is_none() {
+        return Err(EvalError::UnknownController { name: name.to_string() });
+    }
+    if model.is_some() {
+        return Err(EvalError::TakesNoModel { name: name.to_string() });
+    }
+    Ok(ControllerFactory::Named(name.to_string()))
+}
+
+/// Model folders for the shipped LSTM planners; `None` uses
+/// [`shipped_model_dir`].
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct ModelDirs {
+    /// The model folder of `lstm-ft`.
+    pub ft: Option<PathBuf>,
+    /// The model folder of `lstm-ftr`.
+    pub ftr: Option<PathBuf>,
+}
+
+/// The controllers of a list, in its order, as `ftrnav evaluate
+/// --controllers` takes them: `lstm-ft` and `lstm-ftr` on the folders of
+/// `models` (else the shipped ones), every other name through
+/// [`controller`].
+///
+/// An LSTM planner whose model folder is missing or cannot be loaded is
+/// not an error: it is returned among the [`Missing`], with how to make the
+/// model, and the others still run. Fails on an empty list, a name listed
+/// twice and a name [`controller`] refuses.
+pub fn resolve_controllers(
+    names: &[String],
+    models: &ModelDirs,
+) -> Result<(Vec<ControllerFactory>, Vec<Missing>), EvalError> {
+    if names.is_empty() {
+        return Err(EvalError::NoController);
+    }
+    let (mut factories, mut missing) = (Vec::new(), Vec::new());
+    for (i, name) in names.iter().enumerate() {
+        if names[..i].contains(name) {
+            return Err(EvalError::DuplicateController { name: name.clone() });
+        }
+        let (given, hint) = match name.as_str() {
+            "lstm-ft" => (models.ft.as_deref(), PRETRAIN_HINT),
+            "lstm-ftr" => (models.ftr.as_deref(), REFINE_HINT),
+            _ => {
+                factories.push(controller(name, None)?);
+                continue;
+            }
+        };
+        let dir = given.map_or_else(|| shipped_model_dir(name), Path::to_path_buf);
+        if !dir.is_dir() {
+            missing.push(Missing {
+                controller: name.clone(),
+                reason: format!("{name}: model not found at {} (run {hint})", dir.display()),
+            });
+            continue;
+        }
+        match Model::load(&dir) {
+            Ok(model) => factories.push(ControllerFactory::Lstm { name: name.clone(), model: Arc::new(model) }),
+            Err(e) => missing.push(Missing {
+                controller: name.clone(),
+                reason: format!("{name}: cannot load the model at {}: {e} (run {hint})", dir.display()),
+            }),
+        }
+    }
+    Ok((factories, missing))
+}
+
+/// What [`build_suites`] builds the suites from; the defaults are those of
+/// `ftrnav evaluate`.
+#[derive(Clone, Debug)]
+pub struct SuiteOptions {
+    /// At most this many tasks per map (home, dynamic, movingai, rosmap)
+    /// and at most this many BARN worlds; `None`: all of them.
+    pub pairs: Option<usize>,
+    /// The evaluation seed (see [`crate::episode_seed`]).
+    pub seed: u64,
+    /// Map files for the movingai (`.map`, `.scen`) and rosmap (`.yaml`,
+    /// `.yml`) suites. Empty: the files of the shared data folders.
+    pub maps: Vec<PathBuf>,
+    /// Metres per cell for the grid files of `maps` (`None`: each
+    /// importer's default).
+    pub scale: Option<f32>,
+    /// The folder of BARN grids; `None`: `../shared/data/barn/grid`.
+    pub barn_dir: Option<PathBuf>,
+    /// Metres per BARN cell.
+    pub barn_scale: f32,
+    /// The `k` of the BARN score.
+    pub barn_k: f32,
+}
+
+impl Default for SuiteOptions {
+    fn default() -> Self {
+        SuiteOptions {
+            pairs: None,
+            seed: 0,
+            maps: Vec::new(),
+            scale: None,
+            barn_dir: None,
+            barn_scale: DEFAULT_BARN_SCALE,
+            barn_k: BarnSettings::new().k,
+        }
+    }
+}
+
+/// `relative` from the current folder, else from the repository this crate
+/// was built from, whichever is a folder.
+fn shared_dir(relative: &str) -> Option<PathBuf> {
+    let local = PathBuf::from(relative);
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(relative);
+    [local, repo].into_iter().find(|p| p.is_dir())
+}
+
+/// Files in `dir` whose extension is one of `exts`, sorted.
+fn files_with(dir: &Path, exts: &[&str]) -> Result<Vec<PathBuf>, EvalError> {
+    let entries = std::fs::read_dir(dir).map_err(|source| EvalError::Io { path: dir.to_path_buf(), source })?;
+    let mut out: Vec<PathBuf> = entries
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().and_then(|e| e.to_str()).is_some_and(|e| exts.contains(&e)))
+        .collect();
+    out.sort();
+    Ok(out)
+}
+
+/// The suite a map file belongs to, by its extension.
+fn kind_of_file(path: &Path) -> Option<SuiteKind> {
+    match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        Some("map" | "scen") => Some(SuiteKind::Movingai),
+        Some("yaml" | "yml") => Some(SuiteKind::Rosmap),
+        _ => None,
+    }
+}
+
+/// The suites named (see [`SuiteKind::name`]), each once, in the order
+/// first named, with their maps loaded and their tasks drawn.
+///
+/// With no name, the suites of `options.maps`' files (movingai, rosmap),
+/// or `paper-static` and `home` when there are none either. The shipped
+/// maps come through [`ftrnav_map::load_named`]. The BARN, MovingAI and ROS
+/// suites read `options.barn_dir` and `options.maps`, else the folders
+/// `../shared/data/barn/grid`, `../shared/data/movingai/scen` (`.scen`)
+/// and `../shared/data/rosmaps` (`.yaml`, `.yml`) from the current folder,
+/// else from the repository this crate was built from.
+///
+/// Fails on an unknown suite name, a map file of neither movingai's nor
+/// rosmap's kind, a missing data folder and whatever the suite
+/// constructors refuse ([`Suite::paper_static`] …).
+pub fn build_suites(suites: &[String], options: &SuiteOptions) -> Result<Vec<Suite>, EvalError> {
+    let mut kinds: Vec<SuiteKind> = Vec::new();
+    let mut add = |k: SuiteKind| {
+        if !kinds.contains(&k) {
+            kinds.push(k);
+        }
+    };
+    for s in suites {
+        add(SuiteKind::from_name(s).ok_or_else(|| EvalError::UnknownSuite { name: s.clone() })?);
+    }
+    for m in &options.maps {
+        let Some(k) = kind_of_file(m) else {
+            return Err(EvalError::BadSetting {
+                name: format!("--map {}", m.display()),
+                reason: "the movingai suite takes .map/.scen files, rosmap .yaml files".into(),
+            });
+        };
+        if suites.is_empty() {
+            add(k);
+        }
+    }
+    if kinds.is_empty() {
+        kinds = vec![SuiteKind::PaperStatic, SuiteKind::Home];
+    }
+    let load = |name: &str| -> Result<Map, EvalError> { Ok(ftrnav_map::load_named(name, None)?) };
+    let (pairs, seed) = (options.pairs, options.seed);
+    let mut out = Vec::new();
+    for kind in kinds {
+        let suite = match kind {
+            SuiteKind::PaperStatic => {
+                let maps = PAPER_STATIC_MAPS.iter().map(|n| load(n)).collect::<Result<Vec<_>, _>>()?;
+                Suite::paper_static(maps, seed)?
+            }
+            SuiteKind::Home => Suite::home(load("home")?, pairs, seed)?,
+            SuiteKind::Dynamic => {
+                Suite::dynamic(load("fig22-dynamic")?, &crate::DYNAMIC_FACTORS, crate::ROBOT_MEAN_SPEED, pairs, seed)?
+            }
+            SuiteKind::Barn => {
+                let dir = match &options.barn_dir {
+                    Some(d) => d.clone(),
+                    None => shared_dir("../shared/data/barn/grid").ok_or_else(|| EvalError::Empty {
+                        suite: kind.name().into(),
+                        reason: "no BARN folder at ../shared/data/barn/grid; give --barn-dir DIR (grid_N.txt files)"
+                            .into(),
+                    })?,
+                };
+                let settings = BarnSettings { scale: options.barn_scale, k: options.barn_k, ..BarnSettings::new() };
+                Suite::barn(&dir, settings, pairs, seed)?
+            }
+            SuiteKind::Movingai | SuiteKind::Rosmap => {
+                let mut files: Vec<PathBuf> =
+                    options.maps.iter().filter(|m| kind_of_file(m) == Some(kind)).cloned().collect();
+                if files.is_empty() {
+                    let (rel, exts): (&str, &[&str]) = if kind == SuiteKind::Movingai {
+                        ("../shared/data/movingai/scen", &["scen"])
+                    } else {
+                        ("../shared/data/rosmaps", &["yaml", "yml"])
+                    };
+                    let dir = shared_dir(rel).ok_or_else(|| EvalError::Empty {
+                        suite: kind.name().into(),
+                        reason: format!("no --map given and no {rel} folder"),
+                    })?;
+                    files = files_with(&dir, exts)?;
+                }
+                let maps = files.iter().map(|f| ftrnav_map::load(f, options.scale)).collect::<Result<Vec<Map>, _>>()?;
+                Suite::sampled(kind, maps, pairs, seed)?
+            }
+        };
+        out.push(suite);
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn strings(names: &[&str]) -> Vec<String> {
+        names.iter().map(|s| s.to_string()).collect()
+    }
+
+    #[test]
+    fn every_listed_name_makes_its_controller() {
+        let names = controller_names();
+        assert!(names.contains(&"lstm-ft") && names.contains(&"lstm-ftr") && !names.contains(&"lstm"));
+        for name in names {
+            let f = controller(name, None).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!((f.name(), f.make().name()), (name, name));
+            assert_eq!(f.spec().name, name);
+            assert_eq!(f.spec().model_digest.is_some(), name.starts_with("lstm"), "{name}");
+        }
+    }
+
+    #[test]
+    fn an_unknown_controller_lists_the_known_names() {
+        let e = controller("warp", None).unwrap_err();
+        assert!(matches!(&e, EvalError::UnknownController { name } if name == "warp"), "{e}");
+        let msg = e.to_string();
+        assert!(msg.starts_with("unknown controller `warp` (known: seek, fl, fl-left"), "{msg}");
+        assert!(msg.contains("dwa, apf, lstm-ft, lstm-ftr)"), "{msg}");
+    }
+
+    #[test]
+    fn lstm_needs_a_model_and_loads_one() {
+        let e = controller("lstm", None).unwrap_err();
+        assert!(matches!(e, EvalError::NeedsModel { .. }), "{e}");
+        assert_eq!(e.to_string(), "controller `lstm` needs a model folder");
+        let f = controller("lstm", Some(&shipped_model_dir("lstm-ft"))).unwrap();
+        assert_eq!(f.make().name(), "lstm");
+        let shipped = controller("lstm-ft", None).unwrap();
+        assert_eq!(f.spec().model_digest, shipped.spec().model_digest);
+        // A folder without a model: the error names the folder.
+        let dir = tempfile::tempdir().unwrap();
+        let e = controller("lstm-ftr", Some(dir.path())).unwrap_err();
+        assert!(matches!(e, EvalError::Model { .. }), "{e}");
+        let msg = e.to_string();
+        assert!(msg.starts_with(&format!("controller `lstm-ftr`: cannot load the model at {}", dir.path().display())));
+        assert!(msg.contains("model.json"), "{msg}");
+        // A controller without a model refuses one.
+        let e = controller("fl", Some(dir.path())).unwrap_err();
+        assert!(matches!(e, EvalError::TakesNoModel { .. }), "{e}");
+    }
+
+    #[test]
+    fn a_hand_built_unknown_name_falls_back_to_seek() {
+        assert_eq!(ControllerFactory::Named("warp".into()).make().name(), "seek");
+    }
+
+    #[test]
+    fn resolve_rejects_duplicates_empty_lists_and_unknown_names() {
+        let none = ModelDirs::default();
+        let e = resolve_controllers(&strings(&["fl", "dwa", "fl"]), &none).unwrap_err();
+        assert!(matches!(&e, EvalError::DuplicateController { name } if name == "fl"), "{e}");
+        assert_eq!(e.to_string(), "controller `fl` is listed twice");
+        let e = resolve_controllers(&[], &none).unwrap_err();
+        assert!(matches!(e, EvalError::NoController), "{e}");
+        let e = resolve_controllers(&strings(&["fl", "warp"]), &none).unwrap_err();
+        assert!(matches!(e, EvalError::UnknownController { .. }), "{e}");
+        let e = resolve_controllers(&strings(&["lstm"]), &none).unwrap_err();
+        assert!(matches!(e, EvalError::NeedsModel { .. }), "{e}");
+    }
+
+    #[test]
+    fn a_missing_model_is_reported_while_the_others_resolve() {
+        let dir = tempfile::tempdir().unwrap();
+        let absent = dir.path().join("absent");
+        let models = ModelDirs { ft: Some(absent.clone()), ftr: Some(dir.path().to_path_buf()) };
+        let (factories, missing) =
+            resolve_controllers(&strings(&["fl", "lstm-ft", "apf", "lstm-ftr"]), &models).unwrap();
+        assert_eq!(factories.iter().map(ControllerFactory::name).collect::<Vec<_>>(), ["fl", "apf"]);
+        assert_eq!(missing.iter().map(|m| m.controller.as_str()).collect::<Vec<_>>(), ["lstm-ft", "lstm-ftr"]);
+        let want = format!("lstm-ft: model not found at {} (run `ftrnav collect", absent.display());
+        assert!(missing[0].reason.starts_with(&want), "{}", missing[0].reason);
+        assert!(missing[0].reason.ends_with("or give --model-ft DIR)"), "{}", missing[0].reason);
+        let want = format!("lstm-ftr: cannot load the model at {}: ", dir.path().display());
+        assert!(missing[1].reason.starts_with(&want), "{}", missing[1].reason);
+        assert!(missing[1].reason.ends_with("or give --model-ftr DIR)"), "{}", missing[1].reason);
+        // The shipped models, found from the crate's folder through the
+        // repository.
+        let (factories, missing) =
+            resolve_controllers(&strings(&["lstm-ftr", "lstm-ft"]), &ModelDirs::default()).unwrap();
+        assert!(missing.is_empty(), "{missing:?}");
+        assert_eq!(factories.iter().map(|f| f.spec().name).collect::<Vec<_>>(), ["lstm-ftr", "lstm-ft"]);
+        assert!(factories.iter().all(|f| f.spec().model_digest.is_some()));
+    }
+
+    #[test]
+    fn no_suite_named_means_paper_static_and_home() {
+        let options = SuiteOptions { pairs: Some(2), ..SuiteOptions::default() };
+        let suites = build_suites(&[], &options).unwrap();
+        assert_eq!(suites.iter().map(Suite::name).collect::<Vec<_>>(), ["paper-static", "home"]);
+        let names: Vec<&str> = suites[0].maps.iter().map(|m| m.map.name.as_str()).collect();
+        assert_eq!(names.len(), PAPER_STATIC_MAPS.len());
+        assert_eq!(suites[1].episodes(), 2);
+        // Each named once, in the order first named.
+        let suites = build_suites(&strings(&["home", "home"]), &options).unwrap();
+        assert_eq!(suites.iter().map(Suite::name).collect::<Vec<_>>(), ["home"]);
+    }
+
+    #[test]
+    fn bad_suite_names_and_map_files_are_refused() {
+        let e = build_suites(&strings(&["home", "nope"]), &SuiteOptions::default()).unwrap_err();
+        assert!(matches!(&e, EvalError::UnknownSuite { name } if name == "nope"), "{e}");
+        assert_eq!(e.to_string(), "unknown suite `nope` (known: paper-static, home, dynamic, barn, movingai, rosmap)");
+        let options = SuiteOptions { maps: vec![PathBuf::from("maps/home.toml")], ..SuiteOptions::default() };
+        let e = build_suites(&[], &options).unwrap_err().to_string();
+        assert!(e.contains("maps/home.toml") && e.contains("movingai suite takes"), "{e}");
+        let options = SuiteOptions { barn_dir: Some(PathBuf::from("/no/such/dir")), ..SuiteOptions::default() };
+        let e = build_suites(&strings(&["barn"]), &options).unwrap_err().to_string();
+        assert!(e.contains("/no/such/dir"), "{e}");
+    }
+
+    #[test]
+    fn the_defaults_are_the_command_lines() {
+        let o = SuiteOptions::default();
+        assert_eq!((o.pairs, o.seed, o.scale, o.barn_dir), (None, 0, None, None));
+        assert!(o.maps.is_empty());
+        assert_eq!((o.barn_scale, o.barn_k), (DEFAULT_BARN_SCALE, 4.0));
+    }
+}
