@@ -47,7 +47,7 @@ impl CellFloat for f64 {
 }
 
 /// `σ` over a slice, in place. Kept a plain map so that it vectorises.
-#[inline]
+#[inline(always)]
 pub(crate) fn sigmoid_in_place<T: CellFloat>(v: &mut [T]) {
     for x in v {
         *x = x.sigmoid_act();
@@ -55,7 +55,7 @@ pub(crate) fn sigmoid_in_place<T: CellFloat>(v: &mut [T]) {
 }
 
 /// `tanh` over a slice, in place.
-#[inline]
+#[inline(always)]
 pub(crate) fn tanh_in_place<T: CellFloat>(v: &mut [T]) {
     for x in v {
         *x = x.tanh_act();
@@ -65,8 +65,10 @@ pub(crate) fn tanh_in_place<T: CellFloat>(v: &mut [T]) {
 /// One row of the cell, eqs. (2)–(7): `gates` (pre-activations
 /// `[i, f, g, o]`, `4H`) become the activations in place; writes `c_t` and
 /// `h_t`. Each stage is a separate simple loop so that the compiler
-/// vectorises it (one fused loop with five activations did not).
-#[inline]
+/// vectorises it (one fused loop with five activations did not). Always
+/// inlined, so that each compiled copy of the inference kernel vectorises
+/// it for its own vector width.
+#[inline(always)]
 pub(crate) fn cell_row<T: CellFloat>(gates: &mut [T], c_prev: &[T], c_out: &mut [T], h_out: &mut [T]) {
     let hidden = c_out.len();
     let gates = &mut gates[..4 * hidden];

@@ -3,39 +3,113 @@
 //! A batch-1 LSTM step is a matrix–vector product of the fused gate matrix
 //! `[4H × (in + H)]` with `[x_t; h_{t−1}]`, then the cell update. Candle
 //! spends 10–17 µs per batch-1 step, mostly per-op overhead; this kernel
-//! does the same arithmetic with no allocation and no dispatch:
+//! does the same arithmetic with no allocation and no dispatch.
 //!
-//! - **Packing.** The gate matrix is stored in row blocks of [`BLOCK`]
-//!   outputs, each block column-interleaved (`[block][k][BLOCK]`), rows
-//!   padded with zeros to a multiple of [`BLOCK`]. A block's [`BLOCK`]
-//!   accumulators live in SIMD registers while the weights stream through
-//!   strictly sequentially, one cache line after the other.
-//! - **Fixed-size arrays.** The inner loops run over `[f32; BLOCK]` and
-//!   `[f32; 8]` arrays (each input pre-splatted over eight lanes), so there
-//!   are no bounds checks inside and the compiler keeps the accumulators
-//!   in SIMD registers. The binary targets baseline x86-64 (SSE2); where
-//!   the CPU has AVX, the matrix–vector product runs a copy of the same
-//!   code compiled for 256-bit vectors (picked at run time; one audited
-//!   `unsafe` call). No fused multiply–add: both paths give bit-identical
-//!   results. A multiply and an add per lane-weight bound an `L128F64`
-//!   step (69k multiply–adds) at ~5 µs with SSE2 and about half with AVX.
+//! - **Packing.** Each matrix is stored in row blocks, each block
+//!   column-interleaved (`[block][k][width]`), rows padded with zeros to a
+//!   multiple of the block width, in 64-byte-aligned cache lines (vector
+//!   loads that straddle two lines made the product ~40 % slower, the
+//!   weights streaming from L2). A block's outputs live in eight SIMD
+//!   accumulators while its weights stream through strictly sequentially,
+//!   prefetched 4 KiB ahead.
+//! - **Three compiled copies, picked at run time** ([`Isa`]). The binary
+//!   targets baseline x86-64 (SSE2); the *portable* copy is plain Rust over
+//!   fixed-size arrays that the compiler vectorises (blocks of 32 outputs).
+//!   Where the CPU has AVX or AVX-512F, the whole step — the products, the
+//!   cell and the FC head — runs a copy compiled for that instruction set,
+//!   its products written with intrinsics ([`x86`]): blocks of 64 outputs
+//!   in eight 256-bit registers, or of 128 in eight 512-bit ones. A narrow
+//!   matrix (the FC head) gets narrower blocks, so that little is padding.
+//! - **Bit-identical everywhere.** Every output starts from its bias and
+//!   adds `w_j·x_j` for `j = 0, 1, …, k − 1` in that order, a separate
+//!   multiply and add each — never a fused multiply–add, whose single
+//!   rounding would change the bits. The lanes of a vector are independent
+//!   outputs, so the block width and vector width do not change any
+//!   output's arithmetic, and the activations are the same branch-free
+//!   `+ − × ÷ min max` code in every copy. So a model gives the very same
+//!   numbers on every x86-64 machine whatever copy it runs (tests
+//!   `every_copy_gives_the_recorded_bits*`, whose digests were recorded
+//!   with the first, SSE2/AVX-only kernel).
 //! - **Activations** are [`crate::fastmath`]'s branch-free rational tanh
 //!   and the sigmoid built on it, the same the training cell uses.
 //! - **State** (`h`, `c` per layer and the matrix–vector buffers) is
 //!   allocated once, when the kernel is built.
+//! - **Speed.** An `L128F64` step (77k multiply–adds over 310 KB of
+//!   weights, which stay in L2) takes ~5 µs with SSE2, ~3 µs with AVX and
+//!   ~2.5 µs with AVX-512 on the project's Xeon; the wide copies are bound
+//!   by how fast L2 feeds the weights to the core.
+//!
+//! `unsafe` is confined to: the dispatch to a copy whose instruction set
+//! was detected on this CPU, the vector loads and stores of [`x86`] (each
+//! on a reference of exactly the size loaded or stored) and the prefetch
+//! hint (which reads nothing and cannot fault).
 
 use crate::cell::cell_row;
 use crate::model::{INPUTS, Model, Normalization, OMEGA_LIMIT};
 
-/// Outputs computed together by one pass over the input vector.
+#[cfg(target_arch = "x86_64")]
+mod x86;
+
+/// Outputs of one packed row block of the portable kernel; the AVX and
+/// AVX-512 kernels pack blocks up to 2 and 4 times as wide.
 pub const BLOCK: usize = 32;
 
-/// Width of the accumulator vectors: 8 lanes, one 256-bit register with
-/// AVX, two 128-bit ones without.
-const LANES: usize = 8;
+/// Floats in one 64-byte cache line.
+const LINE: usize = 16;
 
-/// One accumulator vector.
-type Lanes = [f32; LANES];
+/// How far ahead of the row it multiplies a matrix–vector product asks for
+/// the weights, in bytes.
+const PREFETCH_AHEAD: usize = 4096;
+
+/// One cache line of weights. Packed matrices are vectors of lines, so
+/// every vector load is aligned.
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(64))]
+struct Line([f32; LINE]);
+
+/// An instruction-set level the kernel has a compiled copy for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Isa {
+    /// Whatever the build targets (SSE2 on baseline x86-64).
+    Portable,
+    /// AVX: 256-bit vectors.
+    Avx,
+    /// AVX-512F: 512-bit vectors.
+    Avx512,
+}
+
+impl Isa {
+    /// Every level, narrowest first.
+    pub(crate) const ALL: [Isa; 3] = [Isa::Portable, Isa::Avx, Isa::Avx512];
+
+    /// Whether this CPU can run the level's copy.
+    pub(crate) fn supported(self) -> bool {
+        match self {
+            Isa::Portable => true,
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx => std::arch::is_x86_feature_detected!("avx"),
+            #[cfg(target_arch = "x86_64")]
+            Isa::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+
+    /// The widest level this CPU supports.
+    fn best() -> Isa {
+        Isa::ALL.into_iter().rev().find(|i| i.supported()).unwrap_or(Isa::Portable)
+    }
+
+    /// The widest block the level's copy packs, in cache lines per row:
+    /// eight accumulator registers' worth of outputs (32, 64 or 128).
+    const fn lines(self) -> usize {
+        match self {
+            Isa::Portable => BLOCK / LINE,
+            Isa::Avx => 2 * BLOCK / LINE,
+            Isa::Avx512 => 4 * BLOCK / LINE,
+        }
+    }
+}
 
 /// A row-blocked matrix with its bias: `y = W·v + b`.
 #[derive(Debug, Clone)]
@@ -44,83 +118,98 @@ struct Packed {
     rows: usize,
     /// Input width `k`.
     k: usize,
-    /// `[rows / BLOCK][k]` arrays of [`BLOCK`] weights.
-    w: Vec<[f32; BLOCK]>,
-    /// `rows / BLOCK` arrays of bias.
-    b: Vec<[f32; BLOCK]>,
+    /// Cache lines per row of a block: blocks are `16·lines` outputs.
+    lines: usize,
+    /// `[blocks][k][lines]` lines of weights.
+    w: Vec<Line>,
+    /// `[blocks][lines]` lines of bias.
+    b: Vec<Line>,
 }
 
 impl Packed {
     /// Packs `rows` logical rows given by `weight(r, j)` (`j < k`) and
-    /// `bias(r)`.
-    fn new(rows: usize, k: usize, weight: impl Fn(usize, usize) -> f32, bias: impl Fn(usize) -> f32) -> Packed {
-        let blocks = rows.div_ceil(BLOCK);
-        let mut w = vec![[0f32; BLOCK]; blocks * k];
-        let mut b = vec![[0f32; BLOCK]; blocks];
+    /// `bias(r)` in blocks of up to `max_lines` lines per row (fewer,
+    /// down to one, for a narrow matrix), padded with zero rows.
+    fn new(
+        max_lines: usize,
+        rows: usize,
+        k: usize,
+        weight: impl Fn(usize, usize) -> f32,
+        bias: impl Fn(usize) -> f32,
+    ) -> Packed {
+        let lines = rows.div_ceil(LINE).next_power_of_two().min(max_lines);
+        let width = lines * LINE;
+        let blocks = rows.div_ceil(width);
+        let mut w = vec![Line([0.0; LINE]); blocks * k * lines];
+        let mut b = vec![Line([0.0; LINE]); blocks * lines];
         for r in 0..rows {
-            let (blk, lane) = (r / BLOCK, r % BLOCK);
-            b[blk][lane] = bias(r);
+            let (blk, lane) = (r / width, r % width);
+            b[r / LINE].0[r % LINE] = bias(r);
             for j in 0..k {
-                w[blk * k + j][lane] = weight(r, j);
+                w[(blk * k + j) * lines + lane / LINE].0[lane % LINE] = weight(r, j);
             }
         }
-        Packed { rows, k, w, b }
+        Packed { rows, k, lines, w, b }
     }
 
-    /// `out = W·v + b` over whole blocks (`out.len() = blocks·BLOCK`);
-    /// `splat` is scratch of at least `k` entries.
-    ///
-    /// On x86-64 CPUs with AVX the same code runs compiled for 256-bit
-    /// vectors. The arithmetic is unchanged — the same multiplies and adds
-    /// in the same order in every lane, no fused multiply–add — so both
-    /// paths give bit-identical results and a model behaves the same on
-    /// every machine.
-    #[inline]
-    fn matvec(&self, v: &[f32], splat: &mut [Lanes], out: &mut [[f32; BLOCK]]) {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx") {
-            // SAFETY: `matvec_avx` only needs the AVX instructions its
-            // `target_feature` enables, and the check above found them on
-            // this CPU.
-            #[allow(unsafe_code)]
-            unsafe {
-                return self.matvec_avx(v, splat, out);
-            }
-        }
-        self.matvec_portable(v, splat, out);
+    /// Outputs including the padding.
+    fn padded(&self) -> usize {
+        self.b.len() * LINE
     }
 
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx")]
-    fn matvec_avx(&self, v: &[f32], splat: &mut [Lanes], out: &mut [[f32; BLOCK]]) {
-        self.matvec_portable(v, splat, out);
+    /// The blocks: `(weights [k·lines], bias [lines])`.
+    fn blocks(&self) -> impl Iterator<Item = (&[Line], &[Line])> {
+        self.w.chunks_exact(self.k * self.lines).zip(self.b.chunks_exact(self.lines))
     }
 
+    /// The portable `out = W·v + b` (`out.len() ≥ padded`).
     #[inline(always)]
-    fn matvec_portable(&self, v: &[f32], splat: &mut [Lanes], out: &mut [[f32; BLOCK]]) {
-        // Each input repeated over the lanes once, so the inner loop loads
-        // it as one vector instead of broadcasting it for every block.
-        let splat = &mut splat[..self.k];
-        for (s, &x) in splat.iter_mut().zip(&v[..self.k]) {
-            *s = [x; LANES];
+    fn matvec_portable(&self, v: &[f32], out: &mut [f32]) {
+        match self.lines {
+            1 => self.matvec_lines::<1>(v, out),
+            _ => self.matvec_lines::<2>(v, out),
         }
-        for ((wb, b), o) in self.w.chunks_exact(self.k).zip(&self.b).zip(out.iter_mut()) {
-            let mut acc: [Lanes; BLOCK / LANES] = std::array::from_fn(|q| std::array::from_fn(|l| b[LANES * q + l]));
-            for (wk, x) in wb.iter().zip(splat.iter()) {
-                let (wk, _) = wk.as_chunks::<LANES>();
+    }
+
+    /// [`Packed::matvec_portable`] on blocks of `L` lines per row: the
+    /// compiler vectorises the inner loop along the outputs of a line.
+    #[inline(always)]
+    fn matvec_lines<const L: usize>(&self, v: &[f32], out: &mut [f32]) {
+        assert_eq!(self.lines, L, "matrix packed {} lines wide", self.lines);
+        let (out, _) = out.as_chunks_mut::<LINE>();
+        for ((wb, b), o) in self.blocks().zip(out.chunks_exact_mut(L)) {
+            let mut acc: [[f32; LINE]; L] = std::array::from_fn(|i| b[i].0);
+            for (wk, &x) in wb.chunks_exact(L).zip(&v[..self.k]) {
+                prefetch(wk);
                 for (a, w) in acc.iter_mut().zip(wk) {
-                    for l in 0..LANES {
-                        a[l] += w[l] * x[l];
+                    for (a, &w) in a.iter_mut().zip(&w.0) {
+                        *a += w * x;
                     }
                 }
             }
-            *o = std::array::from_fn(|r| acc[r / LANES][r % LANES]);
+            o.copy_from_slice(&acc);
         }
     }
+}
 
-    fn blocks(&self) -> usize {
-        self.b.len()
+/// Asks for the cache lines [`PREFETCH_AHEAD`] bytes past `row` to be
+/// brought into L1 (a hint: nothing is read, nothing can fault).
+#[inline(always)]
+fn prefetch(row: &[Line]) {
+    #[cfg(target_arch = "x86_64")]
+    for line in row {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        let p = std::ptr::from_ref(line).cast::<i8>().wrapping_add(PREFETCH_AHEAD);
+        #[allow(unsafe_code)]
+        // SAFETY: a prefetch reads no memory and cannot fault, whatever
+        // the address (formed with `wrapping_add`, so without UB);
+        // `prefetcht0` is SSE, part of baseline x86-64.
+        unsafe {
+            _mm_prefetch::<_MM_HINT_T0>(p);
+        }
     }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = row;
 }
 
 /// One LSTM layer: packed gates and its state.
@@ -137,29 +226,45 @@ struct Layer {
 /// The stateful fast forward pass of a [`Model`].
 #[derive(Debug, Clone)]
 pub(crate) struct Kernel {
+    /// The compiled copy [`Kernel::step_raw`] runs, which the matrices are
+    /// packed for; always one this CPU supports.
+    isa: Isa,
     norm: Normalization,
     layers: Vec<Layer>,
     /// Hidden FC layers (ReLU) then the output layer (one row).
     dense: Vec<Packed>,
-    /// Gate pre-activations, sized for the widest layer.
-    z: Vec<[f32; BLOCK]>,
+    /// Matrix–vector outputs, sized for the widest (padded) matrix.
+    z: Vec<f32>,
     /// FC activations, ping-pong between `a` and `b`.
     a: Vec<f32>,
     b: Vec<f32>,
     /// The previous cell state of the layer being stepped.
     c_prev: Vec<f32>,
-    /// Matrix–vector scratch (inputs repeated over four lanes).
-    splat: Vec<Lanes>,
 }
 
 impl Kernel {
+    /// The kernel of `model`, on the widest copy this CPU supports.
     pub(crate) fn new(model: &Model) -> Kernel {
+        Kernel::for_isa(model, Isa::best())
+    }
+
+    /// The kernel of `model` on the copy for `isa`, or `None` where this
+    /// CPU lacks it.
+    #[cfg(test)]
+    pub(crate) fn with_isa(model: &Model, isa: Isa) -> Option<Kernel> {
+        isa.supported().then(|| Kernel::for_isa(model, isa))
+    }
+
+    /// The kernel of `model` on `isa`, which this CPU supports.
+    fn for_isa(model: &Model, isa: Isa) -> Kernel {
+        let lines = isa.lines();
         let w = &model.weights;
         let mut layers = Vec::new();
         for l in &w.lstm {
             let (input, hidden) = (l.input, l.hidden);
             let k = input + hidden;
             let gates = Packed::new(
+                lines,
                 4 * hidden,
                 k,
                 |r, j| if j < input { l.w_ih[r * input + j] } else { l.w_hh[r * hidden + (j - input)] },
@@ -170,21 +275,20 @@ impl Kernel {
         let dense: Vec<Packed> = w
             .dense
             .iter()
-            .map(|d| Packed::new(d.output, d.input, |r, j| d.w[r * d.input + j], |r| d.bias[r]))
+            .map(|d| Packed::new(lines, d.output, d.input, |r, j| d.w[r * d.input + j], |r| d.bias[r]))
             .collect();
-        let zb = layers.iter().map(|l| l.gates.blocks()).chain(dense.iter().map(Packed::blocks)).max().unwrap_or(0);
+        let z = layers.iter().map(|l| l.gates.padded()).chain(dense.iter().map(Packed::padded)).max().unwrap_or(0);
         let widest = w.dense.iter().map(|d| d.input.max(d.output)).max().unwrap_or(1);
         let c_prev = vec![0.0; layers.iter().map(|l| l.hidden).max().unwrap_or(0)];
-        let k_max = layers.iter().map(|l| l.gates.k).chain(dense.iter().map(|d| d.k)).max().unwrap_or(0);
         Kernel {
+            isa,
             norm: model.norm.clone(),
             layers,
             dense,
-            z: vec![[0.0; BLOCK]; zb],
+            z: vec![0.0; z],
             a: vec![0.0; widest],
             b: vec![0.0; widest],
             c_prev,
-            splat: vec![[0.0; LANES]; k_max],
         }
     }
 
@@ -198,7 +302,42 @@ impl Kernel {
 
     /// One step on the raw (unnormalised) inputs; returns ω, not clamped.
     pub(crate) fn step_raw(&mut self, x: &[f32; INPUTS]) -> f32 {
-        let z = self.z.as_flattened_mut();
+        #[cfg(target_arch = "x86_64")]
+        #[allow(unsafe_code)]
+        // SAFETY: `step_avx` and `step_avx512` need only the instructions
+        // their `target_feature` enables, and `self.isa` is only ever a
+        // level `Isa::supported` found on this CPU (`Kernel::new` takes
+        // `Isa::best`, `Kernel::with_isa` checks).
+        unsafe {
+            match self.isa {
+                Isa::Avx512 => return self.step_avx512(x),
+                Isa::Avx => return self.step_avx(x),
+                Isa::Portable => {}
+            }
+        }
+        self.step_with(x, Packed::matvec_portable)
+    }
+
+    /// The step compiled for AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn step_avx(&mut self, x: &[f32; INPUTS]) -> f32 {
+        self.step_with(x, |p, v, out| x86::matvec_avx(p, v, out))
+    }
+
+    /// The step compiled for AVX-512F.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn step_avx512(&mut self, x: &[f32; INPUTS]) -> f32 {
+        self.step_with(x, |p, v, out| x86::matvec_avx512(p, v, out))
+    }
+
+    /// One step, the products by `matvec` (`out = W·v + b`); inlined into
+    /// each compiled copy, so that the cell and FC loops are vectorised
+    /// for the copy's instruction set too.
+    #[inline(always)]
+    fn step_with(&mut self, x: &[f32; INPUTS], matvec: impl Fn(&Packed, &[f32], &mut [f32])) -> f32 {
+        let z = &mut self.z[..];
         for li in 0..self.layers.len() {
             // The layer's input: the normalised features, or the new output
             // of the layer below.
@@ -209,7 +348,7 @@ impl Kernel {
                 Some(below) => layer.v[..below.hidden].copy_from_slice(&below.v[below.input..]),
             }
             let h = layer.hidden;
-            layer.gates.matvec(&layer.v, &mut self.splat, as_blocks(&mut z[..layer.gates.blocks() * BLOCK]));
+            matvec(&layer.gates, &layer.v, z);
             let (c, hv) = (&mut layer.c, &mut layer.v[layer.input..]);
             self.c_prev[..h].copy_from_slice(c);
             cell_row(&mut z[..4 * h], &self.c_prev[..h], c, hv); // eqs. (2)–(7)
@@ -219,7 +358,7 @@ impl Kernel {
         self.a[..width].copy_from_slice(last);
         let n_dense = self.dense.len();
         for (k, d) in self.dense.iter().enumerate() {
-            d.matvec(&self.a[..width], &mut self.splat, as_blocks(&mut z[..d.blocks() * BLOCK]));
+            matvec(d, &self.a[..width], z);
             let hidden = k + 1 < n_dense;
             for (o, &y) in self.b[..d.rows].iter_mut().zip(&z[..d.rows]) {
                 *o = if hidden { y.max(0.0) } else { y }; // ReLU on hidden FC layers
@@ -236,36 +375,74 @@ impl Kernel {
     }
 }
 
-/// Views a flat slice whose length is a multiple of [`BLOCK`] as blocks.
-fn as_blocks(s: &mut [f32]) -> &mut [[f32; BLOCK]] {
-    s.as_chunks_mut::<BLOCK>().0
-}
-
 #[cfg(test)]
-mod avx_tests {
+mod tests {
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+    use sha2::{Digest, Sha256};
+
     use super::*;
 
-    /// The AVX copy of the matrix–vector product must give the very bits of
-    /// the portable one, so a model behaves the same on every CPU.
-    #[test]
-    #[cfg(target_arch = "x86_64")]
-    fn avx_and_portable_products_are_bit_identical() {
-        if !std::arch::is_x86_feature_detected!("avx") {
-            return;
+    /// SHA-256 over the bits of the output and of every layer's `h` and
+    /// `c` after each of 400 steps (a reset halfway), on inputs that now
+    /// and then saturate the gates.
+    fn digest(mut k: Kernel) -> String {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut h = Sha256::new();
+        for t in 0..400 {
+            if t == 200 {
+                k.reset();
+            }
+            let scale = if t % 50 < 10 { 6.0 } else { 1.0 };
+            let x: [f32; INPUTS] = std::array::from_fn(|_| rng.random_range(-3.0f32..3.0) * scale);
+            h.update(k.step_raw(&x).to_bits().to_le_bytes());
+            for l in &k.layers {
+                for v in l.v.iter().chain(&l.c) {
+                    h.update(v.to_bits().to_le_bytes());
+                }
+            }
         }
-        let (rows, k) = (512, 136);
-        let w = |r: usize, j: usize| ((r * 31 + j * 17) % 97) as f32 / 97.0 - 0.5;
-        let p = Packed::new(rows, k, w, |r| (r % 7) as f32 * 0.01);
-        let v: Vec<f32> = (0..k).map(|j| ((j * 13) % 11) as f32 * 0.3 - 1.4).collect();
-        let mut splat = vec![[0.0; LANES]; k];
-        let (mut a, mut b) = (vec![[0.0; BLOCK]; p.blocks()], vec![[0.0; BLOCK]; p.blocks()]);
-        p.matvec_portable(&v, &mut splat, &mut a);
-        #[allow(unsafe_code)]
-        // SAFETY: AVX was detected above.
-        unsafe {
-            p.matvec_avx(&v, &mut splat, &mut b)
-        };
-        let bits = |x: &[[f32; BLOCK]]| x.iter().flatten().map(|f| f.to_bits()).collect::<Vec<_>>();
-        assert_eq!(bits(&a), bits(&b));
+        format!("{:x}", h.finalize())
+    }
+
+    /// Every compiled copy this CPU can run (the others are skipped) gives
+    /// the very bits recorded here with the original SSE2/AVX kernel, so a
+    /// model behaves the same on every CPU and across kernel changes. The
+    /// sizes cover blocks of one, two, four and eight lines per row, one
+    /// to five blocks per matrix and padded ones.
+    #[test]
+    fn every_copy_gives_the_recorded_bits() {
+        let golden = [
+            ("L128F64", "d7c095fd3f91a51e6e7ed733532a0fdd8c4ef25de6b4be7df5aa53c0779e7432"),
+            ("L100L50", "c219ee325d53551677c46f1ee43d623587f2c61c93c9f6b37046896bfbdb8ff7"),
+            ("L7L3F5F2", "ba1fad15261a094a7ca7db4035777a18f1ef08f6935b61c853604bb4bc836fb9"),
+            ("L150", "faa763c95022be5dbb257b47613bc74f4d2cf2824cec5d54e9b3e405ac639a81"),
+            ("L33F17F9", "8bc44353da201df87c8c858b5c1baf694135abdd2cab7c85b63da79a8e052d71"),
+        ];
+        for (spec, want) in golden {
+            let mut m = Model::new(spec.parse().expect("arch"), Normalization::default(), 3);
+            for b in m.weights.buffers_mut() {
+                for v in b.iter_mut() {
+                    *v *= 1.5;
+                }
+            }
+            for isa in Isa::ALL {
+                if let Some(k) = Kernel::with_isa(&m, isa) {
+                    assert_eq!(digest(k), want, "{spec} on {isa:?}");
+                }
+            }
+        }
+    }
+
+    /// The same for the shipped LSTM_FT model.
+    #[test]
+    fn every_copy_gives_the_recorded_bits_on_the_shipped_model() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/lstm-ft");
+        let m = Model::load(&dir).expect("shipped model");
+        for isa in Isa::ALL {
+            if let Some(k) = Kernel::with_isa(&m, isa) {
+                assert_eq!(digest(k), "ca9bf8159250dae2fa565922236f4cf9f85b91bd470529306b7028609360682a", "{isa:?}");
+            }
+        }
     }
 }

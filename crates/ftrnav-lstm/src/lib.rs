@@ -39,7 +39,10 @@
 //!   kernel (packed fused gate matrix, branch-free rational tanh/sigmoid,
 //!   see [`fastmath`]); [`CandlePlanner`] runs the same model through
 //!   candle for comparison. Both agree with candle's batched forward pass
-//!   to < 1e-5.
+//!   to < 1e-5. The kernel has a portable (SSE2) copy and AVX and AVX-512F
+//!   copies picked at run time; they give bit-identical results (no fused
+//!   multiply–add, every output summed in the same order), so a model
+//!   behaves the same on every x86-64 machine.
 //!
 //! ## How training is made fast
 //! Each LSTM layer runs over a whole mini-batch as one candle op with
@@ -60,9 +63,10 @@
 //! (0.26 s per epoch on one thread). About 80 % of the time is the LSTM
 //! layers — mostly the matrix products, which run at ~60 % of the core's
 //! AVX2 peak — ~10 % the FC head and the rest candle's graph, Adam and
-//! memory management. A decision of [`FastPlanner`] takes ~5 µs, bounded
-//! by the baseline x86-64 instruction set (SSE2, no FMA): 79 k
-//! multiply–adds at ~6 per cycle.
+//! memory management. A decision of [`FastPlanner`] (77 k multiply–adds
+//! over 310 KB of weights) takes ~2.6 µs with AVX-512, ~3 µs with AVX and
+//! ~5 µs with SSE2 only; the wide copies are bound by how fast L2 feeds
+//! the weights to the core.
 //!
 //! ```
 //! use ftrnav_data::{Sequence, SequenceMeta};

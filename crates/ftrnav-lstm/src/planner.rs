@@ -16,9 +16,10 @@ use crate::net::Net;
 /// Nothing is allocated per decision. A non-finite output (NaN features)
 /// is returned as an error, which ends the episode.
 ///
-/// An `L128F64` decision takes ~5 µs on this project's 2-core Xeon
-/// (release build; the paper's LSTM_FT needed 25.6 ms), about half the
-/// time of [`CandlePlanner`].
+/// An `L128F64` decision takes ~2.6 µs on this project's 2-core Xeon with
+/// AVX-512 (~3 µs with AVX, ~5 µs with SSE2 only; release build; the
+/// paper's LSTM_FT needed 25.6 ms), a quarter of the time of
+/// [`CandlePlanner`]. Every instruction set gives bit-identical outputs.
 #[derive(Debug, Clone)]
 pub struct FastPlanner {
     name: String,
@@ -68,7 +69,7 @@ impl Controller for FastPlanner {
     }
 }
 
-/// The same planner on candle tensors, one op at a time (~10× slower than
+/// The same planner on candle tensors, one op at a time (~4× slower than
 /// [`FastPlanner`]): the reference the fast kernel is checked against, and
 /// a baseline for decision-time comparisons.
 pub struct CandlePlanner {

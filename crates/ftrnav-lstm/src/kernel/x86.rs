@@ -1,0 +1,130 @@
+//! The AVX and AVX-512F matrix–vector products, written with intrinsics so
+//! that the accumulators are sure to stay in registers (left to itself,
+//! the compiler may vectorise these loops along `k` instead, with gathers
+//! and the accumulators in memory).
+//!
+//! Both compute exactly what [`Packed::matvec_portable`] does: each lane is
+//! one output, which starts from its bias and adds `w_j·x_j` for `j = 0, 1,
+//! …, k − 1` in order, with a separate multiply and add (`_mm*_mul_ps`
+//! then `_mm*_add_ps`, never a fused multiply–add).
+//!
+//! The functions are safe to call from code compiled with the same
+//! features; each load or store is on a reference of exactly the floats it
+//! reads or writes.
+
+use std::arch::x86_64::{
+    __m256, __m512, _mm256_add_ps, _mm256_loadu_ps, _mm256_mul_ps, _mm256_set1_ps, _mm256_storeu_ps, _mm512_add_ps,
+    _mm512_loadu_ps, _mm512_mul_ps, _mm512_set1_ps, _mm512_storeu_ps,
+};
+
+use super::{LINE, Line, Packed, prefetch};
+
+/// Floats in one 256-bit vector.
+const HALF: usize = LINE / 2;
+
+/// `out = W·v + b` with AVX (`out.len() ≥ padded`), for a matrix packed at
+/// most four lines (64 outputs, eight registers) wide.
+#[target_feature(enable = "avx")]
+pub(super) fn matvec_avx(p: &Packed, v: &[f32], out: &mut [f32]) {
+    match p.lines {
+        1 => avx::<2>(p, v, out),
+        2 => avx::<4>(p, v, out),
+        _ => avx::<8>(p, v, out),
+    }
+}
+
+/// [`matvec_avx`] with `N` 256-bit accumulators (`N / 2` lines).
+#[target_feature(enable = "avx")]
+fn avx<const N: usize>(p: &Packed, v: &[f32], out: &mut [f32]) {
+    let lines = N / 2;
+    assert_eq!(p.lines, lines, "matrix packed {} lines wide", p.lines);
+    let (out, _) = out.as_chunks_mut::<HALF>();
+    for ((wb, b), o) in p.blocks().zip(out.chunks_exact_mut(N)) {
+        let mut acc: [__m256; N] = std::array::from_fn(|i| load8(half(&b[i / 2], i % 2)));
+        for (wk, &x) in wb.chunks_exact(lines).zip(&v[..p.k]) {
+            prefetch(wk);
+            let x = _mm256_set1_ps(x);
+            for (i, a) in acc.iter_mut().enumerate() {
+                *a = _mm256_add_ps(*a, _mm256_mul_ps(load8(half(&wk[i / 2], i % 2)), x));
+            }
+        }
+        for (o, &a) in o.iter_mut().zip(&acc) {
+            store8(o, a);
+        }
+    }
+}
+
+/// `out = W·v + b` with AVX-512F (`out.len() ≥ padded`), for a matrix
+/// packed at most eight lines (128 outputs, eight registers) wide.
+#[target_feature(enable = "avx512f")]
+pub(super) fn matvec_avx512(p: &Packed, v: &[f32], out: &mut [f32]) {
+    match p.lines {
+        1 => avx512::<1>(p, v, out),
+        2 => avx512::<2>(p, v, out),
+        4 => avx512::<4>(p, v, out),
+        _ => avx512::<8>(p, v, out),
+    }
+}
+
+/// [`matvec_avx512`] with `N` 512-bit accumulators (`N` lines).
+#[target_feature(enable = "avx512f")]
+fn avx512<const N: usize>(p: &Packed, v: &[f32], out: &mut [f32]) {
+    assert_eq!(p.lines, N, "matrix packed {} lines wide", p.lines);
+    let (out, _) = out.as_chunks_mut::<LINE>();
+    for ((wb, b), o) in p.blocks().zip(out.chunks_exact_mut(N)) {
+        let mut acc: [__m512; N] = std::array::from_fn(|i| load16(&b[i]));
+        for (wk, &x) in wb.chunks_exact(N).zip(&v[..p.k]) {
+            prefetch(wk);
+            let x = _mm512_set1_ps(x);
+            for (a, w) in acc.iter_mut().zip(wk) {
+                *a = _mm512_add_ps(*a, _mm512_mul_ps(load16(w), x));
+            }
+        }
+        for (o, &a) in o.iter_mut().zip(&acc) {
+            store16(o, a);
+        }
+    }
+}
+
+/// The first (`i = 0`) or second half of a line.
+#[inline(always)]
+fn half(line: &Line, i: usize) -> &[f32; HALF] {
+    &line.0.as_chunks::<HALF>().0[i]
+}
+
+#[target_feature(enable = "avx")]
+fn load8(x: &[f32; HALF]) -> __m256 {
+    // SAFETY: reads the eight floats `x` refers to; AVX is enabled.
+    #[allow(unsafe_code)]
+    unsafe {
+        _mm256_loadu_ps(x.as_ptr())
+    }
+}
+
+#[target_feature(enable = "avx")]
+fn store8(out: &mut [f32; HALF], v: __m256) {
+    // SAFETY: writes the eight floats `out` refers to; AVX is enabled.
+    #[allow(unsafe_code)]
+    unsafe {
+        _mm256_storeu_ps(out.as_mut_ptr(), v);
+    }
+}
+
+#[target_feature(enable = "avx512f")]
+fn load16(x: &Line) -> __m512 {
+    // SAFETY: reads the sixteen floats `x` refers to; AVX-512F is enabled.
+    #[allow(unsafe_code)]
+    unsafe {
+        _mm512_loadu_ps(x.0.as_ptr())
+    }
+}
+
+#[target_feature(enable = "avx512f")]
+fn store16(out: &mut [f32; LINE], v: __m512) {
+    // SAFETY: writes the sixteen floats `out` refers to; AVX-512F is
+    // enabled.
+    #[allow(unsafe_code)]
+    unsafe {
+        _mm512_storeu_ps(out.as_mut_ptr(), v);
+    }
+}
