@@ -1,0 +1,114 @@
+"""Type stubs of the native module ``ftrnav._ftrnav`` (see py/src)."""
+
+from typing import Any, Callable, Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+FEATURE_NAMES: list[str]
+
+class FtrnavError(ValueError):
+    """Input ftrnav rejects (a malformed map, dataset, log or model, a bad task or argument)."""
+
+class Map:
+    """A map: static obstacles, moving obstacles, start–goal tasks, robot profile. Immutable."""
+
+    @property
+    def name(self) -> str: ...
+    @property
+    def description(self) -> str: ...
+    @property
+    def bounds(self) -> Tuple[Tuple[float, float], Tuple[float, float]]: ...
+    @property
+    def extent(self) -> Tuple[float, float, float, float]:
+        """``(xmin, xmax, ymin, ymax)`` for ``imshow(extent=…)``."""
+    @property
+    def obstacle_count(self) -> int: ...
+    @property
+    def mover_count(self) -> int: ...
+    @property
+    def profile(self) -> dict[str, Any]:
+        """The robot profile in force (radius, max_speed, max_turn, goal_radius, max_steps, lidar…)."""
+    def tasks(self) -> npt.NDArray[np.float32]:
+        """The map's tasks, ``(N, 5)`` rows ``(x, y, theta, goal_x, goal_y)``."""
+    def sample_tasks(self, count: int, seed: int = 0) -> npt.NDArray[np.float32]:
+        """``count`` free seeded tasks, ``(count, 5)``."""
+    def raster(self, resolution: float = 0.05) -> npt.NDArray[np.uint8]:
+        """Static occupancy, 1 = occupied, row 0 at ``ymin`` (``imshow(origin="lower")``)."""
+    def to_toml(self) -> str: ...
+    def mirrored(self) -> "Map": ...
+    def info(self) -> dict[str, Any]: ...
+
+def load_map(path: Union[str, Any], scale: Optional[float] = None) -> Map:
+    """A map file of any supported format, or a shipped map's name. ``scale``: metres per cell of grid formats."""
+
+def map_from_toml(text: str, origin: str = "<string>") -> Map: ...
+def shipped_maps() -> list[str]: ...
+def controller_names() -> list[str]: ...
+
+class Simulator:
+    """One episode at a time, stepped by the caller."""
+
+    def __init__(self, map: Map, name: str = "python") -> None: ...
+    def reset(
+        self,
+        start: Optional[Sequence[float]] = None,
+        goal: Optional[Sequence[float]] = None,
+        pair: int = 0,
+        seed: int = 0,
+    ) -> dict[str, Any]:
+        """Starts an episode; returns the first observation ``{step, pose, goal, scan, features}``."""
+    def observation(self) -> dict[str, Any]: ...
+    def step(self, v: float, omega: float) -> dict[str, Any]:
+        """``{action, travelled, collided, reached, outcome, observation}``."""
+    def speed_for(self, omega: float) -> float:
+        """The speed law eq. (9) for turning by ``omega`` now."""
+    def record(self) -> dict[str, Any]: ...
+    @property
+    def outcome(self) -> Optional[str]: ...
+    @property
+    def steps(self) -> int: ...
+    @property
+    def map(self) -> Map: ...
+    @property
+    def profile(self) -> dict[str, Any]: ...
+    @property
+    def beam_angles(self) -> npt.NDArray[np.float32]: ...
+
+def run_episode(
+    map: Map,
+    controller: Union[str, Callable[[npt.NDArray[np.float32], npt.NDArray[np.float32]], Tuple[float, float]]],
+    seed: int = 0,
+    start: Optional[Sequence[float]] = None,
+    goal: Optional[Sequence[float]] = None,
+    pair: int = 0,
+    model: Optional[str] = None,
+    record: Optional[str] = None,
+) -> dict[str, Any]: ...
+def read_dataset(path: str) -> dict[str, Any]: ...
+def read_log(path: str) -> dict[str, Any]: ...
+def collect(
+    out: str,
+    maps: Optional[list[str]] = None,
+    episodes: int = 150,
+    test_episodes: int = 30,
+    seed: int = 0,
+    controllers: Optional[list[str]] = None,
+    keep_failures: bool = False,
+    mirror: bool = True,
+) -> dict[str, Any]: ...
+def evaluate(
+    suites: list[str],
+    controllers: list[str],
+    pairs: Optional[int] = None,
+    seed: int = 0,
+    model_ft: Optional[str] = None,
+    model_ftr: Optional[str] = None,
+    maps: Optional[list[str]] = None,
+    scale: Optional[float] = None,
+    barn_dir: Optional[str] = None,
+    barn_scale: Optional[float] = None,
+    barn_k: Optional[float] = None,
+) -> Tuple[str, str]:
+    """The report as JSON text and as markdown."""

@@ -1,0 +1,243 @@
+"""A Gymnasium environment over the ftrnav simulator: ``ftrnav/Nav-v0``.
+
+Importing this module registers the environment::
+
+    import gymnasium as gym
+    import ftrnav.gym  # noqa: F401
+
+    env = gym.make("ftrnav/Nav-v0")                      # random rooms, 7 features, action ω
+    env = gym.make("ftrnav/Nav-v0", maps=["home"], observation="scan", action="v_omega")
+    obs, info = env.reset(seed=0)
+    obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+
+**Episodes.** Each ``reset`` picks a map (uniformly from ``maps``; the
+default ``"random"`` builds a fresh seeded room of discs and boxes each
+time) and a free start–goal task from the map's seeded sampler, all drawn
+from the environment's ``np_random`` — so ``reset(seed=s)`` fixes the whole
+sequence of episodes. ``options`` may give ``{"map": name/path/Map,
+"start": (x, y[, theta]), "goal": (x, y)}`` to choose instead.
+
+**Observation.** ``"features"`` (default): the paper's seven inputs
+``[d_L, d_LM, d_M, d_RM, d_R, angle, r_GR]`` (float32). ``"scan"``: the full
+lidar scan (rightmost beam first) followed by the goal's distance and
+bearing in the robot frame.
+
+**Action.** ``"omega"`` (default): the turn ω in ``[-π/2, π/2]`` rad/step;
+the speed follows the paper's speed law eq. (9) from the lidar reading in
+the new heading, as for the LSTM planner. ``"v_omega"``: ``(v, ω)`` with
+``v`` in ``[0, max_speed]``.
+
+**Reward** (per step)::
+
+    reward = progress_weight * (d_before - d_after)   # metres gained toward the goal
+           - step_cost
+           + success_bonus      if the goal is reached
+           + collision_penalty  if the robot collides  (a negative number)
+
+``terminated`` on success or collision; ``truncated`` when the map's step
+budget (150 by default) runs out. ``info`` carries ``outcome`` (``None`` while
+running), ``map``, ``distance`` to the goal, ``step`` and the executed
+``action``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Optional, Sequence, Union
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+
+from . import _ftrnav
+from ._ftrnav import Map, Simulator
+
+__all__ = ["NavEnv", "random_room"]
+
+ENV_ID = "ftrnav/Nav-v0"
+
+
+def random_room(rng: np.random.Generator, size: float = 20.0, obstacles: Optional[int] = None) -> Map:
+    """A seeded square room of ``size`` metres with 6–14 random discs and
+    rotated boxes (``rng`` decides everything)."""
+    n = int(rng.integers(6, 15)) if obstacles is None else obstacles
+    lines = [
+        "format = 1",
+        'name = "random-room"',
+        f'description = "random room, {n} obstacles"',
+        f"bounds = {{ min = [0.0, 0.0], max = [{size}, {size}] }}",
+    ]
+    for _ in range(n):
+        cx, cy = (float(v) for v in rng.uniform(2.0, size - 2.0, size=2))
+        lines.append("[[obstacle]]")
+        if rng.random() < 0.5:
+            lines += ['type = "disc"', f"center = [{cx:.3f}, {cy:.3f}]", f"radius = {rng.uniform(0.3, 1.2):.3f}"]
+        else:
+            w, h = (float(v) for v in rng.uniform(0.5, 3.0, size=2))
+            lines += [
+                'type = "box"',
+                f"center = [{cx:.3f}, {cy:.3f}]",
+                f"size = [{w:.3f}, {h:.3f}]",
+                f"angle_deg = {rng.uniform(0.0, 180.0):.2f}",
+            ]
+    return _ftrnav.map_from_toml("\n".join(lines) + "\n", "random-room")
+
+
+def _as_map(m: Union[str, Map]) -> Map:
+    return m if isinstance(m, Map) else _ftrnav.load_map(str(m))
+
+
+class NavEnv(gymnasium.Env):
+    """Point-to-point navigation of the differential-drive robot (see the
+    module documentation for observation, action and reward)."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+
+    def __init__(
+        self,
+        maps: Union[str, Sequence[Union[str, Map]]] = "random",
+        observation: str = "features",
+        action: str = "omega",
+        progress_weight: float = 1.0,
+        step_cost: float = 0.01,
+        success_bonus: float = 10.0,
+        collision_penalty: float = -10.0,
+        render_mode: Optional[str] = None,
+    ) -> None:
+        if observation not in ("features", "scan"):
+            raise ValueError(f"observation must be 'features' or 'scan', got {observation!r}")
+        if action not in ("omega", "v_omega"):
+            raise ValueError(f"action must be 'omega' or 'v_omega', got {action!r}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self._random = maps == "random"
+        self._maps = [] if self._random else [_as_map(m) for m in ([maps] if isinstance(maps, str) else maps)]
+        if not self._random and not self._maps:
+            raise ValueError("maps: give at least one map, or 'random'")
+        self.observation_mode = observation
+        self.action_mode = action
+        self.progress_weight = progress_weight
+        self.step_cost = step_cost
+        self.success_bonus = success_bonus
+        self.collision_penalty = collision_penalty
+        self.render_mode = render_mode
+
+        # Every map shares the default robot (37 beams, 5 m); the spaces are
+        # fixed from the first map (or a room) and checked against each map.
+        probe = self._maps[0] if self._maps else random_room(np.random.default_rng(0))
+        profile = probe.profile
+        self._profile = profile
+        self._beams = int(profile["lidar"]["beams"])
+        self._range = float(profile["lidar"]["range"])
+        max_speed = float(profile["max_speed"])
+        half_pi = math.pi / 2
+        if action == "omega":
+            self.action_space = spaces.Box(-half_pi, half_pi, shape=(1,), dtype=np.float32)
+        else:
+            self.action_space = spaces.Box(
+                np.array([0.0, -half_pi], dtype=np.float32),
+                np.array([max_speed, half_pi], dtype=np.float32),
+                dtype=np.float32,
+            )
+        if observation == "features":
+            low = np.array([0, 0, 0, 0, 0, -math.pi, -max_speed - 1], dtype=np.float32)
+            high = np.array([self._range] * 5 + [math.pi, max_speed + 1], dtype=np.float32)
+        else:
+            diag = self._largest_diagonal()
+            low = np.array([0.0] * self._beams + [0.0, -math.pi], dtype=np.float32)
+            high = np.array([self._range] * self._beams + [diag, math.pi], dtype=np.float32)
+        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        self._sim: Optional[Simulator] = None
+        self._distance = 0.0
+        self._path: list = []
+
+    def _largest_diagonal(self) -> float:
+        if self._random:
+            return 20.0 * math.sqrt(2.0)
+        return max(math.hypot(m.extent[1] - m.extent[0], m.extent[3] - m.extent[2]) for m in self._maps)
+
+    def _observe(self, o: dict) -> np.ndarray:
+        if self.observation_mode == "features":
+            x = np.asarray(o["features"], dtype=np.float32)
+        else:
+            pose, goal = o["pose"], o["goal"]
+            dx, dy = float(goal[0] - pose[0]), float(goal[1] - pose[1])
+            bearing = (math.atan2(dy, dx) - float(pose[2]) + math.pi) % (2 * math.pi) - math.pi
+            x = np.concatenate([np.asarray(o["scan"], dtype=np.float32), [math.hypot(dx, dy), bearing]])
+        return np.clip(x.astype(np.float32), self.observation_space.low, self.observation_space.high)
+
+    @staticmethod
+    def _goal_distance(o: dict) -> float:
+        return float(np.hypot(*(np.asarray(o["goal"]) - np.asarray(o["pose"][:2]))))
+
+    def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None) -> tuple:
+        super().reset(seed=seed)
+        options = dict(options or {})
+        if "map" in options:
+            m = _as_map(options["map"])
+        elif self._random:
+            m = random_room(self.np_random)
+        else:
+            m = self._maps[int(self.np_random.integers(len(self._maps)))]
+        if m.profile["lidar"]["beams"] != self._beams:
+            raise ValueError(f"map {m.name!r}: its lidar has {m.profile['lidar']['beams']} beams, this env {self._beams}")
+        noise_seed = int(self.np_random.integers(2**63 - 1))
+        self._sim = Simulator(m, name="gym")
+        if "start" in options or "goal" in options:
+            o = self._sim.reset(start=options.get("start"), goal=options.get("goal"), seed=noise_seed)
+        else:
+            task = m.sample_tasks(1, seed=int(self.np_random.integers(2**63 - 1)))[0]
+            o = self._sim.reset(start=list(task[:3]), goal=list(task[3:]), seed=noise_seed)
+        self._distance = self._goal_distance(o)
+        self._path = [o["pose"][:2].copy()]
+        return self._observe(o), {"map": m.name, "distance": self._distance, "outcome": None, "step": 0}
+
+    def step(self, action: Any) -> tuple:
+        if self._sim is None:
+            raise RuntimeError("call reset() before step()")
+        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        if self.action_mode == "omega":
+            omega = float(a[0])
+            v = self._sim.speed_for(omega)
+        else:
+            v, omega = float(a[0]), float(a[1])
+        r = self._sim.step(v, omega)
+        o = r["observation"]
+        distance = self._goal_distance(o)
+        reward = self.progress_weight * (self._distance - distance) - self.step_cost
+        self._distance = distance
+        outcome = r["outcome"]
+        if outcome == "reached":
+            reward += self.success_bonus
+        elif outcome == "collision":
+            reward += self.collision_penalty
+        self._path.append(o["pose"][:2].copy())
+        info = {"map": self._sim.map.name, "distance": distance, "outcome": outcome, "step": o["step"], "action": r["action"]}
+        terminated = outcome in ("reached", "collision")
+        truncated = outcome == "timeout"
+        return self._observe(o), float(reward), terminated, truncated, info
+
+    def render(self) -> Optional[np.ndarray]:
+        """``rgb_array``: the map at 0.1 m per pixel (obstacles dark), the
+        path so far in blue, the robot red and the goal green."""
+        if self.render_mode != "rgb_array" or self._sim is None:
+            return None
+        m = self._sim.map
+        res = 0.1
+        grid = m.raster(res)[::-1]  # row 0 at the top for an image
+        img = np.where(grid[..., None] == 1, 60, 245).astype(np.uint8).repeat(3, axis=2)
+        xmin, _, _, ymax = m.extent
+
+        def paint(p: Sequence[float], colour: tuple, radius: int) -> None:
+            c, r = int((p[0] - xmin) / res), int((ymax - p[1]) / res)
+            img[max(r - radius, 0) : r + radius + 1, max(c - radius, 0) : c + radius + 1] = colour
+
+        for p in self._path:
+            paint(p, (40, 90, 220), 0)
+        o = self._sim.observation()
+        paint(o["goal"], (30, 170, 60), 3)
+        paint(o["pose"][:2], (220, 40, 40), 2)
+        return img
+
+
+gymnasium.register(id=ENV_ID, entry_point="ftrnav.gym:NavEnv", max_episode_steps=None)

@@ -1,0 +1,55 @@
+//! `evaluate`: the CLI's benchmark suites, same report.
+
+use std::path::PathBuf;
+
+use ftrnav_eval::registry::{self, ModelDirs, SuiteOptions};
+use pyo3::prelude::*;
+
+use crate::errors::{bad, must_exist, to_py};
+
+/// Runs `suites` for `controllers` and returns the report as JSON text
+/// (exactly `ftrnav evaluate --json`) and as markdown tables.
+#[pyfunction]
+#[pyo3(signature = (suites, controllers, pairs = None, seed = 0, model_ft = None, model_ftr = None, maps = None, scale = None, barn_dir = None, barn_scale = None, barn_k = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn evaluate(
+    py: Python<'_>,
+    suites: Vec<String>,
+    controllers: Vec<String>,
+    pairs: Option<usize>,
+    seed: u64,
+    model_ft: Option<PathBuf>,
+    model_ftr: Option<PathBuf>,
+    maps: Option<Vec<PathBuf>>,
+    scale: Option<f32>,
+    barn_dir: Option<PathBuf>,
+    barn_scale: Option<f32>,
+    barn_k: Option<f32>,
+) -> PyResult<(String, String)> {
+    for p in [&model_ft, &model_ftr, &barn_dir].into_iter().flatten().chain(maps.iter().flatten()) {
+        must_exist(p)?;
+    }
+    let defaults = SuiteOptions::default();
+    let options = SuiteOptions {
+        pairs,
+        seed,
+        maps: maps.unwrap_or_default(),
+        scale,
+        barn_dir,
+        barn_scale: barn_scale.unwrap_or(defaults.barn_scale),
+        barn_k: barn_k.unwrap_or(defaults.barn_k),
+    };
+    let models = ModelDirs { ft: model_ft, ftr: model_ftr };
+    py.detach(|| {
+        let (factories, missing) = registry::resolve_controllers(&controllers, &models).map_err(to_py)?;
+        if factories.is_empty() {
+            let why: Vec<&str> = missing.iter().map(|m| m.reason.as_str()).collect();
+            return Err(bad(format!("no controller can run: {}", why.join("; "))));
+        }
+        let suites = registry::build_suites(&suites, &options).map_err(to_py)?;
+        let specs: Vec<_> = factories.iter().map(|f| f.spec()).collect();
+        let mut report = ftrnav_eval::evaluate(&suites, &specs, |i| factories[i].make(), &mut |_| {}).map_err(to_py)?;
+        report.missing = missing;
+        Ok((report.to_json().map_err(to_py)?, report.markdown()))
+    })
+}

@@ -1,0 +1,44 @@
+//! `ftrnav._ftrnav`: the native part of the `ftrnav` Python package.
+//!
+//! Only conversions and error mapping live here; every behaviour is the
+//! Rust crates' own. The pure-Python package (`py/python/ftrnav`) wraps
+//! these functions into its documented API and `.pyi` stubs.
+//!
+//! - Maps: [`map::PyMap`] (`load_map`, `map_from_toml`, `shipped_maps`).
+//! - Episodes: [`sim::Simulator`] (one step at a time) and `run_episode`
+//!   (a built-in controller, or a Python callable).
+//! - Files: `read_dataset`, `read_log`, `collect`.
+//! - `evaluate`: the CLI's suites; returns the report's JSON text.
+//!
+//! Errors: a missing file raises `FileNotFoundError`; everything else the
+//! crates reject raises [`errors::FtrnavError`] (a `ValueError`) with the
+//! crate's message, file name included. Long runs release the GIL.
+
+mod data;
+mod errors;
+mod eval;
+mod map;
+mod record;
+mod sim;
+
+use pyo3::prelude::*;
+
+/// The native module.
+#[pymodule]
+fn _ftrnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("FEATURE_NAMES", ftrnav_world::FEATURE_NAMES.to_vec())?;
+    m.add("FtrnavError", m.py().get_type::<errors::FtrnavError>())?;
+    m.add_class::<map::PyMap>()?;
+    m.add_class::<sim::Simulator>()?;
+    m.add_function(wrap_pyfunction!(map::load_map, m)?)?;
+    m.add_function(wrap_pyfunction!(map::map_from_toml, m)?)?;
+    m.add_function(wrap_pyfunction!(map::shipped_maps, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::run_episode, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::controller_names, m)?)?;
+    m.add_function(wrap_pyfunction!(data::read_dataset, m)?)?;
+    m.add_function(wrap_pyfunction!(data::read_log, m)?)?;
+    m.add_function(wrap_pyfunction!(data::collect, m)?)?;
+    m.add_function(wrap_pyfunction!(eval::evaluate, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,296 @@
+//! Episodes: the step-by-step [`Simulator`] and `run_episode` with a
+//! built-in controller or a Python callable.
+
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+
+use ftrnav_map::{Map, StartGoal};
+use ftrnav_world::{Action, Controller, ControllerError, Episode, EpisodeSetup, Observation, Pose, World};
+use numpy::PyArray1;
+use pyo3::exceptions::PyTypeError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::errors::{bad, must_exist, to_object, to_py};
+use crate::map::PyMap;
+use crate::record::{observation_dict, record_dict};
+
+/// The task of an episode: an explicit start (x, y[, theta in radians;
+/// default facing the goal]) and goal (x, y), or else the map's task
+/// number `pair`.
+fn task_for(map: &Map, start: Option<Vec<f32>>, goal: Option<Vec<f32>>, pair: usize) -> PyResult<StartGoal> {
+    match (start, goal) {
+        (Some(s), Some(g)) => {
+            if !(s.len() == 2 || s.len() == 3) {
+                return Err(bad(format!("start must be (x, y) or (x, y, theta), got {} numbers", s.len())));
+            }
+            if g.len() != 2 {
+                return Err(bad(format!("goal must be (x, y), got {} numbers", g.len())));
+            }
+            let mut t = StartGoal::facing_goal([s[0], s[1]], [g[0], g[1]]);
+            if let Some(&theta) = s.get(2) {
+                t.start = Pose::new(s[0], s[1], theta);
+            }
+            Ok(t)
+        }
+        (None, None) => {
+            let pairs = map.pairs(&map.robot_profile()).map_err(to_py)?;
+            if pairs.is_empty() {
+                return Err(bad(format!("map `{}` has no start–goal tasks; give start and goal", map.name)));
+            }
+            let n = pairs.len();
+            pairs.into_iter().nth(pair).ok_or_else(|| bad(format!("pair {pair}: map `{}` has {n} tasks", map.name)))
+        }
+        _ => Err(bad("give both start and goal, or neither (to use the map's task `pair`)")),
+    }
+}
+
+/// A gym-style simulator: `reset` starts an episode, `step(v, omega)`
+/// executes one command, `record()` gives everything so far.
+#[pyclass(module = "ftrnav._ftrnav", name = "Simulator")]
+pub struct Simulator {
+    map: Arc<Map>,
+    world: World,
+    episode: Option<Episode>,
+    name: String,
+}
+
+impl Simulator {
+    fn episode(&self) -> PyResult<&Episode> {
+        self.episode.as_ref().ok_or_else(|| bad("no episode yet: call reset() first"))
+    }
+}
+
+#[pymethods]
+impl Simulator {
+    /// A simulator on `map`; `name` is the controller name its records carry.
+    #[new]
+    #[pyo3(signature = (map, name = "python"))]
+    fn new(map: &PyMap, name: &str) -> PyResult<Self> {
+        let world = World::new(&map.map).map_err(to_py)?;
+        Ok(Simulator { map: map.map.clone(), world, episode: None, name: name.to_string() })
+    }
+
+    /// Starts an episode and returns its first observation. `seed` seeds
+    /// the sensor noise (when the map's lidar has any).
+    #[pyo3(signature = (start = None, goal = None, pair = 0, seed = 0))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        start: Option<Vec<f32>>,
+        goal: Option<Vec<f32>>,
+        pair: usize,
+        seed: u64,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let task = task_for(&self.map, start, goal, pair)?;
+        let ep = Episode::start(&mut self.world, &task, seed, &self.name).map_err(to_py)?;
+        let obs = observation_dict(py, &ep.observation())?;
+        self.episode = Some(ep);
+        Ok(obs)
+    }
+
+    /// The current observation (the terminal one once the episode ended).
+    fn observation<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        observation_dict(py, &self.episode()?.observation())
+    }
+
+    /// Executes `(v, omega)` for one step (clamped to the robot's limits).
+    /// Returns the executed action, the distance travelled, whether it
+    /// collided or reached the goal, the outcome (`None` while running)
+    /// and the next observation.
+    fn step<'py>(&mut self, py: Python<'py>, v: f32, omega: f32) -> PyResult<Bound<'py, PyDict>> {
+        let ep = self.episode.as_mut().ok_or_else(|| bad("no episode yet: call reset() first"))?;
+        let r = ep.apply(&mut self.world, Action { v, omega }, 0).map_err(to_py)?;
+        let done = ep.steps().last().map(|s| s.action).unwrap_or_default();
+        let d = PyDict::new(py);
+        d.set_item("action", (done.v, done.omega))?;
+        d.set_item("travelled", r.travelled)?;
+        d.set_item("collided", r.collided)?;
+        d.set_item("reached", r.reached)?;
+        d.set_item("outcome", ep.outcome().map(|o| o.as_str()))?;
+        d.set_item("observation", observation_dict(py, &ep.observation())?)?;
+        Ok(d)
+    }
+
+    /// The speed the paper's speed law eq. (9) gives for turning by
+    /// `omega` now (from the lidar reading in the new heading).
+    fn speed_for(&self, omega: f32) -> PyResult<f32> {
+        if !omega.is_finite() {
+            return Err(bad(format!("omega must be finite, got {omega}")));
+        }
+        Ok(self.episode()?.observation().speed_for(omega))
+    }
+
+    /// The record of the episode so far (see `ftrnav.EpisodeRecord`).
+    fn record<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        record_dict(py, &self.episode()?.clone().finish(&self.world))
+    }
+
+    /// How the episode ended (`"reached"`, `"collision"`, `"timeout"`), or
+    /// `None` while it runs or before the first `reset`.
+    #[getter]
+    fn outcome(&self) -> Option<&'static str> {
+        self.episode.as_ref().and_then(Episode::outcome).map(|o| o.as_str())
+    }
+
+    /// Steps taken in this episode.
+    #[getter]
+    fn steps(&self) -> usize {
+        self.episode.as_ref().map_or(0, |e| e.steps().len())
+    }
+
+    /// The map.
+    #[getter]
+    fn map(&self) -> PyMap {
+        PyMap { map: self.map.clone() }
+    }
+
+    /// The robot profile in force, as a dict.
+    #[getter]
+    fn profile(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        to_object(py, self.world.profile())
+    }
+
+    /// The lidar's beam angles (rad, rightmost first), float32.
+    #[getter]
+    fn beam_angles<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f32>> {
+        PyArray1::from_slice(py, self.world.lidar().beam_angles())
+    }
+}
+
+/// A Python callable `f(features, scan) -> (v, omega)` as a controller.
+/// An optional `reset(start, goal)` method is called at each episode
+/// start. The first exception it raises is kept and re-raised.
+struct PyController {
+    f: Py<PyAny>,
+    name: String,
+    error: Arc<Mutex<Option<PyErr>>>,
+}
+
+impl PyController {
+    fn keep(&self, e: PyErr) -> ControllerError {
+        let text = e.to_string();
+        if let Ok(mut slot) = self.error.lock()
+            && slot.is_none()
+        {
+            *slot = Some(e);
+        }
+        format!("the Python controller raised {text}").into()
+    }
+}
+
+impl Controller for PyController {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn reset(&mut self, setup: &EpisodeSetup<'_>) {
+        Python::attach(|py| {
+            let f = self.f.bind(py);
+            match f.hasattr("reset") {
+                Ok(true) => {
+                    let start = (setup.start.x, setup.start.y, setup.start.theta);
+                    if let Err(e) = f.call_method1("reset", (start, (setup.goal.x, setup.goal.y))) {
+                        self.keep(e);
+                    }
+                }
+                Ok(false) => {}
+                Err(e) => {
+                    self.keep(e);
+                }
+            }
+        });
+    }
+
+    fn decide(&mut self, obs: &Observation<'_>) -> Result<Action, ControllerError> {
+        Python::attach(|py| {
+            if let Some(e) = self.error.lock().ok().and_then(|s| s.as_ref().map(|e| e.clone_ref(py))) {
+                return Err(format!("the Python controller raised {e}").into());
+            }
+            let features = PyArray1::from_vec(py, obs.features.to_array().to_vec());
+            let scan = PyArray1::from_slice(py, obs.scan);
+            let out = self.f.bind(py).call1((features, scan)).map_err(|e| self.keep(e))?;
+            // A tuple, list or array of two numbers.
+            let pair = out.extract::<(f32, f32)>().ok().or_else(|| match out.extract::<Vec<f32>>() {
+                Ok(v) if v.len() == 2 => Some((v[0], v[1])),
+                _ => None,
+            });
+            let (v, omega) = pair.ok_or_else(|| {
+                let got = out.get_type().name().map(|n| n.to_string()).unwrap_or_else(|_| "?".into());
+                self.keep(PyTypeError::new_err(format!(
+                    "controller `{}` must return (v, omega) as two numbers, got {got} at step {}",
+                    self.name, obs.step
+                )))
+            })?;
+            Ok(Action { v, omega })
+        })
+    }
+}
+
+/// The name a Python callable goes by in records.
+fn callable_name(f: &Bound<'_, PyAny>) -> String {
+    f.getattr("__name__")
+        .and_then(|n| n.extract::<String>())
+        .or_else(|_| f.get_type().name().map(|n| n.to_string()))
+        .unwrap_or_else(|_| "python".into())
+}
+
+/// Runs one episode of `controller` (a built-in name or a callable) on
+/// `map`. Optionally records it to an MCAP file.
+#[pyfunction]
+#[pyo3(signature = (map, controller, seed = 0, start = None, goal = None, pair = 0, model = None, record = None))]
+#[allow(clippy::too_many_arguments)]
+pub fn run_episode<'py>(
+    py: Python<'py>,
+    map: &PyMap,
+    controller: &Bound<'py, PyAny>,
+    seed: u64,
+    start: Option<Vec<f32>>,
+    goal: Option<Vec<f32>>,
+    pair: usize,
+    model: Option<PathBuf>,
+    record: Option<PathBuf>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let task = task_for(&map.map, start, goal, pair)?;
+    let mut world = World::new(&map.map).map_err(to_py)?;
+    let rec = if let Ok(name) = controller.extract::<String>() {
+        if let Some(m) = &model {
+            must_exist(m)?;
+        }
+        let factory = ftrnav_eval::registry::controller(&name, model.as_deref()).map_err(to_py)?;
+        let mut ctl = factory.make();
+        py.detach(|| ftrnav_world::run_episode(&mut world, &task, ctl.as_mut(), seed)).map_err(to_py)?
+    } else if controller.is_callable() {
+        let error = Arc::new(Mutex::new(None));
+        let mut ctl = PyController { f: controller.clone().unbind(), name: callable_name(controller), error };
+        let out = ftrnav_world::run_episode(&mut world, &task, &mut ctl, seed);
+        if let Some(e) = ctl.error.lock().ok().and_then(|mut s| s.take()) {
+            return Err(e);
+        }
+        out.map_err(to_py)?
+    } else {
+        return Err(PyTypeError::new_err(format!(
+            "controller must be a name ({}) or a callable f(features, scan) -> (v, omega)",
+            ftrnav_eval::registry::controller_names().join(", ")
+        )));
+    };
+    if let Some(path) = &record {
+        let write = || -> Result<(), ftrnav_data::DataError> {
+            let mut log = ftrnav_data::LogWriter::new(true)?;
+            let extra = std::collections::BTreeMap::from([
+                ("program_version".to_string(), env!("CARGO_PKG_VERSION").to_string()),
+                ("command".to_string(), "python run_episode".to_string()),
+            ]);
+            log.add_episode(0, &map.map, &rec, &extra)?;
+            log.finish_to(path)
+        };
+        write().map_err(to_py)?;
+    }
+    record_dict(py, &rec)
+}
+
+/// Every built-in controller name `run_episode` and `evaluate` accept.
+#[pyfunction]
+pub fn controller_names() -> Vec<&'static str> {
+    ftrnav_eval::registry::controller_names()
+}

@@ -1,0 +1,140 @@
+"""Episode logs: run_episode(record=...), read_log, and the MCAP file itself."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import ftrnav
+
+TOPICS = {"/scan", "/tf", "/path", "/scene", "/goal", "/features"}
+
+
+@pytest.fixture(scope="module")
+def logged(tmp_path_factory):
+    """(log path, record) of the fuzzy controller on home, task 3."""
+    path = tmp_path_factory.mktemp("log") / "e.mcap"
+    return path, ftrnav.run_episode("home", "fl", seed=0, pair=3, record=path)
+
+
+def mcap_messages(path):
+    """Every (schema, channel, message) of an MCAP file, read by the `mcap` package."""
+    reader_mod = pytest.importorskip("mcap.reader")
+    with open(path, "rb") as f:
+        return list(reader_mod.make_reader(f).iter_messages())
+
+
+def test_recording_leaves_the_episode_unchanged(logged, fl_home):
+    _, rec = logged
+    assert rec.digest == fl_home.digest
+
+
+def test_read_log_columns_equal_the_record(logged):
+    """pose (without the final one), scan, features, action and decision time per step."""
+    path, rec = logged
+    log = ftrnav.read_log(path)
+    np.testing.assert_array_equal(log["pose"], rec.poses[:-1])
+    np.testing.assert_array_equal(log["scan"], rec.scans)
+    np.testing.assert_array_equal(log["features"], rec.features)
+    np.testing.assert_array_equal(log["action"], rec.actions)
+    np.testing.assert_allclose(log["decision_us"], rec.decision_us, rtol=1e-9)
+    np.testing.assert_array_equal(log["step"], np.arange(rec.steps))
+    np.testing.assert_array_equal(log["episode"], np.zeros(rec.steps))
+
+
+def test_read_log_episode_metadata(logged):
+    path, rec = logged
+    log = ftrnav.read_log(path)
+    (ep,) = log["episodes"]
+    assert (ep["index"], ep["steps"]) == (0, rec.steps)
+    meta = ep["meta"]
+    assert meta["record_digest"] == rec.digest
+    assert (meta["map"], meta["controller"], meta["outcome"]) == ("home", "fl", rec.outcome)
+    assert int(meta["steps"]) == rec.steps
+    final = json.loads(meta["final_pose"])
+    np.testing.assert_array_equal(np.float32([final["x"], final["y"], final["theta"]]), rec.poses[-1])
+
+
+def test_read_log_channel_counts(logged):
+    path, rec = logged
+    log = ftrnav.read_log(path)
+    assert set(log["channels"]) == TOPICS
+    assert log["channels"]["/scan"] == log["channels"]["/features"] == rec.steps
+    assert log["schemas"]["/scan"] == "foxglove.LaserScan"
+
+
+def test_mcap_package_reads_the_log(logged):
+    """Topics, json message encoding and jsonschema schemas, as the `mcap` package sees them."""
+    path, rec = logged
+    msgs = mcap_messages(path)
+    assert {c.topic for _, c, _ in msgs} == TOPICS
+    assert {c.message_encoding for _, c, _ in msgs} == {"json"}
+    assert {s.encoding for s, _, _ in msgs} == {"jsonschema"}
+    assert sum(c.topic == "/scan" for _, c, _ in msgs) == rec.steps
+
+
+def test_scan_messages_carry_the_scans(logged):
+    path, rec = logged
+    scans = [json.loads(m.data) for _, c, m in mcap_messages(path) if c.topic == "/scan"]
+    np.testing.assert_array_equal(np.array([s["ranges"] for s in scans], dtype=np.float32), rec.scans)
+
+
+def test_foxglove_messages_validate_against_their_schemas(logged):
+    """Every message on a foxglove.* channel is valid under the schema stored in the file."""
+    jsonschema = pytest.importorskip("jsonschema")
+    path, _ = logged
+    validators, checked = {}, set()
+    for schema, _, message in mcap_messages(path):
+        if not schema.name.startswith("foxglove."):
+            continue
+        if schema.name not in validators:
+            spec = json.loads(schema.data)
+            cls = jsonschema.validators.validator_for(spec)
+            cls.check_schema(spec)
+            validators[schema.name] = cls(spec)
+        validators[schema.name].validate(json.loads(message.data))
+        checked.add(schema.name)
+    assert {"foxglove.LaserScan", "foxglove.FrameTransform", "foxglove.SceneUpdate"} <= checked
+
+
+def test_feature_messages_validate_against_their_schema(logged):
+    jsonschema = pytest.importorskip("jsonschema")
+    path, _ = logged
+    n = 0
+    for schema, channel, message in mcap_messages(path):
+        if channel.topic == "/features":
+            jsonschema.validate(json.loads(message.data), json.loads(schema.data))
+            n += 1
+    assert n > 0
+
+
+@pytest.mark.parametrize("keep", [0.5, 0.95])
+def test_truncated_log_raises_naming_the_file(logged, tmp_path, keep):
+    path, _ = logged
+    data = path.read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: int(len(data) * keep)])
+    with pytest.raises(ftrnav.FtrnavError, match="cut.mcap"):
+        ftrnav.read_log(cut)
+
+
+def test_dataset_is_not_a_log(tmp_path):
+    path = tmp_path / "d.mcap"
+    ftrnav.collect(path, maps=["empty"], episodes=1, test_episodes=1)
+    with pytest.raises(ftrnav.FtrnavError, match="not an ftrnav log"):
+        ftrnav.read_log(path)
+
+
+def test_missing_log_is_file_not_found(tmp_path):
+    with pytest.raises(FileNotFoundError):
+        ftrnav.read_log(tmp_path / "nope.mcap")
+
+
+def test_python_controller_episode_can_be_recorded(tmp_path, empty, seeker):
+    path = tmp_path / "py.mcap"
+    rec = ftrnav.run_episode(empty, seeker, pair=0, record=path)
+    log = ftrnav.read_log(path)
+    assert log["episodes"][0]["meta"]["controller"] == "GoalSeeker"
+    np.testing.assert_array_equal(log["action"], rec.actions)
