@@ -239,6 +239,9 @@ pub struct RunArgs {
     /// Controller to drive the robot (see `--help` of the controller list below).
     #[arg(long, default_value = "seek", value_name = "NAME", help = crate::controllers::HELP)]
     pub controller: String,
+    /// Model folder for `--controller lstm` (or another model for lstm-ft / lstm-ftr).
+    #[arg(long, value_name = "DIR")]
+    pub model: Option<PathBuf>,
     /// Seed of every random choice in the episode (sensor noise, sampled pairs).
     #[arg(long, default_value_t = 0, value_name = "N")]
     pub seed: u64,

@@ -11,3 +11,8 @@ pub use ftrnav_eval::registry::CONTROLLER_HELP as HELP;
 pub fn make(name: &str) -> Result<Box<dyn Controller>> {
     Ok(ftrnav_eval::registry::controller(name, None)?.make())
 }
+
+/// Builds a controller by name, on `model` for the LSTM planners when given.
+pub fn make_with(name: &str, model: Option<&std::path::Path>) -> Result<Box<dyn Controller>> {
+    Ok(ftrnav_eval::registry::controller(name, model)?.make())
+}

@@ -13,7 +13,7 @@ use crate::output::{parse_numbers, write_atomic};
 /// Runs one episode.
 pub fn run(args: RunArgs) -> Result<ExitCode> {
     let map = ftrnav_map::load_named(&args.map.to_string_lossy(), args.scale)?;
-    let mut controller = controllers::make(&args.controller)?;
+    let mut controller = controllers::make_with(&args.controller, args.model.as_deref())?;
     let task = match (&args.start, &args.goal) {
         (Some(s), Some(g)) => {
             let s = parse_numbers(s, "--start", 2, 3)?;

@@ -124,3 +124,16 @@ fn run_drives_the_shipped_lstm_planners() {
         assert!(out.contains(&format!("controller   {name}")) && out.contains("outcome      reached"), "{out}");
     }
 }
+
+#[test]
+fn run_takes_a_model_folder_for_lstm_and_requires_one() {
+    let o = ftrnav(&["run", "--map", "fig19a-near-target", "--controller", "lstm", "--model", "models/lstm-ft"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stdout(&o).contains("outcome      reached"), "{}", stdout(&o));
+    let o = ftrnav(&["run", "--map", "fig19a-near-target", "--controller", "lstm"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("lstm") && stderr(&o).contains("model"), "{}", stderr(&o));
+    let o = ftrnav(&["run", "--map", "fig19a-near-target", "--controller", "lstm", "--model", "no/such/dir"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("no/such/dir"), "{}", stderr(&o));
+}

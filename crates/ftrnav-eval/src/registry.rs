@@ -35,7 +35,7 @@ use crate::{BarnSettings, ControllerSpec, DEFAULT_BARN_SCALE, EvalError, Missing
 /// Help text for a controller argument: every name [`controller`] knows
 /// without a model folder.
 pub const CONTROLLER_HELP: &str = "Controller: seek (turn toward the goal, no avoidance); fl / fl-left (fuzzy, left-turn \
-variant, multi-U escape on), fl-right (right-turn variant), fl-no-trap, fl-left-no-trap, fl-right-no-trap (escape off); dwa (dynamic window approach); apf (artificial potential field); lstm-ft, lstm-ftr (the shipped LSTM planners in models/)";
+variant, multi-U escape on), fl-right (right-turn variant), fl-no-trap, fl-left-no-trap, fl-right-no-trap (escape off); dwa (dynamic window approach); apf (artificial potential field); lstm-ft, lstm-ftr (the shipped LSTM planners in models/; --model DIR picks another); lstm (needs --model DIR)";
 
 /// The shipped LSTM planners, each with its model folder under `models/`.
 const SHIPPED_LSTMS: [&str; 2] = ["lstm-ft", "lstm-ftr"];
