@@ -134,3 +134,13 @@ def test_non_finite_return_raises_ftrnav_error(empty, action):
 def test_non_callable_controller_is_a_type_error(empty):
     with pytest.raises(TypeError, match="callable"):
         ftrnav.run_episode(empty, 42, **TASK)
+
+
+@pytest.mark.parametrize("wrap", [list, np.array, lambda a: np.array(a, dtype=np.float32)], ids=["list", "f64", "f32"])
+def test_a_list_or_array_of_two_numbers_is_an_action(empty, wrap):
+    """Policies written with numpy may return (v, omega) as an array: same episode as a tuple."""
+    as_tuple = ftrnav.run_episode(empty, GoalSeeker(), **TASK)
+    seeker = GoalSeeker()
+    as_other = ftrnav.run_episode(empty, lambda f, s: wrap(seeker(f, s)), **TASK)
+    assert as_other.outcome == as_tuple.outcome == "reached"
+    np.testing.assert_array_equal(as_other.actions, as_tuple.actions)
