@@ -175,7 +175,7 @@ pub struct PretrainArgs {
 }
 
 /// The default collection maps (§4.3: obstacle-free, common, complex, U, multi-U).
-pub const COLLECT_MAPS: &str = "empty,collect-common,collect-complex,collect-u,collect-multi-u";
+pub use ftrnav_data::DEFAULT_COLLECT_MAPS as COLLECT_MAPS;
 
 /// `ftrnav collect`.
 #[derive(Debug, Args)]

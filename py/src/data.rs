@@ -11,9 +11,6 @@ use pyo3::types::{PyDict, PyList};
 use crate::errors::{bad, must_exist, to_object, to_py};
 use crate::record::matrix;
 
-/// The maps `collect` uses by default (the CLI's `--maps` default).
-const COLLECT_MAPS: [&str; 5] = ["empty", "collect-common", "collect-complex", "collect-u", "collect-multi-u"];
-
 /// One sequence as a dict: its metadata fields, `features` `(T, 7)` and
 /// `omega` `(T,)` (the teacher's turn at each step).
 fn sequence_dict<'py>(py: Python<'py>, seq: &ftrnav_data::Sequence) -> PyResult<Bound<'py, PyDict>> {
@@ -118,7 +115,7 @@ pub fn collect<'py>(
     if episodes == 0 {
         return Err(bad("episodes must be at least 1"));
     }
-    let names = maps.unwrap_or_else(|| COLLECT_MAPS.iter().map(|s| s.to_string()).collect());
+    let names = maps.unwrap_or_else(|| ftrnav_data::DEFAULT_COLLECT_MAPS.split(',').map(str::to_string).collect());
     let maps = names.iter().map(|n| crate::map::load_arg(n, None)).collect::<PyResult<Vec<_>>>()?;
     let defaults = CollectConfig::default();
     let config = CollectConfig {

@@ -51,6 +51,14 @@ def data_dir() -> Path:
     return DATA
 
 
+def truncated_copy(path: Path, folder: Path, keep: float) -> Path:
+    """``folder/cut.mcap``: the first ``keep`` fraction of ``path``'s bytes."""
+    data = path.read_bytes()
+    cut = folder / "cut.mcap"
+    cut.write_bytes(data[: int(len(data) * keep)])
+    return cut
+
+
 # ----------------------------------------------------------------- CLI binary
 
 

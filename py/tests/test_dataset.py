@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import ftrnav
+from conftest import truncated_copy
 
 EPISODES, TEST_EPISODES = 4, 2
 
@@ -112,9 +113,7 @@ def test_collect_writes_the_cli_bytes(cli, dataset, tmp_path):
 @pytest.mark.parametrize("keep", [0.5, 0.95])
 def test_truncated_dataset_raises_naming_the_file(dataset, tmp_path, keep):
     path, _ = dataset
-    data = path.read_bytes()
-    cut = tmp_path / "cut.mcap"
-    cut.write_bytes(data[: int(len(data) * keep)])
+    cut = truncated_copy(path, tmp_path, keep)
     with pytest.raises(ftrnav.FtrnavError, match="cut.mcap"):
         ftrnav.read_dataset(cut)
 

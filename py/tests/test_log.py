@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import ftrnav
+from conftest import truncated_copy
 
 TOPICS = {"/scan", "/tf", "/path", "/scene", "/goal", "/features"}
 
@@ -113,9 +114,7 @@ def test_feature_messages_validate_against_their_schema(logged):
 @pytest.mark.parametrize("keep", [0.5, 0.95])
 def test_truncated_log_raises_naming_the_file(logged, tmp_path, keep):
     path, _ = logged
-    data = path.read_bytes()
-    cut = tmp_path / "cut.mcap"
-    cut.write_bytes(data[: int(len(data) * keep)])
+    cut = truncated_copy(path, tmp_path, keep)
     with pytest.raises(ftrnav.FtrnavError, match="cut.mcap"):
         ftrnav.read_log(cut)
 

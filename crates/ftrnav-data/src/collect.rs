@@ -11,6 +11,10 @@ use thiserror::Error;
 
 use crate::{Dataset, DatasetInfo, Sequence, SequenceMeta, Split};
 
+/// The shipped maps `collect` uses by default, comma-separated (§4.3:
+/// obstacle-free, common, complex, U, multi-U).
+pub const DEFAULT_COLLECT_MAPS: &str = "empty,collect-common,collect-complex,collect-u,collect-multi-u";
+
 /// What to collect. Defaults follow the paper: 150 successful training
 /// episodes (→ 300 sequences with their mirror images) and 30 test
 /// episodes, alternating the left-turn and right-turn FL.

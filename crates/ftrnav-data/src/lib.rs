@@ -33,7 +33,7 @@ pub mod foxglove;
 pub mod log;
 pub mod mcap_io;
 
-pub use collect::{CollectConfig, CollectError, CollectProgress, collect};
+pub use collect::{CollectConfig, CollectError, CollectProgress, DEFAULT_COLLECT_MAPS, collect};
 pub use dataset::{Dataset, DatasetInfo, FEATURES, Sequence, SequenceMeta, Split, SplitStats};
 pub use dataset_file::DATASET_FORMAT_VERSION;
 pub use error::DataError;
