@@ -83,50 +83,43 @@ fn named(name: &str) -> Option<Box<dyn Controller>> {
 }
 
 /// How to make one controller, afresh for every episode. Cheap to clone:
-/// a model is shared, not copied.
+/// a model is shared, not copied. Only [`controller`] and
+/// [`resolve_controllers`] build one, so its name is always a known one.
 #[derive(Clone)]
-pub enum ControllerFactory {
-    /// A controller without a model (`seek`, `fl` …, `dwa`, `apf`).
-    /// Build it with [`controller`], which checks the name.
+pub struct ControllerFactory(Kind);
+
+#[derive(Clone)]
+enum Kind {
+    /// A controller without a model (`seek`, `fl` …, `dwa`, `apf`), its
+    /// name checked by [`controller`].
     Named(String),
     /// An LSTM planner on a loaded model.
-    Lstm {
-        /// Its name, as records and reports show it.
-        name: String,
-        /// The model.
-        model: Arc<Model>,
-    },
+    Lstm { name: String, model: Arc<Model> },
 }
 
 impl ControllerFactory {
     /// A fresh controller.
-    ///
-    /// [`controller`] only builds a [`ControllerFactory::Named`] of a name
-    /// it knows, so this cannot fail. A `Named` built by hand with another
-    /// name makes a [`Seek`], whose records say `seek` rather than the
-    /// name.
     pub fn make(&self) -> Box<dyn Controller> {
-        match self {
-            ControllerFactory::Named(name) => named(name).unwrap_or_else(|| Box::new(Seek::default())),
-            ControllerFactory::Lstm { name, model } => Box::new(FastPlanner::new(model, name.as_str())),
+        match &self.0 {
+            // `controller` accepted the name because `named` knows it.
+            Kind::Named(name) => named(name).unwrap_or_else(|| Box::new(Seek::default())),
+            Kind::Lstm { name, model } => Box::new(FastPlanner::new(model, name.as_str())),
         }
     }
 
     /// The controller's name.
     pub fn name(&self) -> &str {
-        match self {
-            ControllerFactory::Named(name) | ControllerFactory::Lstm { name, .. } => name,
+        match &self.0 {
+            Kind::Named(name) | Kind::Lstm { name, .. } => name,
         }
     }
 
     /// The controller as [`crate::evaluate`] and the reports take it, with
     /// the model's digest for an LSTM planner.
     pub fn spec(&self) -> ControllerSpec {
-        match self {
-            ControllerFactory::Named(name) => ControllerSpec::new(name.clone()),
-            ControllerFactory::Lstm { name, model } => {
-                ControllerSpec { name: name.clone(), model_digest: Some(model.digest()) }
-            }
+        match &self.0 {
+            Kind::Named(name) => ControllerSpec::new(name.clone()),
+            Kind::Lstm { name, model } => ControllerSpec { name: name.clone(), model_digest: Some(model.digest()) },
         }
     }
 }
@@ -134,9 +127,9 @@ impl ControllerFactory {
 impl fmt::Debug for ControllerFactory {
     /// The name, not the model's weights.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            ControllerFactory::Named(name) => f.debug_tuple("Named").field(name).finish(),
-            ControllerFactory::Lstm { name, .. } => f.debug_struct("Lstm").field("name", name).finish_non_exhaustive(),
+        match &self.0 {
+            Kind::Named(name) => f.debug_tuple("Named").field(name).finish(),
+            Kind::Lstm { name, .. } => f.debug_struct("Lstm").field("name", name).finish_non_exhaustive(),
         }
     }
 }
@@ -144,7 +137,7 @@ impl fmt::Debug for ControllerFactory {
 /// Loads the model in `dir` for the LSTM planner `name`.
 fn lstm(name: &str, dir: &Path) -> Result<ControllerFactory, EvalError> {
     match Model::load(dir) {
-        Ok(model) => Ok(ControllerFactory::Lstm { name: name.to_string(), model: Arc::new(model) }),
+        Ok(model) => Ok(ControllerFactory(Kind::Lstm { name: name.to_string(), model: Arc::new(model) })),
         Err(e) => Err(EvalError::Model { name: name.to_string(), dir: dir.to_path_buf(), error: Box::new(e) }),
     }
 }
@@ -173,7 +166,7 @@ pub fn controller(name: &str, model: Option<&Path>) -> Result<ControllerFactory,
     if model.is_some() {
         return Err(EvalError::TakesNoModel { name: name.to_string() });
     }
-    Ok(ControllerFactory::Named(name.to_string()))
+    Ok(ControllerFactory(Kind::Named(name.to_string())))
 }
 
 /// Model folders for the shipped LSTM planners; `None` uses
@@ -224,7 +217,7 @@ pub fn resolve_controllers(
             continue;
         }
         match Model::load(&dir) {
-            Ok(model) => factories.push(ControllerFactory::Lstm { name: name.clone(), model: Arc::new(model) }),
+            Ok(model) => factories.push(ControllerFactory(Kind::Lstm { name: name.clone(), model: Arc::new(model) })),
             Err(e) => missing.push(Missing {
                 controller: name.clone(),
                 reason: format!("{name}: cannot load the model at {}: {e} (run {hint})", dir.display()),
@@ -434,11 +427,6 @@ mod tests {
         // A controller without a model refuses one.
         let e = controller("fl", Some(dir.path())).unwrap_err();
         assert!(matches!(e, EvalError::TakesNoModel { .. }), "{e}");
-    }
-
-    #[test]
-    fn a_hand_built_unknown_name_falls_back_to_seek() {
-        assert_eq!(ControllerFactory::Named("warp".into()).make().name(), "seek");
     }
 
     #[test]
