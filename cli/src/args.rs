@@ -54,14 +54,17 @@ pub struct EvaluateArgs {
     /// Fig. 19 maps, one episode each (Table 9); home: the home plan's 100
     /// seeded pairs (Table 10); dynamic: Fig. 22's map with the movers at
     /// 0.5×, 1× and 1.5× the robot's mean speed (0.6 m/step); barn: BARN
-    /// grids with the BARN score; movingai, rosmap: the --map files.
-    /// Default: paper-static and home, or with --map the suites its files
-    /// belong to.
+    /// grids with the BARN score; barn-train, barn-val, barn-test: the BARN
+    /// worlds of one split (index ≡ 1–3, 4, 5/0 mod 6); fig10: the
+    /// validation scenario's 100 pairs; movingai, rosmap: the --map files.
+    /// Test suites: paper-static, home, dynamic, barn-test, movingai,
+    /// rosmap (maps/README.md#splits). Default: paper-static and home, or
+    /// with --map the suites its files belong to.
     #[arg(
         long = "suite",
         value_name = "NAME",
         value_delimiter = ',',
-        value_parser = ["paper-static", "home", "dynamic", "barn", "movingai", "rosmap"],
+        value_parser = ["paper-static", "home", "dynamic", "barn", "barn-train", "barn-val", "barn-test", "fig10", "movingai", "rosmap"],
     )]
     pub suites: Vec<String>,
     /// Controllers, comma-separated: fl, lstm-ft, lstm-ftr, dwa, apf, or any
@@ -71,12 +74,21 @@ pub struct EvaluateArgs {
     pub controllers: String,
     /// Model folder of lstm-ft (default: models/lstm-ft in the current
     /// folder, else in the repository this binary was built from).
-    #[arg(long, value_name = "DIR")]
-    pub model_ft: Option<PathBuf>,
-    /// Model folder of lstm-ftr (default: models/lstm-ftr, found like
-    /// --model-ft's).
-    #[arg(long, value_name = "DIR")]
-    pub model_ftr: Option<PathBuf>,
+    /// Several, comma-separated (one per training seed): lstm-ft runs once
+    /// per folder as lstm-ft#1, lstm-ft#2 …, and each suite adds the mean ±
+    /// sd over them and paired tests pooled over the seeds.
+    #[arg(long, value_name = "DIR[,DIR…]", value_delimiter = ',')]
+    pub model_ft: Vec<PathBuf>,
+    /// Model folder(s) of lstm-ftr (default: models/lstm-ftr, found like
+    /// --model-ft's; several as for --model-ft).
+    #[arg(long, value_name = "DIR[,DIR…]", value_delimiter = ',')]
+    pub model_ftr: Vec<PathBuf>,
+    /// Also print the failures of every controller by class (collision
+    /// front / side / unseen / mover, stall, loop, progressing; see
+    /// `ftrnav_eval::failure`) and the tasks most controllers fail. The
+    /// JSON always has them (`failures`, and each episode's `failure`).
+    #[arg(long)]
+    pub failures: bool,
     /// Write every metric and every episode's row as JSON to this file.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
@@ -172,6 +184,11 @@ pub struct PretrainArgs {
     /// whole study in a few minutes).
     #[arg(long, default_value_t = 1.0, value_name = "F", requires = "oed")]
     pub epoch_scale: f64,
+    /// Allow maps of the test split (home, the Fig. 19 maps, fig22-dynamic,
+    /// BARN ≡ 5/0 mod 6, ROS and MovingAI maps; see maps/README.md#splits),
+    /// which are refused by default: they are for reported results only.
+    #[arg(long)]
+    pub allow_test_maps: bool,
 }
 
 /// The default collection maps (§4.3: obstacle-free, common, complex, U, multi-U).
@@ -210,6 +227,11 @@ pub struct CollectArgs {
     /// Attempts allowed per wanted episode before giving up.
     #[arg(long, default_value_t = 10, value_name = "N")]
     pub attempts_per_episode: usize,
+    /// Allow maps of the test split (home, the Fig. 19 maps, fig22-dynamic,
+    /// BARN ≡ 5/0 mod 6, ROS and MovingAI maps; see maps/README.md#splits),
+    /// which are refused by default: they are for reported results only.
+    #[arg(long)]
+    pub allow_test_maps: bool,
 }
 
 /// `ftrnav dataset …`.
@@ -405,4 +427,9 @@ pub struct RefineArgs {
     /// Start–goal pairs of the test scenario (its first ones).
     #[arg(long, default_value_t = 100, value_name = "N")]
     pub test_pairs: usize,
+    /// Allow maps of the test split (home, the Fig. 19 maps, fig22-dynamic,
+    /// BARN ≡ 5/0 mod 6, ROS and MovingAI maps; see maps/README.md#splits),
+    /// which are refused by default: they are for reported results only.
+    #[arg(long)]
+    pub allow_test_maps: bool,
 }

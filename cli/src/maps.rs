@@ -11,3 +11,25 @@ pub fn load_list(list: &str, scale: Option<f32>) -> Result<Vec<ftrnav_map::Map>>
     }
     names.iter().map(|n| Ok(ftrnav_map::load_named(n, scale)?)).collect()
 }
+
+/// Refuses test maps for a learning `command` unless `allow` (the
+/// `--allow-test-maps` flag), and says so on stderr when they are allowed.
+/// `maps` are loaded maps; `names` are maps known by name only (a
+/// dataset's sequences).
+pub fn guard_learning(maps: &[ftrnav_map::Map], names: &[String], command: &str, allow: bool) -> Result<()> {
+    let mut used = ftrnav_map::check_learning_use(maps, command, allow)?;
+    used.extend(ftrnav_map::check_learning_use_by_name(names, command, allow)?);
+    used.sort();
+    used.dedup();
+    if !used.is_empty() {
+        #[allow(clippy::print_stderr)]
+        {
+            eprintln!(
+                "warning: --allow-test-maps: `{command}` uses test-split maps ({}); results on them are no longer \
+                 held-out test results",
+                used.join(", ")
+            );
+        }
+    }
+    Ok(())
+}

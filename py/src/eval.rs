@@ -39,7 +39,7 @@ pub fn evaluate(
         barn_scale: barn_scale.unwrap_or(defaults.barn_scale),
         barn_k: barn_k.unwrap_or(defaults.barn_k),
     };
-    let models = ModelDirs { ft: model_ft, ftr: model_ftr };
+    let models = ModelDirs { ft: model_ft, ftr: model_ftr, ..ModelDirs::default() };
     py.detach(|| {
         let (factories, missing) = registry::resolve_controllers(&controllers, &models).map_err(to_py)?;
         if factories.is_empty() {

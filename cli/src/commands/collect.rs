@@ -15,6 +15,7 @@ pub fn run(args: CollectArgs) -> Result<ExitCode> {
         bail!("--episodes must be at least 1");
     }
     let maps = maps::load_list(&args.maps, None)?;
+    maps::guard_learning(&maps, &[], "collect", args.allow_test_maps)?;
     let names: Vec<String> =
         args.controllers.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
     for n in &names {

@@ -54,7 +54,7 @@ fn log_extra(ep: &EpisodeDone<'_>, evaluation_seed: u64) -> BTreeMap<String, Str
 pub fn run(args: EvaluateArgs) -> Result<ExitCode> {
     let names: Vec<String> =
         args.controllers.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
-    let models = ModelDirs { ft: args.model_ft.clone(), ftr: args.model_ftr.clone() };
+    let models = ModelDirs::from_lists(&args.model_ft, &args.model_ftr);
     let (factories, missing) = registry::resolve_controllers(&names, &models).context("--controllers")?;
     let specs: Vec<ControllerSpec> = factories.iter().map(ControllerFactory::spec).collect();
     for m in &missing {
@@ -156,6 +156,9 @@ pub fn run(args: EvaluateArgs) -> Result<ExitCode> {
     #[allow(clippy::print_stdout)]
     {
         print!("{}", report.markdown());
+        if args.failures {
+            print!("\n{}", report.failures_markdown());
+        }
         println!(
             "\n_{total} episodes ({} controllers) in {:.2} s on {} threads._",
             specs.len(),

@@ -35,6 +35,7 @@ pub fn run(args: &PretrainArgs) -> Result<ExitCode> {
         bail!("--epoch-scale must be a number > 0");
     }
     let ds = Dataset::read_mcap(&args.data)?;
+    crate::commands::pretrain::guard_splits(args, &ds)?;
     let train_set: Vec<Sequence> = ds.split(Split::Train).cloned().collect();
     let test_set: Vec<Sequence> = ds.split(Split::Test).cloned().collect();
     if train_set.is_empty() {

@@ -25,6 +25,7 @@ pub fn run(args: PretrainArgs) -> Result<ExitCode> {
     if train_set.is_empty() {
         bail!("{}: the dataset has no training sequences", args.data.display());
     }
+    guard_splits(&args, &ds)?;
     let mut config = TrainConfig {
         learning_rate: args.lr,
         batch_size: args.batch,
@@ -84,4 +85,18 @@ pub fn run(args: PretrainArgs) -> Result<ExitCode> {
         println!("{l}");
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Refuses a dataset whose training sequences come from test maps, and a
+/// test map as the success test (model selection), unless
+/// `--allow-test-maps`.
+pub fn guard_splits(args: &PretrainArgs, ds: &Dataset) -> Result<()> {
+    let mut names: Vec<String> = ds.split(Split::Train).map(|s| s.meta.map.clone()).collect();
+    names.sort();
+    names.dedup();
+    if args.success_pairs > 0 {
+        names.push(args.success_map.clone());
+    }
+    crate::maps::guard_learning(&[], &names, "pretrain", args.allow_test_maps)
+        .with_context(|| format!("{} (its training sequences) or --success-map", args.data.display()))
 }

@@ -54,6 +54,9 @@ pub fn run(args: RefineArgs) -> Result<ExitCode> {
         fl: if args.fl_sequences == 0 { Vec::new() } else { crate::maps::load_list(&args.fl_maps, None)? },
         test: load(&args.test_map)?,
     };
+    let learned_from: Vec<Map> =
+        [&maps.dense, &maps.mixed, &maps.test].into_iter().chain(&maps.fl).cloned().collect();
+    crate::maps::guard_learning(&learned_from, &[], "refine", args.allow_test_maps)?;
     let initial = Model::load(&args.model).with_context(|| format!("--model {}", args.model.display()))?;
     crate::output::check_writable_dir(&args.out)?;
     if args.out.join(ftrnav_refine::checkpoint::STATE_FILE).exists() && !args.resume {

@@ -46,23 +46,25 @@
 //! let seek = &report.results[0];
 //! assert_eq!((seek.episodes, seek.success_rate), (4, 1.0));
 //! assert!(seek.spl.unwrap() > 0.95); // straight lines in an empty room
-//! assert!(report.markdown().contains("| Success rate |"));
+//! assert!(report.markdown().contains("| Success rate [95 % CI] |"));
 //! # Ok::<(), ftrnav_eval::EvalError>(())
 //! ```
 
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
 mod error;
+pub mod failure;
 mod metrics;
 mod report;
 mod run;
 mod suite;
 
 pub mod registry;
+pub mod stats;
 
 pub use error::EvalError;
 pub use metrics::{Aggregator, ControllerMetrics, EpisodeRow, FactorRates, Rates, barn_score, percentile};
-pub use report::{Missing, REPORT_FORMAT, REPORT_VERSION, Report, SuiteInfo, display_name};
+pub use report::{Missing, REPORT_FORMAT, REPORT_VERSION, Report, SeedGroup, SuiteInfo, display_name, seed_group};
 pub use run::{ControllerSpec, EpisodeDone, evaluate};
 pub use suite::{
     BarnSettings, DEFAULT_BARN_SCALE, DEFAULT_SAMPLED_PAIRS, DYNAMIC_FACTORS, ROBOT_MEAN_SPEED, Suite, SuiteKind,

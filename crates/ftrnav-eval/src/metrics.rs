@@ -3,6 +3,7 @@
 use ftrnav_world::{EpisodeRecord, Outcome};
 use serde::{Deserialize, Serialize};
 
+use crate::failure::{FailureCounts, FailureKind};
 use crate::suite::{BarnSettings, SuiteTask};
 
 /// One episode as the JSON report lists it.
@@ -45,13 +46,17 @@ pub struct EpisodeRow {
     /// The BARN score of this episode (`barn` only).
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub barn_score: Option<f64>,
+    /// Why it failed ([`crate::failure`]); absent for a success.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub failure: Option<FailureKind>,
 }
 
 impl EpisodeRow {
-    /// The row of `rec`, the episode of `task`; `barn` adds the BARN
-    /// score.
+    /// The row of `rec`, the episode of `task` on `map`; `barn` adds the
+    /// BARN score.
     pub fn new(
         rec: &EpisodeRecord,
+        map: &ftrnav_map::Map,
         index: usize,
         task: &SuiteTask,
         speed_factor: Option<f32>,
@@ -83,6 +88,7 @@ impl EpisodeRow {
             decision_us_mean: s.decision_us_mean,
             speed_factor,
             barn_score,
+            failure: crate::failure::classify(rec, map),
         }
     }
 
@@ -172,10 +178,16 @@ pub struct ControllerMetrics {
     pub episodes: usize,
     /// Fraction of episodes that reached the goal (0–1).
     pub success_rate: f64,
+    /// Wilson 95 % interval of the success rate ([`crate::stats::wilson`]).
+    pub success_ci95: [f64; 2],
     /// Fraction that ended in a collision (0–1).
     pub collision_rate: f64,
+    /// Wilson 95 % interval of the collision rate.
+    pub collision_ci95: [f64; 2],
     /// Fraction that ran out of steps (0–1).
     pub timeout_rate: f64,
+    /// The failures by class ([`crate::failure`]).
+    pub failures: FailureCounts,
     /// Mean path length of the successful episodes (m); `null` when none
     /// succeeded.
     pub path_length_mean: Option<f64>,
@@ -280,14 +292,27 @@ impl Aggregator {
             })
             .collect();
         let barn: Vec<f64> = self.rows.iter().filter_map(|r| r.barn_score).collect();
+        let mut failures = FailureCounts::default();
+        for k in self.rows.iter().filter_map(|r| r.failure) {
+            failures.add(k);
+        }
+        let n = rates.episodes;
+        let count = |rate: f64| (rate * n as f64).round() as usize;
+        let ci = |rate: f64| {
+            let (lo, hi) = crate::stats::wilson(count(rate), n);
+            [lo, hi]
+        };
         ControllerMetrics {
             suite: suite.to_string(),
             controller: controller.to_string(),
             model_digest,
             episodes: rates.episodes,
             success_rate: rates.success_rate,
+            success_ci95: ci(rates.success_rate),
             collision_rate: rates.collision_rate,
+            collision_ci95: ci(rates.collision_rate),
             timeout_rate: rates.timeout_rate,
+            failures,
             path_length_mean,
             spl: rates.spl,
             steps_mean: if self.rows.is_empty() { 0.0 } else { self.steps as f64 / self.rows.len() as f64 },

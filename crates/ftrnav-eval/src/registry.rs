@@ -177,12 +177,28 @@ pub struct ModelDirs {
     pub ft: Option<PathBuf>,
     /// The model folder of `lstm-ftr`.
     pub ftr: Option<PathBuf>,
+    /// More folders for `lstm-ft`, one per training seed: with any, the
+    /// controller runs once per folder (`ft` first) as `lstm-ft#1`,
+    /// `lstm-ft#2` …, and the report adds mean ± sd over them.
+    pub ft_seeds: Vec<PathBuf>,
+    /// The same for `lstm-ftr`.
+    pub ftr_seeds: Vec<PathBuf>,
+}
+
+impl ModelDirs {
+    /// Folders from a list per planner: one folder is the planner's model,
+    /// several are its training seeds (see [`ModelDirs::ft_seeds`]).
+    pub fn from_lists(ft: &[PathBuf], ftr: &[PathBuf]) -> ModelDirs {
+        let split = |v: &[PathBuf]| (v.first().cloned(), v.get(1..).map(<[PathBuf]>::to_vec).unwrap_or_default());
+        let ((ft, ft_seeds), (ftr, ftr_seeds)) = (split(ft), split(ftr));
+        ModelDirs { ft, ftr, ft_seeds, ftr_seeds }
+    }
 }
 
 /// The controllers of a list, in its order, as `ftrnav evaluate
 /// --controllers` takes them: `lstm-ft` and `lstm-ftr` on the folders of
-/// `models` (else the shipped ones), every other name through
-/// [`controller`].
+/// `models` (else the shipped ones; several folders give one controller
+/// per folder, `NAME#k`), every other name through [`controller`].
 ///
 /// An LSTM planner whose model folder is missing or cannot be loaded is
 /// not an error: it is returned among the [`Missing`], with how to make the
@@ -200,28 +216,33 @@ pub fn resolve_controllers(
         if names[..i].contains(name) {
             return Err(EvalError::DuplicateController { name: name.clone() });
         }
-        let (given, hint) = match name.as_str() {
-            "lstm-ft" => (models.ft.as_deref(), PRETRAIN_HINT),
-            "lstm-ftr" => (models.ftr.as_deref(), REFINE_HINT),
+        let (given, seeds, hint) = match name.as_str() {
+            "lstm-ft" => (models.ft.as_deref(), &models.ft_seeds, PRETRAIN_HINT),
+            "lstm-ftr" => (models.ftr.as_deref(), &models.ftr_seeds, REFINE_HINT),
             _ => {
                 factories.push(controller(name, None)?);
                 continue;
             }
         };
-        let dir = given.map_or_else(|| shipped_model_dir(name), Path::to_path_buf);
-        if !dir.is_dir() {
-            missing.push(Missing {
-                controller: name.clone(),
-                reason: format!("{name}: model not found at {} (run {hint})", dir.display()),
-            });
-            continue;
-        }
-        match Model::load(&dir) {
-            Ok(model) => factories.push(ControllerFactory(Kind::Lstm { name: name.clone(), model: Arc::new(model) })),
-            Err(e) => missing.push(Missing {
-                controller: name.clone(),
-                reason: format!("{name}: cannot load the model at {}: {e} (run {hint})", dir.display()),
-            }),
+        let first = given.map_or_else(|| shipped_model_dir(name), Path::to_path_buf);
+        let dirs: Vec<PathBuf> = std::iter::once(first).chain(seeds.iter().cloned()).collect();
+        let several = dirs.len() > 1;
+        for (k, dir) in dirs.iter().enumerate() {
+            let label = if several { format!("{name}#{}", k + 1) } else { name.clone() };
+            if !dir.is_dir() {
+                missing.push(Missing {
+                    controller: label.clone(),
+                    reason: format!("{label}: model not found at {} (run {hint})", dir.display()),
+                });
+                continue;
+            }
+            match Model::load(dir) {
+                Ok(model) => factories.push(ControllerFactory(Kind::Lstm { name: label, model: Arc::new(model) })),
+                Err(e) => missing.push(Missing {
+                    controller: label.clone(),
+                    reason: format!("{label}: cannot load the model at {}: {e} (run {hint})", dir.display()),
+                }),
+            }
         }
     }
     Ok((factories, missing))
@@ -343,7 +364,8 @@ pub fn build_suites(suites: &[String], options: &SuiteOptions) -> Result<Vec<Sui
             SuiteKind::Dynamic => {
                 Suite::dynamic(load("fig22-dynamic")?, &crate::DYNAMIC_FACTORS, crate::ROBOT_MEAN_SPEED, pairs, seed)?
             }
-            SuiteKind::Barn => {
+            SuiteKind::Fig10 => Suite::fig10(load("fig10-success-test")?, pairs, seed)?,
+            SuiteKind::Barn | SuiteKind::BarnTrain | SuiteKind::BarnVal | SuiteKind::BarnTest => {
                 let dir = match &options.barn_dir {
                     Some(d) => d.clone(),
                     None => shared_dir("../shared/data/barn/grid").ok_or_else(|| EvalError::Empty {
@@ -353,7 +375,7 @@ pub fn build_suites(suites: &[String], options: &SuiteOptions) -> Result<Vec<Sui
                     })?,
                 };
                 let settings = BarnSettings { scale: options.barn_scale, k: options.barn_k, ..BarnSettings::new() };
-                Suite::barn(&dir, settings, pairs, seed)?
+                Suite::barn(kind, &dir, settings, pairs, seed)?
             }
             SuiteKind::Movingai | SuiteKind::Rosmap => {
                 let mut files: Vec<PathBuf> =
@@ -381,7 +403,10 @@ pub fn build_suites(suites: &[String], options: &SuiteOptions) -> Result<Vec<Sui
 
 #[cfg(test)]
 mod tests {
+    use ftrnav_map::Split;
+
     use super::*;
+    use crate::SuiteMap;
 
     fn strings(names: &[&str]) -> Vec<String> {
         names.iter().map(|s| s.to_string()).collect()
@@ -447,7 +472,7 @@ mod tests {
     fn a_missing_model_is_reported_while_the_others_resolve() {
         let dir = tempfile::tempdir().unwrap();
         let absent = dir.path().join("absent");
-        let models = ModelDirs { ft: Some(absent.clone()), ftr: Some(dir.path().to_path_buf()) };
+        let models = ModelDirs { ft: Some(absent.clone()), ftr: Some(dir.path().to_path_buf()), ..ModelDirs::default() };
         let (factories, missing) =
             resolve_controllers(&strings(&["fl", "lstm-ft", "apf", "lstm-ftr"]), &models).unwrap();
         assert_eq!(factories.iter().map(ControllerFactory::name).collect::<Vec<_>>(), ["fl", "apf"]);
@@ -468,6 +493,18 @@ mod tests {
     }
 
     #[test]
+    fn several_model_folders_make_one_controller_per_seed() {
+        let ft = shipped_model_dir("lstm-ft");
+        let ftr = shipped_model_dir("lstm-ftr");
+        let models = ModelDirs::from_lists(&[ft.clone()], &[ftr.clone(), ft.clone(), PathBuf::from("/no/such")]);
+        let (factories, missing) = resolve_controllers(&strings(&["fl", "lstm-ftr", "lstm-ft"]), &models).unwrap();
+        let names: Vec<String> = factories.iter().map(|f| f.spec().name).collect();
+        assert_eq!(names, ["fl", "lstm-ftr#1", "lstm-ftr#2", "lstm-ft"]);
+        assert_eq!(factories[2].spec().model_digest, factories[3].spec().model_digest);
+        assert_eq!(missing.iter().map(|m| m.controller.as_str()).collect::<Vec<_>>(), ["lstm-ftr#3"]);
+    }
+
+    #[test]
     fn no_suite_named_means_paper_static_and_home() {
         let options = SuiteOptions { pairs: Some(2), ..SuiteOptions::default() };
         let suites = build_suites(&[], &options).unwrap();
@@ -484,13 +521,32 @@ mod tests {
     fn bad_suite_names_and_map_files_are_refused() {
         let e = build_suites(&strings(&["home", "nope"]), &SuiteOptions::default()).unwrap_err();
         assert!(matches!(&e, EvalError::UnknownSuite { name } if name == "nope"), "{e}");
-        assert_eq!(e.to_string(), "unknown suite `nope` (known: paper-static, home, dynamic, barn, movingai, rosmap)");
+        assert_eq!(e.to_string(), "unknown suite `nope` (known: paper-static, home, dynamic, barn, movingai, rosmap, barn-train, barn-val, barn-test, fig10)");
         let options = SuiteOptions { maps: vec![PathBuf::from("maps/home.toml")], ..SuiteOptions::default() };
         let e = build_suites(&[], &options).unwrap_err().to_string();
         assert!(e.contains("maps/home.toml") && e.contains("movingai suite takes"), "{e}");
         let options = SuiteOptions { barn_dir: Some(PathBuf::from("/no/such/dir")), ..SuiteOptions::default() };
         let e = build_suites(&strings(&["barn"]), &options).unwrap_err().to_string();
         assert!(e.contains("/no/such/dir"), "{e}");
+    }
+
+    #[test]
+    fn barn_suites_take_the_worlds_of_their_split() {
+        let Some(dir) = shared_dir("../shared/data/barn/grid") else {
+            return;
+        };
+        let options = SuiteOptions { barn_dir: Some(dir), ..SuiteOptions::default() };
+        let names = strings(&["barn-train", "barn-val", "barn-test", "fig10"]);
+        let suites = build_suites(&names, &options).unwrap();
+        let index = |m: &SuiteMap| ftrnav_map::barn_index(&m.map.name).unwrap() % 6;
+        assert!(suites[0].maps.iter().all(|m| (1..=3).contains(&index(m))));
+        assert!(suites[1].maps.iter().all(|m| index(m) == 4) && !suites[1].maps.is_empty());
+        assert!(suites[2].maps.iter().all(|m| index(m) == 5 || index(m) == 0) && !suites[2].maps.is_empty());
+        for (s, split) in suites.iter().zip([Split::Train, Split::Validation, Split::Test, Split::Validation]) {
+            assert_eq!(s.kind.split(), Some(split));
+            assert!(s.maps.iter().all(|m| m.map.split() == split), "{}", s.name());
+        }
+        assert_eq!(suites[3].episodes(), 100);
     }
 
     #[test]

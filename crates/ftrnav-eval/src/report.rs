@@ -8,7 +8,9 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use crate::EvalError;
+use crate::failure::FailureKind;
 use crate::metrics::ControllerMetrics;
+use crate::stats::{PairedTest, mean_sd};
 use crate::run::ControllerSpec;
 use crate::suite::{Suite, SuiteKind};
 
@@ -33,6 +35,10 @@ pub struct Missing {
 pub struct SuiteInfo {
     /// The suite's name.
     pub suite: String,
+    /// Its protocol split (`train`, `validation`, `test`; absent for
+    /// `barn`, which mixes them).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub split: Option<ftrnav_map::Split>,
     /// What it measures.
     pub description: String,
     /// Episodes per controller.
@@ -63,6 +69,101 @@ pub struct Report {
     pub suites: Vec<SuiteInfo>,
     /// One entry per suite and controller (suite-major).
     pub results: Vec<ControllerMetrics>,
+    /// Exact paired tests (McNemar) of every two controllers on each
+    /// suite's tasks, and of each group of seeds (see [`SeedGroup`])
+    /// pooled over its seeds against every other controller.
+    #[serde(default)]
+    pub paired: Vec<PairedTest>,
+    /// Controllers run from several models (`lstm-ftr#1`, `lstm-ftr#2` …,
+    /// one per training seed): mean ± sd per suite.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub seeds: Vec<SeedGroup>,
+}
+
+/// A controller trained from several seeds, each run as `NAME#k`: its
+/// metrics' mean and sample sd over the seeds on one suite.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SeedGroup {
+    /// The suite.
+    pub suite: String,
+    /// The controller's name without `#k`.
+    pub controller: String,
+    /// The members' names.
+    pub members: Vec<String>,
+    /// Success rate: `[mean, sd]`.
+    pub success_rate: [f64; 2],
+    /// Collision rate: `[mean, sd]`.
+    pub collision_rate: [f64; 2],
+    /// SPL: `[mean, sd]` (members without SPL left out).
+    pub spl: Option<[f64; 2]>,
+    /// Mean path length of the successes: `[mean, sd]`.
+    pub path_length_mean: Option<[f64; 2]>,
+}
+
+/// `lstm-ftr#2` → `lstm-ftr`; names without `#` are their own group.
+pub fn seed_group(name: &str) -> &str {
+    name.split_once('#').map_or(name, |(g, _)| g)
+}
+
+fn seed_groups(results: &[ControllerMetrics]) -> Vec<SeedGroup> {
+    let mut out = Vec::new();
+    let mut suites: Vec<&str> = results.iter().map(|r| r.suite.as_str()).collect();
+    suites.dedup();
+    for suite in suites {
+        let rows: Vec<&ControllerMetrics> = results.iter().filter(|r| r.suite == suite).collect();
+        let mut groups: Vec<&str> = rows.iter().filter(|r| r.controller.contains('#')).map(|r| seed_group(&r.controller)).collect();
+        groups.dedup();
+        for g in groups {
+            let members: Vec<&&ControllerMetrics> = rows.iter().filter(|r| seed_group(&r.controller) == g && r.controller.contains('#')).collect();
+            let ms = |f: &dyn Fn(&ControllerMetrics) -> Option<f64>| -> Option<[f64; 2]> {
+                let v: Vec<f64> = members.iter().filter_map(|r| f(r)).collect();
+                mean_sd(&v).map(|(m, s)| [m, s])
+            };
+            out.push(SeedGroup {
+                suite: suite.to_string(),
+                controller: g.to_string(),
+                members: members.iter().map(|r| r.controller.clone()).collect(),
+                success_rate: ms(&|r| Some(r.success_rate)).unwrap_or([0.0, 0.0]),
+                collision_rate: ms(&|r| Some(r.collision_rate)).unwrap_or([0.0, 0.0]),
+                spl: ms(&|r| r.spl),
+                path_length_mean: ms(&|r| r.path_length_mean),
+            });
+        }
+    }
+    out
+}
+
+/// Every pair of controllers on each suite, then each seed group pooled
+/// over its members (`NAME#*`) against every controller outside it.
+fn paired_tests(results: &[ControllerMetrics]) -> Vec<PairedTest> {
+    let ok = |r: &ControllerMetrics| -> Vec<bool> { r.per_episode.iter().map(|e| e.reached()).collect() };
+    let mut out = Vec::new();
+    let mut suites: Vec<&str> = results.iter().map(|r| r.suite.as_str()).collect();
+    suites.dedup();
+    for suite in suites {
+        let rows: Vec<&ControllerMetrics> = results.iter().filter(|r| r.suite == suite).collect();
+        for (i, a) in rows.iter().enumerate() {
+            for b in &rows[i + 1..] {
+                out.push(PairedTest::new(suite, &a.controller, &b.controller, &ok(a), &ok(b)));
+            }
+        }
+        let mut groups: Vec<&str> =
+            rows.iter().filter(|r| r.controller.contains('#')).map(|r| seed_group(&r.controller)).collect();
+        groups.dedup();
+        for g in groups {
+            let members: Vec<&&ControllerMetrics> =
+                rows.iter().filter(|r| r.controller.contains('#') && seed_group(&r.controller) == g).collect();
+            for other in rows.iter().filter(|r| seed_group(&r.controller) != g) {
+                let (mut a, mut b) = (Vec::new(), Vec::new());
+                for m in &members {
+                    a.extend(ok(m));
+                    b.extend(ok(other));
+                }
+                out.push(PairedTest::new(suite, &format!("{g}#*"), &other.controller, &a, &b));
+            }
+        }
+    }
+    out
 }
 
 impl Report {
@@ -81,7 +182,11 @@ impl Report {
                 r.decision_time_saved_vs_fl_pct = Some(100.0 * (1.0 - r.decision_us_mean / t));
             }
         }
+        let paired = paired_tests(&results);
+        let seeds = seed_groups(&results);
         Report {
+            paired,
+            seeds,
             format: REPORT_FORMAT.into(),
             version: REPORT_VERSION,
             program_version: env!("CARGO_PKG_VERSION").into(),
@@ -91,6 +196,7 @@ impl Report {
                 .iter()
                 .map(|s| SuiteInfo {
                     suite: s.name().into(),
+                    split: s.kind.split(),
                     description: s.description.clone(),
                     episodes: s.episodes(),
                     maps: s.maps.iter().map(|m| m.map.name.clone()).collect(),
@@ -139,7 +245,8 @@ impl Report {
         };
         let rows = self.suite_results(suite);
         let mut out = String::new();
-        let _ = writeln!(out, "## {suite}\n\n{}.\n", info.description);
+        let split = info.split.map_or("train + validation + test".to_string(), |s| s.to_string());
+        let _ = writeln!(out, "## {suite} ({split})\n\n{}.\n", info.description);
         for n in &info.notes {
             let _ = writeln!(out, "Note: {n}.\n");
         }
@@ -147,16 +254,118 @@ impl Report {
             Some(SuiteKind::PaperStatic) => table9(&mut out, &rows),
             Some(SuiteKind::Home) => table10(&mut out, &rows, info.episodes),
             Some(SuiteKind::Dynamic) => dynamic_table(&mut out, &rows),
-            Some(SuiteKind::Barn) => barn_table(&mut out, &rows, info),
+            Some(k) if k.is_barn() => barn_table(&mut out, &rows, info),
             _ => {}
         }
         metrics_table(&mut out, &rows);
+        self.seeds_table(&mut out, suite);
+        self.paired_table(&mut out, suite);
         out
+    }
+
+    /// The failure classes per controller on every suite
+    /// (`evaluate --failures`).
+    pub fn failures_markdown(&self) -> String {
+        let mut out = String::new();
+        let _ = writeln!(
+            out,
+            "## Failures by class\n\nRules in `ftrnav_eval::failure`: collisions by where the nearest beam was \
+             (front ±30°, side, unseen), movers; timeouts as stall (v̄ < 0.05 m/step over the last 30 steps), \
+             loop (moving, no new closest approach ≥ 1 m), progressing.\n"
+        );
+        let mut cols = vec!["suite".to_string(), "controller".to_string(), "failed".to_string()];
+        cols.extend(FailureKind::ALL.iter().map(|k| k.as_str().replace('_', " ")));
+        header(&mut out, &cols);
+        for r in &self.results {
+            let mut cells = vec![
+                r.suite.clone(),
+                display_name(&r.controller),
+                format!("{} / {}", r.failures.total(), r.episodes),
+            ];
+            cells.extend(FailureKind::ALL.iter().map(|k| r.failures.get(*k).to_string()));
+            row(&mut out, &cells);
+        }
+        // Tasks most controllers fail: where the difficulty lies in the map.
+        for s in &self.suites {
+            let rows = self.suite_results(&s.suite);
+            if rows.len() < 2 {
+                continue;
+            }
+            let Some(first) = rows.first() else { continue };
+            let hard: Vec<String> = (0..first.per_episode.len())
+                .filter(|&i| rows.iter().filter(|r| r.per_episode.get(i).is_some_and(|e| !e.reached())).count() * 2 > rows.len())
+                .map(|i| format!("{} #{}", first.per_episode[i].map, first.per_episode[i].task))
+                .collect();
+            if !hard.is_empty() {
+                let _ = writeln!(
+                    out,
+                    "\n{}: {} of {} tasks fail for more than half the controllers: {}.",
+                    s.suite,
+                    hard.len(),
+                    first.per_episode.len(),
+                    if hard.len() > 20 { format!("{} …", hard[..20].join(", ")) } else { hard.join(", ") }
+                );
+            }
+        }
+        out
+    }
+
+    fn seeds_table(&self, out: &mut String, suite: &str) {
+        let groups: Vec<&SeedGroup> = self.seeds.iter().filter(|g| g.suite == suite).collect();
+        if groups.is_empty() {
+            return;
+        }
+        let _ = writeln!(out, "\nOver training seeds (mean ± sd):\n");
+        header(out, &["controller", "seeds", "success", "collision", "SPL", "path (m)"].map(String::from));
+        let pm = |v: Option<[f64; 2]>, scale: f64, d: usize| {
+            v.map_or_else(|| "—".into(), |[m, s]| format!("{:.d$} ± {:.d$}", m * scale, s * scale))
+        };
+        for g in groups {
+            row(
+                out,
+                &[
+                    display_name(&g.controller),
+                    g.members.len().to_string(),
+                    format!("{} %", pm(Some(g.success_rate), 100.0, 1)),
+                    format!("{} %", pm(Some(g.collision_rate), 100.0, 1)),
+                    pm(g.spl, 1.0, 3),
+                    pm(g.path_length_mean, 1.0, 2),
+                ],
+            );
+        }
+    }
+
+    fn paired_table(&self, out: &mut String, suite: &str) {
+        let tests: Vec<&PairedTest> = self.paired.iter().filter(|t| t.suite == suite).collect();
+        if tests.is_empty() {
+            return;
+        }
+        let _ = writeln!(out, "\nPaired on the same tasks (exact McNemar, two-sided):\n");
+        for t in tests {
+            let rate = |k: usize| if t.tasks == 0 { 0.0 } else { 100.0 * k as f64 / t.tasks as f64 };
+            let _ = writeln!(
+                out,
+                "- {} vs {} on {suite}: {:.0} vs {:.0} % ({} tasks; {} only {}, {} only {}), p = {}",
+                display_name(&t.a),
+                display_name(&t.b),
+                rate(t.a_reached),
+                rate(t.b_reached),
+                t.tasks,
+                t.only_a,
+                display_name(&t.a),
+                t.only_b,
+                display_name(&t.b),
+                p_value(t.p_value)
+            );
+        }
     }
 }
 
 /// The paper's names for the paper's controllers; others as they are.
 pub fn display_name(controller: &str) -> String {
+    if let Some((g, k)) = controller.split_once('#') {
+        return format!("{}#{k}", display_name(g));
+    }
     match controller {
         "fl" => "FL".into(),
         "lstm-ft" => "LSTM_FT".into(),
@@ -191,6 +400,15 @@ fn opt(v: Option<f64>, decimals: usize) -> String {
 
 fn pct(v: f64) -> String {
     format!("{:.0} %", 100.0 * v)
+}
+
+/// A rate with its Wilson 95 % interval: `70 % [60–78]`.
+fn pct_ci(v: f64, ci: [f64; 2]) -> String {
+    format!("{:.0} % [{:.0}–{:.0}]", 100.0 * v, 100.0 * ci[0], 100.0 * ci[1])
+}
+
+fn p_value(p: f64) -> String {
+    if p < 0.001 { format!("{p:.1e}") } else { format!("{p:.3}") }
 }
 
 fn us(v: f64) -> String {
@@ -238,7 +456,7 @@ fn table10(out: &mut String, rows: &[&ControllerMetrics], episodes: usize) {
         out,
         &[
             format!("home ({episodes} pairs)"),
-            "Success rate".into(),
+            "Success rate [95 % CI]".into(),
             "Average decision time (µs)".into(),
             "% of time saving than FL".into(),
             "Max turning angle (rad)".into(),
@@ -250,7 +468,7 @@ fn table10(out: &mut String, rows: &[&ControllerMetrics], episodes: usize) {
             out,
             &[
                 display_name(&r.controller),
-                pct(r.success_rate),
+                pct_ci(r.success_rate, r.success_ci95),
                 us(r.decision_us_mean),
                 r.decision_time_saved_vs_fl_pct.map_or_else(String::new, |p| format!("{p:.1}")),
                 format!("{:.4}", r.turn_max_rad),
@@ -312,8 +530,8 @@ fn barn_table(out: &mut String, rows: &[&ControllerMetrics], info: &SuiteInfo) {
             &[
                 display_name(&r.controller),
                 r.episodes.to_string(),
-                pct(r.success_rate),
-                pct(r.collision_rate),
+                pct_ci(r.success_rate, r.success_ci95),
+                pct_ci(r.collision_rate, r.collision_ci95),
                 pct(r.timeout_rate),
                 opt(r.barn_score, 3),
                 opt(r.spl, 3),
@@ -334,8 +552,8 @@ fn metrics_table(out: &mut String, rows: &[&ControllerMetrics]) {
         &[
             "controller",
             "episodes",
-            "success",
-            "collision",
+            "success [95 % CI]",
+            "collision [95 % CI]",
             "timeout",
             "path (m, successes)",
             "SPL",
@@ -354,8 +572,8 @@ fn metrics_table(out: &mut String, rows: &[&ControllerMetrics]) {
             &[
                 display_name(&r.controller),
                 r.episodes.to_string(),
-                pct(r.success_rate),
-                pct(r.collision_rate),
+                pct_ci(r.success_rate, r.success_ci95),
+                pct_ci(r.collision_rate, r.collision_ci95),
                 pct(r.timeout_rate),
                 opt(r.path_length_mean, 2),
                 opt(r.spl, 3),

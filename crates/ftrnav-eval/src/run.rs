@@ -119,7 +119,7 @@ where
                 controller: controller.name.clone(),
                 source: Box::new(source),
             })?;
-            let row = EpisodeRow::new(&record, slot.task, task, sm.speed_factor, suite.barn.as_ref());
+            let row = EpisodeRow::new(&record, &sm.map, slot.task, task, sm.speed_factor, suite.barn.as_ref());
             aggs[slot.suite][slot.controller].add(row, &record);
             done += 1;
             on_episode(&EpisodeDone {

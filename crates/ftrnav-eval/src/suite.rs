@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use ftrnav_baselines::metrics::{DEFAULT_RESOLUTION, InflatedGrid};
 use ftrnav_data::collect::mix_seed;
-use ftrnav_map::{Map, Sampler, StartGoal};
+use ftrnav_map::{Map, Sampler, Split, StartGoal};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
@@ -22,8 +22,18 @@ pub enum SuiteKind {
     Home,
     /// Fig. 22's moving obstacles at scaled speeds.
     Dynamic,
-    /// BARN grids with their reference paths and the BARN score.
+    /// BARN grids with their reference paths and the BARN score (every
+    /// world of the folder, all splits).
     Barn,
+    /// The BARN worlds of the train split (index ≡ 1, 2, 3 mod 6).
+    BarnTrain,
+    /// The BARN worlds of the validation split (index ≡ 4 mod 6).
+    BarnVal,
+    /// The BARN worlds of the test split (index ≡ 5, 0 mod 6).
+    BarnTest,
+    /// `fig10-success-test`'s 100 seeded pairs: the validation scenario
+    /// that `pretrain` and `refine` select on.
+    Fig10,
     /// MovingAI maps and scenarios.
     Movingai,
     /// ROS `map_server` maps.
@@ -32,13 +42,17 @@ pub enum SuiteKind {
 
 impl SuiteKind {
     /// Every kind, in the order reports list them.
-    pub const ALL: [SuiteKind; 6] = [
+    pub const ALL: [SuiteKind; 10] = [
         SuiteKind::PaperStatic,
         SuiteKind::Home,
         SuiteKind::Dynamic,
         SuiteKind::Barn,
         SuiteKind::Movingai,
         SuiteKind::Rosmap,
+        SuiteKind::BarnTrain,
+        SuiteKind::BarnVal,
+        SuiteKind::BarnTest,
+        SuiteKind::Fig10,
     ];
 
     /// The name on the command line and in reports.
@@ -50,7 +64,32 @@ impl SuiteKind {
             SuiteKind::Barn => "barn",
             SuiteKind::Movingai => "movingai",
             SuiteKind::Rosmap => "rosmap",
+            SuiteKind::BarnTrain => "barn-train",
+            SuiteKind::BarnVal => "barn-val",
+            SuiteKind::BarnTest => "barn-test",
+            SuiteKind::Fig10 => "fig10",
         }
+    }
+
+    /// The protocol split of every task of the suite (`None` for `barn`,
+    /// which mixes all three; see [`ftrnav_map::split`]).
+    pub fn split(self) -> Option<Split> {
+        match self {
+            SuiteKind::BarnTrain => Some(Split::Train),
+            SuiteKind::BarnVal | SuiteKind::Fig10 => Some(Split::Validation),
+            SuiteKind::Barn => None,
+            SuiteKind::PaperStatic
+            | SuiteKind::Home
+            | SuiteKind::Dynamic
+            | SuiteKind::BarnTest
+            | SuiteKind::Movingai
+            | SuiteKind::Rosmap => Some(Split::Test),
+        }
+    }
+
+    /// True for the BARN suites.
+    pub fn is_barn(self) -> bool {
+        matches!(self, SuiteKind::Barn | SuiteKind::BarnTrain | SuiteKind::BarnVal | SuiteKind::BarnTest)
     }
 
     /// The kind called `name`.
@@ -270,18 +309,30 @@ impl Suite {
     /// `home`: the first `limit` (default all, 100 for the shipped map)
     /// seeded pairs of the home floor plan → Table 10.
     pub fn home(map: Map, limit: Option<usize>, seed: u64) -> Result<Suite, EvalError> {
-        let kind = SuiteKind::Home;
-        let limit = cap(limit, "home pairs")?;
+        let what = format!(
+            "seeded start–goal pairs on the {} floor plan (Table 10: success rate, mean decision time, time saved \
+             vs FL, turning angles)",
+            map.name
+        );
+        Suite::seeded_pairs(SuiteKind::Home, map, limit, seed, &what)
+    }
+
+    /// `fig10`: the first `limit` (default all, 100) seeded pairs of the
+    /// validation scenario `fig10-success-test`, the one `pretrain`'s
+    /// success test and `refine`'s model selection use.
+    pub fn fig10(map: Map, limit: Option<usize>, seed: u64) -> Result<Suite, EvalError> {
+        let what = format!("seeded start–goal pairs on {} (the validation scenario of §4.4)", map.name);
+        Suite::seeded_pairs(SuiteKind::Fig10, map, limit, seed, &what)
+    }
+
+    fn seeded_pairs(kind: SuiteKind, map: Map, limit: Option<usize>, seed: u64, what: &str) -> Result<Suite, EvalError> {
+        let limit = cap(limit, "pairs")?;
         let tasks: Vec<StartGoal> = map_tasks(&map, seed)?.into_iter().take(limit.unwrap_or(usize::MAX)).collect();
         let shortest = shortest_lengths(&map, &tasks)?;
         let n = tasks.len();
         nonempty(Suite {
             kind,
-            description: format!(
-                "{n} seeded start–goal pairs on the {} floor plan (Table 10: success rate, mean decision time, \
-                 time saved vs FL, turning angles)",
-                map.name
-            ),
+            description: format!("{n} {what}"),
             maps: vec![suite_map(kind, seed, 0, map, tasks, shortest)],
             barn: None,
             settings: BTreeMap::from([("seed".into(), seed.into()), ("pairs".into(), n.into())]),
@@ -362,16 +413,39 @@ impl Suite {
     /// first `limit` worlds), imported at `settings.scale` m/cell with the
     /// importer's pair: start and goal at the ends of the world's own
     /// reference path (`path_N.npy`), which also gives `T_opt`.
-    pub fn barn(dir: &Path, settings: BarnSettings, limit: Option<usize>, seed: u64) -> Result<Suite, EvalError> {
-        let kind = SuiteKind::Barn;
+    ///
+    /// `kind` picks the worlds by split: [`SuiteKind::Barn`] takes them
+    /// all, `BarnTrain` / `BarnVal` / `BarnTest` those of its split
+    /// ([`Split::of_barn_index`]).
+    pub fn barn(
+        kind: SuiteKind,
+        dir: &Path,
+        settings: BarnSettings,
+        limit: Option<usize>,
+        seed: u64,
+    ) -> Result<Suite, EvalError> {
+        if !kind.is_barn() {
+            return Err(EvalError::BadSetting {
+                name: "suite".into(),
+                reason: format!("{} is not a BARN suite", kind.name()),
+            });
+        }
         settings.check()?;
         let limit = cap(limit, "BARN worlds")?;
         let mut files = barn_files(dir)?;
+        if let Some(split) = kind.split() {
+            files.retain(|(n, _)| Split::of_barn_index(*n) == split);
+        }
+        let mut files: Vec<PathBuf> = files.into_iter().map(|(_, p)| p).collect();
         files.truncate(limit.unwrap_or(usize::MAX));
         if files.is_empty() {
             return Err(EvalError::Empty {
                 suite: kind.name().into(),
-                reason: format!("no grid_N.txt files in {}", dir.display()),
+                reason: format!(
+                    "no grid_N.txt files{} in {}",
+                    kind.split().map_or(String::new(), |s| format!(" of the {s} split")),
+                    dir.display()
+                ),
             });
         }
         let built: Vec<(Map, Vec<StartGoal>, Vec<Option<f32>>)> = files
@@ -532,8 +606,9 @@ fn free_box(grid: &InflatedGrid) -> Option<([f32; 2], [f32; 2])> {
     (lo[0] < hi[0] && lo[1] < hi[1]).then_some((lo, hi))
 }
 
-/// The BARN grid files in `dir` (`grid_N.txt`), in increasing N.
-pub fn barn_files(dir: &Path) -> Result<Vec<PathBuf>, EvalError> {
+/// The BARN grid files in `dir` (`grid_N.txt`) with their N, in
+/// increasing N.
+pub fn barn_files(dir: &Path) -> Result<Vec<(u64, PathBuf)>, EvalError> {
     let io = |source| EvalError::Io { path: dir.to_path_buf(), source };
     let mut files: Vec<(u64, PathBuf)> = Vec::new();
     for entry in std::fs::read_dir(dir).map_err(io)? {
@@ -549,5 +624,5 @@ pub fn barn_files(dir: &Path) -> Result<Vec<PathBuf>, EvalError> {
         }
     }
     files.sort();
-    Ok(files.into_iter().map(|(_, p)| p).collect())
+    Ok(files)
 }

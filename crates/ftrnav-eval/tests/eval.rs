@@ -34,6 +34,11 @@ fn row(outcome: Outcome, path: f32, shortest: Option<f32>, steps: usize, decisio
         decision_us_mean: decision_us,
         speed_factor: None,
         barn_score: None,
+        failure: match outcome {
+            Outcome::Reached => None,
+            Outcome::Collision => Some(ftrnav_eval::failure::FailureKind::CollisionFront),
+            Outcome::Timeout => Some(ftrnav_eval::failure::FailureKind::Loop),
+        },
     }
 }
 
@@ -164,14 +169,14 @@ fn barn_suite_reads_a_folder_and_checks_its_settings() {
         std::fs::write(dir.path().join(format!("grid_{n}.txt")), &grid).unwrap();
     }
     std::fs::write(dir.path().join("notes.txt"), "not a grid").unwrap();
-    let suite = Suite::barn(dir.path(), BarnSettings::new(), None, 0).unwrap();
+    let suite = Suite::barn(SuiteKind::Barn, dir.path(), BarnSettings::new(), None, 0).unwrap();
     let names: Vec<&str> = suite.maps.iter().map(|m| m.map.name.as_str()).collect();
     assert_eq!(names, ["grid_2", "grid_10"]); // numeric order, other files ignored
     assert!(suite.barn.is_some());
-    let one = Suite::barn(dir.path(), BarnSettings::new(), Some(1), 0).unwrap();
+    let one = Suite::barn(SuiteKind::Barn, dir.path(), BarnSettings::new(), Some(1), 0).unwrap();
     assert_eq!(one.episodes(), 1);
     let bad = BarnSettings { k: 9.0, ..BarnSettings::new() };
-    assert!(Suite::barn(dir.path(), bad, None, 0).unwrap_err().to_string().contains("--barn-k"));
+    assert!(Suite::barn(SuiteKind::Barn, dir.path(), bad, None, 0).unwrap_err().to_string().contains("--barn-k"));
 }
 
 fn report_json(suites: &[Suite], threads: usize) -> serde_json::Value {
@@ -250,6 +255,7 @@ fn metrics(suite: &str, controller: &str, rows: Vec<EpisodeRow>) -> ftrnav_eval:
 fn info(suite: &str, episodes: usize) -> SuiteInfo {
     SuiteInfo {
         suite: suite.into(),
+        split: SuiteKind::from_name(suite).and_then(SuiteKind::split),
         description: format!("the {suite} suite"),
         episodes,
         maps: vec![],
@@ -290,21 +296,25 @@ fn tables_are_laid_out_like_the_papers() {
         }],
         suites: vec![info("paper-static", 2), info("home", 1)],
         results: vec![],
+        paired: vec![],
+        seeds: vec![],
     };
     // Report::new fills in the time saved against FL; do the same here.
     report.results = results;
-    let saved = Report::new(&[], &[], report.results.clone()).results;
-    report.results = saved;
+    let filled = Report::new(&[], &[], report.results.clone());
+    report.results = filled.results;
+    report.paired = filled.paired;
     let md = report.markdown();
     for needle in [
-        "## paper-static",
+        "## paper-static (test)",
         "| Figure 19 | A* (m) | FL path (m) | FL decision (µs) | LSTM_FTR path (m) | LSTM_FTR decision (µs) |",
         "| a (fig19a-near-target) | 29.00 | 29.50 | 0.20 | 29.50 | 0.20 |",
         "| f (fig19f-complex) | 29.00 | timeout (29.5) |",
-        "## home",
-        "| home (1 pairs) | Success rate | Average decision time (µs) | % of time saving than FL | Max turning angle (rad) | Avg turning angle (rad) |",
-        "| LSTM_FTR | 100 % | 0.25 | 75.0 | 0.5000 | 0.1000 |",
-        "| controller | episodes | success | collision | timeout | path (m, successes) | SPL | steps | decision µs mean | p50 | p99 | turn max (rad) | turn mean (rad) |",
+        "## home (test)",
+        "| home (1 pairs) | Success rate [95 % CI] | Average decision time (µs) | % of time saving than FL | Max turning angle (rad) | Avg turning angle (rad) |",
+        "| LSTM_FTR | 100 % [21–100] | 0.25 | 75.0 | 0.5000 | 0.1000 |",
+        "- FL vs LSTM_FTR on paper-static: 50 vs 100 % (2 tasks; 0 only FL, 1 only LSTM_FTR), p = 1.000",
+        "| controller | episodes | success [95 % CI] | collision [95 % CI] | timeout | path (m, successes) | SPL | steps | decision µs mean | p50 | p99 | turn max (rad) | turn mean (rad) |",
         "Not run:\n- lstm-ft: model not found at x",
     ] {
         assert!(md.contains(needle), "missing {needle:?} in\n{md}");
@@ -321,7 +331,10 @@ fn json_field_names_are_stable() {
         "controller",
         "episodes",
         "success_rate",
+        "success_ci95",
         "collision_rate",
+        "collision_ci95",
+        "failures",
         "timeout_rate",
         "path_length_mean",
         "spl",

@@ -56,6 +56,20 @@ pub enum MapError {
         /// Whether a file of that name was looked for, too (and not found).
         not_a_file: bool,
     },
+    /// A test map given to a command that learns from its maps (see
+    /// [`crate::split`]).
+    #[error(
+        "{} {} the test split: `{command}` does not learn from test maps (they are for reported results only); \
+         pass --allow-test-maps to use them anyway",
+        .maps.join(", "),
+        if .maps.len() == 1 { "is in" } else { "are in" }
+    )]
+    TestMap {
+        /// The test maps' names.
+        maps: Vec<String>,
+        /// The command that refused them.
+        command: String,
+    },
     /// The file name does not say which format it is.
     #[error("{path}: unknown map format (expected .toml, .yaml/.yml, BARN grid_N.txt, MovingAI .map or .scen)")]
     UnknownFormat {

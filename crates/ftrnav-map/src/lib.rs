@@ -45,6 +45,7 @@ mod map;
 mod mover;
 mod profile;
 mod sampler;
+pub mod split;
 
 pub mod import;
 pub mod shipped;
@@ -56,6 +57,7 @@ pub use map::{Bounds, FORMAT_VERSION, Map, Pair, StartGoal};
 pub use mover::{MoveMode, Mover};
 pub use profile::RobotProfile;
 pub use sampler::{HeadingRule, Sampler};
+pub use split::{Split, barn_index, check_learning_use, check_learning_use_by_name, split_of_name};
 
 use std::path::Path;
 

@@ -3,7 +3,7 @@ use std::path::{Path, PathBuf};
 use ftrnav_geom::{PlacedShape, Pose, Shape, StaticScene, Vec2};
 use serde::{Deserialize, Serialize};
 
-use crate::{MapError, Mover, RobotProfile, Sampler};
+use crate::{MapError, Mover, RobotProfile, Sampler, Split};
 
 /// The native map format version this build reads and writes.
 pub const FORMAT_VERSION: u32 = 1;
@@ -124,6 +124,10 @@ pub struct Map {
     /// Overrides of the robot profile (any subset of its fields).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub robot: Option<RobotProfile>,
+    /// The protocol's split (`train`, `validation`, `test`; see
+    /// [`crate::split`]); none means train.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub split: Option<Split>,
     /// Where the map was read from (not part of the file).
     #[serde(skip)]
     pub source: PathBuf,
@@ -142,6 +146,7 @@ impl Map {
             pairs: Vec::new(),
             sampler: None,
             robot: None,
+            split: None,
             source: PathBuf::new(),
         }
     }

@@ -208,6 +208,9 @@ pub fn load(path: &Path, options: &ImportOptions) -> Result<Map, MapError> {
         map.obstacles.len(),
     );
     map.source = path.to_path_buf();
+    // The protocol's split by world index (crate::split); a grid file not
+    // named grid_N counts as test, like every outside map.
+    map.split = Some(crate::barn_index(&map.name).map_or(crate::Split::Test, crate::Split::of_barn_index));
     finish(map, pair.into_iter().collect())
 }
 

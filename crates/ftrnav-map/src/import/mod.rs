@@ -77,6 +77,8 @@ pub fn load_with(path: &Path, options: &ImportOptions) -> Result<Map, MapError> 
     if name.ends_with(".toml") {
         return Map::from_toml_file(path);
     }
+    // Outside maps stand for worlds the project has never seen: test
+    // (crate::split), except BARN's, which its importer splits by index.
     let importer: fn(&Path, &ImportOptions) -> Result<Map, MapError> =
         if name.ends_with(".yaml") || name.ends_with(".yml") {
             ros::load
@@ -94,7 +96,9 @@ pub fn load_with(path: &Path, options: &ImportOptions) -> Result<Map, MapError> 
     {
         return Err(MapError::invalid(path, "scale", format!("must be a finite number > 0 (m per cell), got {s}")));
     }
-    importer(path, options)
+    let mut map = importer(path, options)?;
+    map.split.get_or_insert(crate::Split::Test);
+    Ok(map)
 }
 
 /// The file stem as a map name.
