@@ -427,6 +427,16 @@ pub struct RefineArgs {
     /// Start–goal pairs of the test scenario (its first ones).
     #[arg(long, default_value_t = 100, value_name = "N")]
     pub test_pairs: usize,
+    /// Validation suite whose tasks join the success test that picks the
+    /// best iteration (pooled with --test-map's pairs); repeat or
+    /// comma-separate. barn-val adds the 50 BARN validation worlds (≡ 4 mod
+    /// 6). Default: none (the paper's method).
+    #[arg(long = "validation-suite", value_name = "NAME", value_delimiter = ',', value_parser = ["barn-val"])]
+    pub validation_suites: Vec<String>,
+    /// Folder of BARN grid_N.txt files for --validation-suite barn-val
+    /// (default ../shared/data/barn/grid).
+    #[arg(long, value_name = "DIR")]
+    pub barn_dir: Option<PathBuf>,
     /// Allow maps of the test split (home, the Fig. 19 maps, fig22-dynamic,
     /// BARN ≡ 5/0 mod 6, ROS and MovingAI maps; see maps/README.md#splits),
     /// which are refused by default: they are for reported results only.

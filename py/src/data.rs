@@ -99,7 +99,7 @@ pub fn read_log<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyDi
 /// Runs the teacher controllers and writes a training dataset (as
 /// `ftrnav collect`); returns what it wrote, as `read_dataset` would.
 #[pyfunction]
-#[pyo3(signature = (out, maps = None, episodes = 150, test_episodes = 30, seed = 0, controllers = None, keep_failures = false, mirror = true))]
+#[pyo3(signature = (out, maps = None, episodes = 150, test_episodes = 30, seed = 0, controllers = None, keep_failures = false, mirror = true, allow_test_maps = false))]
 #[allow(clippy::too_many_arguments)]
 pub fn collect<'py>(
     py: Python<'py>,
@@ -111,12 +111,15 @@ pub fn collect<'py>(
     controllers: Option<Vec<String>>,
     keep_failures: bool,
     mirror: bool,
+    allow_test_maps: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     if episodes == 0 {
         return Err(bad("episodes must be at least 1"));
     }
     let names = maps.unwrap_or_else(|| ftrnav_data::DEFAULT_COLLECT_MAPS.split(',').map(str::to_string).collect());
     let maps = names.iter().map(|n| crate::map::load_arg(n, None)).collect::<PyResult<Vec<_>>>()?;
+    ftrnav_map::check_learning_use(&maps, "collect", allow_test_maps)
+        .map_err(|e| bad(e.to_string().replace("--allow-test-maps", "allow_test_maps=True")))?;
     let defaults = CollectConfig::default();
     let config = CollectConfig {
         episodes,

@@ -146,10 +146,12 @@ impl PyMap {
         PyMap::new(self.map.mirrored())
     }
 
-    /// Name, description, bounds, counts and robot profile, as a dict.
+    /// Name, protocol split, description, bounds, counts and robot
+    /// profile, as a dict.
     fn info<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
         d.set_item("name", &self.map.name)?;
+        d.set_item("split", self.map.split().as_str())?;
         d.set_item("description", &self.map.description)?;
         d.set_item("bounds", self.bounds())?;
         d.set_item("obstacles", self.map.obstacles.len())?;

@@ -138,3 +138,12 @@ def test_collect_rejects_zero_episodes(tmp_path):
 def test_collect_rejects_unknown_controller(tmp_path):
     with pytest.raises(ftrnav.FtrnavError, match="unknown controller"):
         ftrnav.collect(tmp_path / "x.mcap", episodes=1, controllers=["nope"])
+
+
+def test_collect_refuses_test_maps_unless_allowed(tmp_path):
+    out = tmp_path / "home.mcap"
+    with pytest.raises(ftrnav.FtrnavError, match="home is in the test split.*allow_test_maps=True"):
+        ftrnav.collect(out, maps=["home"], episodes=1, test_episodes=0)
+    assert not out.exists()
+    d = ftrnav.collect(out, maps=["home"], episodes=1, test_episodes=0, mirror=False, allow_test_maps=True)
+    assert d["train"] and out.exists()

@@ -117,6 +117,8 @@ def test_home_info_counts_and_tasks(home):
     """home: obstacles, 100 sampled pairs, tasks rows (x, y, theta, gx, gy) at free cells."""
     info = home.info()
     assert info["name"] == "home"
+    assert info["split"] == "test"
+    assert ftrnav.load_map("fig10-success-test").info()["split"] == "validation"
     assert info["obstacles"] == home.obstacle_count > 0
     assert info["fixed_pairs"] + info["sampled_pairs"] == len(home.tasks())
     tasks = home.tasks()

@@ -53,9 +53,10 @@ pub fn run(args: RefineArgs) -> Result<ExitCode> {
         mixed: load(&args.mixed_map)?,
         fl: if args.fl_sequences == 0 { Vec::new() } else { crate::maps::load_list(&args.fl_maps, None)? },
         test: load(&args.test_map)?,
+        validation: validation_maps(&args)?,
     };
     let learned_from: Vec<Map> =
-        [&maps.dense, &maps.mixed, &maps.test].into_iter().chain(&maps.fl).cloned().collect();
+        [&maps.dense, &maps.mixed, &maps.test].into_iter().chain(&maps.fl).chain(&maps.validation).cloned().collect();
     crate::maps::guard_learning(&learned_from, &[], "refine", args.allow_test_maps)?;
     let initial = Model::load(&args.model).with_context(|| format!("--model {}", args.model.display()))?;
     crate::output::check_writable_dir(&args.out)?;
@@ -120,7 +121,11 @@ pub fn run(args: RefineArgs) -> Result<ExitCode> {
             b.success.reached,
             b.success.total,
             100.0 * b.success.rate(),
-            s.maps.test,
+            if s.maps.validation.is_empty() {
+                s.maps.test.clone()
+            } else {
+                format!("{} + {} validation maps", s.maps.test, s.maps.validation.len())
+            },
             b.success.mean_path_length.map_or("-".into(), |l| format!("{l:.2} m")),
             args.out.join(ftrnav_refine::checkpoint::BEST_DIR).display()
         ));
@@ -153,7 +158,7 @@ fn draw_curve(out: &Path, curve: &[CurvePoint]) -> Result<()> {
         curve.iter().filter_map(|p| p.success.mean_path_length.map(|l| (p.iteration as f64, l))).collect();
     for ext in ["svg", "png"] {
         ftrnav_plot::render_lines(
-            "Success rate on the test scenario (Fig. 16)",
+            "Success rate on the validation tasks (Fig. 16)",
             "training iteration",
             "success rate (%)",
             &[("LSTM_FTR".to_string(), success.clone())],
@@ -263,7 +268,7 @@ impl Observer for Bars {
 
     fn evaluating(&mut self, _iteration: usize) {
         self.inner.set_prefix("testing");
-        self.inner.set_message("success rate on the test scenario");
+        self.inner.set_message("success rate on the validation tasks");
     }
 
     fn iteration(&mut self, report: &IterationReport<'_>) {
@@ -283,4 +288,25 @@ impl Observer for Bars {
             self.error = Some(e);
         }
     }
+}
+
+/// The maps of the `--validation-suite`s (their tasks join the success
+/// test); only validation suites are accepted.
+fn validation_maps(args: &RefineArgs) -> Result<Vec<Map>> {
+    if args.validation_suites.is_empty() {
+        return Ok(Vec::new());
+    }
+    let options = ftrnav_eval::registry::SuiteOptions {
+        barn_dir: args.barn_dir.clone(),
+        ..ftrnav_eval::registry::SuiteOptions::default()
+    };
+    let suites = ftrnav_eval::registry::build_suites(&args.validation_suites, &options)?;
+    let mut out = Vec::new();
+    for s in suites {
+        if s.kind.split() != Some(ftrnav_map::Split::Validation) {
+            bail!("--validation-suite {}: not a validation suite (use fig10 or barn-val)", s.name());
+        }
+        out.extend(s.maps.into_iter().map(|m| m.map));
+    }
+    Ok(out)
 }

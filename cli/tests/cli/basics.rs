@@ -70,6 +70,12 @@ fn bad_input_fails_cleanly() {
         (vec!["collect", "--out", out_s, "--episodes", "0"], "--episodes"),
         (vec!["collect", "--out", out_s, "--maps", "empty,atlantis"], "unknown map `atlantis`"),
         (vec!["collect", "--out", "/nonexistent/dir/d.mcap", "--episodes", "1"], "cannot write"),
+        (vec!["collect", "--out", out_s, "--maps", "empty,home"], "home is in the test split"),
+        (
+            vec!["refine", "--model", "models/lstm-ft", "--out", out_s, "--mixed-map", "fig19d-u-shape"],
+            "fig19d-u-shape is in the test split",
+        ),
+        (vec!["refine", "--model", "models/lstm-ft", "--out", out_s, "--test-map", "home"], "--allow-test-maps"),
         (vec!["dataset", "info", "maps/home.toml"], "not an MCAP file"),
     ];
     for (args, needle) in cases {

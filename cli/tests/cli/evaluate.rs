@@ -45,7 +45,7 @@ fn evaluate_json_is_identical_on_one_and_two_threads() {
             threads,
         );
         assert!(o.status.success(), "{}", stderr(&o));
-        assert!(stdout(&o).contains("| Success rate |"), "{}", stdout(&o));
+        assert!(stdout(&o).contains("| Success rate [95 % CI] |"), "{}", stdout(&o));
         let mut v = json_of(&json);
         strip_decision_times(&mut v);
         runs.push(v);
@@ -219,4 +219,68 @@ fn evaluate_runs_the_external_map_suites() {
     assert_eq!(eps, [3, 3, 9]); // 3 BARN worlds, 3 scenario pairs, 3 pairs × 3 speeds
     assert!(v["results"][0]["barn_score"].as_f64().is_some());
     assert_eq!(v["results"][2]["by_speed_factor"].as_array().unwrap().len(), 3);
+}
+
+#[test]
+fn evaluate_reports_intervals_paired_tests_failures_and_seed_groups() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("e.json");
+    let ft = root().join("models/lstm-ft");
+    let ftr = root().join("models/lstm-ftr");
+    let models = format!("{},{}", ftr.display(), ft.display());
+    let o = ftrnav(
+        &[
+            "evaluate",
+            "--suite",
+            "home",
+            "--pairs",
+            "12",
+            "--controllers",
+            "fl,dwa,lstm-ftr",
+            "--model-ftr",
+            &models,
+            "--failures",
+            "--no-plots",
+            "--json",
+            json.to_str().unwrap(),
+        ],
+        "2",
+    );
+    let out = stdout(&o);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v = json_of(&json);
+    let results = v["results"].as_array().unwrap();
+    let names: Vec<&str> = results.iter().map(|r| r["controller"].as_str().unwrap()).collect();
+    assert_eq!(names, ["fl", "dwa", "lstm-ftr#1", "lstm-ftr#2"]);
+    for r in results {
+        // The interval holds the rate, and the failure classes add up to
+        // the failures.
+        let (rate, ci) = (r["success_rate"].as_f64().unwrap(), r["success_ci95"].as_array().unwrap());
+        assert!(ci[0].as_f64().unwrap() <= rate && rate <= ci[1].as_f64().unwrap(), "{r}");
+        let failed = r["per_episode"].as_array().unwrap().iter().filter(|e| e["outcome"] != "reached").count();
+        let classes: u64 = r["failures"].as_object().unwrap().values().map(|c| c.as_u64().unwrap()).sum();
+        assert_eq!(classes as usize, failed, "{r}");
+        for e in r["per_episode"].as_array().unwrap() {
+            assert_eq!(e["failure"].is_null(), e["outcome"] == "reached", "{e}");
+        }
+    }
+    // Every pair of controllers, then the seed group against the others.
+    let paired = v["paired"].as_array().unwrap();
+    assert_eq!(paired.len(), 6 + 2, "{paired:?}");
+    let pooled = paired.iter().find(|t| t["a"] == "lstm-ftr#*" && t["b"] == "fl").unwrap();
+    assert_eq!(pooled["tasks"], 24);
+    let p = pooled["p_value"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&p));
+    assert_eq!(v["suites"][0]["split"], "test");
+    let group = &v["seeds"][0];
+    assert_eq!((group["controller"].as_str(), group["members"].as_array().unwrap().len()), (Some("lstm-ftr"), 2));
+    for needle in [
+        "## home (test)",
+        "Paired on the same tasks",
+        "- FL vs DWA on home:",
+        "Over training seeds",
+        "## Failures by class",
+    ] {
+        assert!(out.contains(needle), "no {needle:?} in\n{out}");
+    }
 }

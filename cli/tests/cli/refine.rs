@@ -15,6 +15,29 @@ fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
+#[test]
+fn test_maps_are_refused_for_learning_unless_allowed() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("home.mcap");
+    let collect = ["collect", "--out", s(&data), "--maps", "home", "--episodes", "2", "--test-episodes", "0"];
+    let o = ftrnav(&collect, "2");
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("home is in the test split") && err.contains("--allow-test-maps"), "{err}");
+    assert!(!data.exists());
+    let o = ftrnav(&[&collect[..], &["--allow-test-maps"]].concat(), "2");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("warning: --allow-test-maps"));
+    // pretrain on it is refused in turn: the dataset's sequences are on home.
+    let pre =
+        ["pretrain", "--data", s(&data), "--out", s(&dir.path().join("m")), "--epochs", "1", "--success-pairs", "0"];
+    let o = ftrnav(&pre, "2");
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("home is in the test split") && err.contains("home.mcap"), "{err}");
+    assert!(!dir.path().join("m").exists());
+}
+
 /// A small `L8F4` planner pretrained on a few FL episodes.
 fn tiny_model(dir: &Path) -> PathBuf {
     let data = dir.join("fl.mcap");

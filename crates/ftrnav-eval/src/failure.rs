@@ -129,9 +129,7 @@ fn collision_kind(rec: &EpisodeRecord, map: &Map) -> FailureKind {
     let Some(last) = rec.steps.last() else {
         return FailureKind::CollisionUnseen;
     };
-    let Some((beam, reading)) =
-        last.scan.iter().copied().enumerate().min_by(|a, b| a.1.total_cmp(&b.1))
-    else {
+    let Some((beam, reading)) = last.scan.iter().copied().enumerate().min_by(|a, b| a.1.total_cmp(&b.1)) else {
         return FailureKind::CollisionUnseen;
     };
     if reading > profile.radius + last.action.v.abs() + 0.5 {

@@ -472,7 +472,8 @@ mod tests {
     fn a_missing_model_is_reported_while_the_others_resolve() {
         let dir = tempfile::tempdir().unwrap();
         let absent = dir.path().join("absent");
-        let models = ModelDirs { ft: Some(absent.clone()), ftr: Some(dir.path().to_path_buf()), ..ModelDirs::default() };
+        let models =
+            ModelDirs { ft: Some(absent.clone()), ftr: Some(dir.path().to_path_buf()), ..ModelDirs::default() };
         let (factories, missing) =
             resolve_controllers(&strings(&["fl", "lstm-ft", "apf", "lstm-ftr"]), &models).unwrap();
         assert_eq!(factories.iter().map(ControllerFactory::name).collect::<Vec<_>>(), ["fl", "apf"]);
@@ -521,7 +522,10 @@ mod tests {
     fn bad_suite_names_and_map_files_are_refused() {
         let e = build_suites(&strings(&["home", "nope"]), &SuiteOptions::default()).unwrap_err();
         assert!(matches!(&e, EvalError::UnknownSuite { name } if name == "nope"), "{e}");
-        assert_eq!(e.to_string(), "unknown suite `nope` (known: paper-static, home, dynamic, barn, movingai, rosmap, barn-train, barn-val, barn-test, fig10)");
+        assert_eq!(
+            e.to_string(),
+            "unknown suite `nope` (known: paper-static, home, dynamic, barn, movingai, rosmap, barn-train, barn-val, barn-test, fig10)"
+        );
         let options = SuiteOptions { maps: vec![PathBuf::from("maps/home.toml")], ..SuiteOptions::default() };
         let e = build_suites(&[], &options).unwrap_err().to_string();
         assert!(e.contains("maps/home.toml") && e.contains("movingai suite takes"), "{e}");

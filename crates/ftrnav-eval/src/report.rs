@@ -10,8 +10,8 @@ use serde_json::Value;
 use crate::EvalError;
 use crate::failure::FailureKind;
 use crate::metrics::ControllerMetrics;
-use crate::stats::{PairedTest, mean_sd};
 use crate::run::ControllerSpec;
+use crate::stats::{PairedTest, mean_sd};
 use crate::suite::{Suite, SuiteKind};
 
 /// The `format` field of the JSON report.
@@ -111,10 +111,12 @@ fn seed_groups(results: &[ControllerMetrics]) -> Vec<SeedGroup> {
     suites.dedup();
     for suite in suites {
         let rows: Vec<&ControllerMetrics> = results.iter().filter(|r| r.suite == suite).collect();
-        let mut groups: Vec<&str> = rows.iter().filter(|r| r.controller.contains('#')).map(|r| seed_group(&r.controller)).collect();
+        let mut groups: Vec<&str> =
+            rows.iter().filter(|r| r.controller.contains('#')).map(|r| seed_group(&r.controller)).collect();
         groups.dedup();
         for g in groups {
-            let members: Vec<&&ControllerMetrics> = rows.iter().filter(|r| seed_group(&r.controller) == g && r.controller.contains('#')).collect();
+            let members: Vec<&&ControllerMetrics> =
+                rows.iter().filter(|r| seed_group(&r.controller) == g && r.controller.contains('#')).collect();
             let ms = |f: &dyn Fn(&ControllerMetrics) -> Option<f64>| -> Option<[f64; 2]> {
                 let v: Vec<f64> = members.iter().filter_map(|r| f(r)).collect();
                 mean_sd(&v).map(|(m, s)| [m, s])
@@ -133,8 +135,10 @@ fn seed_groups(results: &[ControllerMetrics]) -> Vec<SeedGroup> {
     out
 }
 
-/// Every pair of controllers on each suite, then each seed group pooled
-/// over its members (`NAME#*`) against every controller outside it.
+/// Every pair of controllers on each suite; then each seed group pooled
+/// over its members (`NAME#*`): against a single controller, every member
+/// against it; against another seed group, member `#k` against its `#k`
+/// (the same training seed).
 fn paired_tests(results: &[ControllerMetrics]) -> Vec<PairedTest> {
     let ok = |r: &ControllerMetrics| -> Vec<bool> { r.per_episode.iter().map(|e| e.reached()).collect() };
     let mut out = Vec::new();
@@ -147,19 +151,43 @@ fn paired_tests(results: &[ControllerMetrics]) -> Vec<PairedTest> {
                 out.push(PairedTest::new(suite, &a.controller, &b.controller, &ok(a), &ok(b)));
             }
         }
+        let members = |g: &str| -> Vec<&ControllerMetrics> {
+            rows.iter().copied().filter(|r| r.controller.contains('#') && seed_group(&r.controller) == g).collect()
+        };
         let mut groups: Vec<&str> =
             rows.iter().filter(|r| r.controller.contains('#')).map(|r| seed_group(&r.controller)).collect();
         groups.dedup();
-        for g in groups {
-            let members: Vec<&&ControllerMetrics> =
-                rows.iter().filter(|r| r.controller.contains('#') && seed_group(&r.controller) == g).collect();
-            for other in rows.iter().filter(|r| seed_group(&r.controller) != g) {
-                let (mut a, mut b) = (Vec::new(), Vec::new());
-                for m in &members {
-                    a.extend(ok(m));
-                    b.extend(ok(other));
+        for (gi, g) in groups.iter().enumerate() {
+            let mine = members(g);
+            let mut done = Vec::new();
+            for other in rows.iter().filter(|r| seed_group(&r.controller) != *g) {
+                let h = seed_group(&other.controller);
+                if other.controller.contains('#') {
+                    // Another seed group: once, seed by seed, from the first
+                    // of the two groups.
+                    if done.contains(&h) || groups.iter().position(|x| *x == h).is_some_and(|hi| hi < gi) {
+                        continue;
+                    }
+                    done.push(h);
+                    let theirs = members(h);
+                    let (mut a, mut b) = (Vec::new(), Vec::new());
+                    for m in &mine {
+                        let suffix = m.controller.rsplit_once('#').map(|(_, k)| k);
+                        if let Some(t) = theirs.iter().find(|t| t.controller.rsplit_once('#').map(|(_, k)| k) == suffix)
+                        {
+                            a.extend(ok(m));
+                            b.extend(ok(t));
+                        }
+                    }
+                    out.push(PairedTest::new(suite, &format!("{g}#*"), &format!("{h}#*"), &a, &b));
+                } else {
+                    let (mut a, mut b) = (Vec::new(), Vec::new());
+                    for m in &mine {
+                        a.extend(ok(m));
+                        b.extend(ok(other));
+                    }
+                    out.push(PairedTest::new(suite, &format!("{g}#*"), &other.controller, &a, &b));
                 }
-                out.push(PairedTest::new(suite, &format!("{g}#*"), &other.controller, &a, &b));
             }
         }
     }
@@ -277,11 +305,8 @@ impl Report {
         cols.extend(FailureKind::ALL.iter().map(|k| k.as_str().replace('_', " ")));
         header(&mut out, &cols);
         for r in &self.results {
-            let mut cells = vec![
-                r.suite.clone(),
-                display_name(&r.controller),
-                format!("{} / {}", r.failures.total(), r.episodes),
-            ];
+            let mut cells =
+                vec![r.suite.clone(), display_name(&r.controller), format!("{} / {}", r.failures.total(), r.episodes)];
             cells.extend(FailureKind::ALL.iter().map(|k| r.failures.get(*k).to_string()));
             row(&mut out, &cells);
         }
@@ -293,7 +318,9 @@ impl Report {
             }
             let Some(first) = rows.first() else { continue };
             let hard: Vec<String> = (0..first.per_episode.len())
-                .filter(|&i| rows.iter().filter(|r| r.per_episode.get(i).is_some_and(|e| !e.reached())).count() * 2 > rows.len())
+                .filter(|&i| {
+                    rows.iter().filter(|r| r.per_episode.get(i).is_some_and(|e| !e.reached())).count() * 2 > rows.len()
+                })
                 .map(|i| format!("{} #{}", first.per_episode[i].map, first.per_episode[i].task))
                 .collect();
             if !hard.is_empty() {

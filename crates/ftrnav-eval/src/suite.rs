@@ -325,7 +325,13 @@ impl Suite {
         Suite::seeded_pairs(SuiteKind::Fig10, map, limit, seed, &what)
     }
 
-    fn seeded_pairs(kind: SuiteKind, map: Map, limit: Option<usize>, seed: u64, what: &str) -> Result<Suite, EvalError> {
+    fn seeded_pairs(
+        kind: SuiteKind,
+        map: Map,
+        limit: Option<usize>,
+        seed: u64,
+        what: &str,
+    ) -> Result<Suite, EvalError> {
         let limit = cap(limit, "pairs")?;
         let tasks: Vec<StartGoal> = map_tasks(&map, seed)?.into_iter().take(limit.unwrap_or(usize::MAX)).collect();
         let shortest = shortest_lengths(&map, &tasks)?;

@@ -352,3 +352,33 @@ fn json_field_names_are_stable() {
     }
     assert_eq!(v["per_episode"][0]["outcome"], "reached");
 }
+
+#[test]
+fn seed_groups_pool_their_members_seed_by_seed() {
+    let rows = |pattern: &[bool]| {
+        pattern
+            .iter()
+            .map(|&ok| row(if ok { Outcome::Reached } else { Outcome::Timeout }, 5.0, Some(5.0), 9, 1.0))
+            .collect()
+    };
+    let results = vec![
+        metrics("home", "fl", rows(&[true, false, true])),
+        metrics("home", "ft#1", rows(&[false, false, true])),
+        metrics("home", "ft#2", rows(&[true, false, false])),
+        metrics("home", "ftr#1", rows(&[true, true, true])),
+        metrics("home", "ftr#2", rows(&[true, true, false])),
+    ];
+    let report = Report::new(&[], &[], results);
+    let find =
+        |a: &str, b: &str| report.paired.iter().find(|t| t.a == a && t.b == b).unwrap_or_else(|| panic!("{a} vs {b}"));
+    // Each member against FL, pooled: ft#1 + ft#2 = 2 of 6 against FL's 4 of 6.
+    let t = find("ft#*", "fl");
+    assert_eq!((t.tasks, t.a_reached, t.b_reached, t.only_a, t.only_b), (6, 2, 4, 0, 2));
+    // Group against group: #1 with #1, #2 with #2, once.
+    let t = find("ft#*", "ftr#*");
+    assert_eq!((t.tasks, t.a_reached, t.b_reached, t.only_a, t.only_b), (6, 2, 5, 0, 3));
+    assert!(!report.paired.iter().any(|t| t.a == "ftr#*" && t.b == "ft#*"));
+    let g = report.seeds.iter().find(|g| g.controller == "ftr").unwrap();
+    assert_eq!(g.members, ["ftr#1", "ftr#2"]);
+    assert!((g.success_rate[0] - 5.0 / 6.0).abs() < 1e-9);
+}

@@ -114,8 +114,7 @@ pub fn check_learning_use_by_name(names: &[String], command: &str, allow_test: b
 }
 
 fn check_names(names: &[(String, Option<Split>)], command: &str, allow_test: bool) -> Result<Vec<String>, MapError> {
-    let mut test: Vec<String> =
-        names.iter().filter(|(_, s)| *s == Some(Split::Test)).map(|(n, _)| n.clone()).collect();
+    let mut test: Vec<String> = names.iter().filter(|(_, s)| *s == Some(Split::Test)).map(|(n, _)| n.clone()).collect();
     test.dedup();
     if !test.is_empty() && !allow_test {
         return Err(MapError::TestMap { maps: test, command: command.to_string() });

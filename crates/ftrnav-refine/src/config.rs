@@ -185,7 +185,13 @@ pub struct RefineMaps {
     /// multi-U); their fixed pairs come first, as in `collect`.
     pub fl: Vec<Map>,
     /// The test scenario (Fig. 10's map): its first `test_pairs` pairs.
+    /// It is a *validation* map of the protocol: the best iteration is
+    /// chosen on it.
     pub test: Map,
+    /// More validation maps whose every task joins the success test
+    /// (pooled with the test scenario's), e.g. the BARN validation worlds;
+    /// empty in the paper's method.
+    pub validation: Vec<Map>,
 }
 
 impl RefineMaps {
@@ -196,6 +202,7 @@ impl RefineMaps {
             mixed: self.mixed.name.clone(),
             fl: self.fl.iter().map(|m| m.name.clone()).collect(),
             test: self.test.name.clone(),
+            validation: self.validation.iter().map(|m| m.name.clone()).collect(),
         }
     }
 }
@@ -211,6 +218,9 @@ pub struct MapNames {
     pub fl: Vec<String>,
     /// Test scenario.
     pub test: String,
+    /// Extra validation maps of the success test.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub validation: Vec<String>,
 }
 
 #[cfg(test)]

@@ -157,8 +157,11 @@ pub struct Refiner {
     maps: RefineMaps,
     /// `[dense, mixed]`.
     worlds: Vec<World>,
+    /// The test scenario's world, then one per extra validation map.
     test_world: Vec<World>,
-    test_tasks: Vec<StartGoal>,
+    /// `(world, task)`: the test scenario's first `test_pairs`, then every
+    /// task of each extra validation map.
+    test_tasks: Vec<(usize, StartGoal)>,
     fl_pool: Vec<Sequence>,
 }
 
@@ -173,7 +176,7 @@ impl Refiner {
     pub fn new(config: RefineConfig, maps: RefineMaps) -> Result<Refiner, RefineError> {
         config.validate()?;
         let worlds = vec![World::new(&maps.dense)?, World::new(&maps.mixed)?];
-        let test_world = vec![World::new(&maps.test)?];
+        let mut test_world = vec![World::new(&maps.test)?];
         let test_tasks = maps.test.pairs(&maps.test.robot_profile())?;
         if test_tasks.len() < config.test_pairs {
             return Err(RefineError::Config(format!(
@@ -183,7 +186,13 @@ impl Refiner {
                 config.test_pairs
             )));
         }
-        let test_tasks = test_tasks.into_iter().take(config.test_pairs).collect();
+        let mut test_tasks: Vec<(usize, StartGoal)> =
+            test_tasks.into_iter().take(config.test_pairs).map(|t| (0, t)).collect();
+        for m in &maps.validation {
+            test_world.push(World::new(m)?);
+            let w = test_world.len() - 1;
+            test_tasks.extend(m.pairs(&m.robot_profile())?.into_iter().map(|t| (w, t)));
+        }
         let fl_pool = if config.fl_sequences == 0 {
             Vec::new()
         } else {
@@ -413,11 +422,12 @@ impl Refiner {
         out
     }
 
-    /// The success test (§4.4) of `model` on the test scenario: each test
-    /// pair once with the plain planner (no exploration), sensor-noise seed
-    /// = the pair's index, as `ftrnav pretrain` measures it.
+    /// The success test (§4.4) of `model` on the test scenario (and the
+    /// extra validation maps, pooled): each task once with the plain
+    /// planner (no exploration), sensor-noise seed = the task's index, as
+    /// `ftrnav pretrain` measures it.
     pub fn evaluate(&self, model: &Model) -> Result<SuccessStats, RefineError> {
-        success_rate(&self.test_world[0], &self.test_tasks, model)
+        success_rate_on(&self.test_world, &self.test_tasks, model)
     }
 
     /// Runs iteration `i` (from 1) on `model`: rollouts, training set,
@@ -470,9 +480,22 @@ impl Refiner {
 /// The success test of `model` on `tasks` in `world` (in parallel, noise
 /// seed = task index).
 pub fn success_rate(world: &World, tasks: &[StartGoal], model: &Model) -> Result<SuccessStats, RefineError> {
-    let jobs: Vec<Job> =
-        tasks.iter().enumerate().map(|(i, t)| Job { world: 0, task: t.clone(), seed: i as u64, tag: 0 }).collect();
-    let worlds = std::slice::from_ref(world);
+    let tasks: Vec<(usize, StartGoal)> = tasks.iter().map(|t| (0, t.clone())).collect();
+    success_rate_on(std::slice::from_ref(world), &tasks, model)
+}
+
+/// The success test of `model` on `(world, task)` pairs over `worlds`
+/// (in parallel, noise seed = the task's index in `tasks`).
+pub fn success_rate_on(
+    worlds: &[World],
+    tasks: &[(usize, StartGoal)],
+    model: &Model,
+) -> Result<SuccessStats, RefineError> {
+    let jobs: Vec<Job> = tasks
+        .iter()
+        .enumerate()
+        .map(|(i, (w, t))| Job { world: *w, task: t.clone(), seed: i as u64, tag: 0 })
+        .collect();
     let (mut reached, mut length) = (0, 0.0);
     for r in run_batch(worlds, &jobs, |_| Box::new(FastPlanner::new(model, "lstm-ftr"))) {
         let r = r?;

@@ -32,6 +32,7 @@ fn maps() -> RefineMaps {
         mixed: load("fig15b-mixed"),
         fl: vec![load("empty")],
         test: load("fig10-success-test"),
+        validation: Vec::new(),
     }
 }
 

@@ -140,14 +140,19 @@ def collect(
     controllers: Optional[Iterable[str]] = None,
     keep_failures: bool = False,
     mirror: bool = True,
+    allow_test_maps: bool = False,
 ) -> dict:
     """Runs the fuzzy teachers and writes a training dataset to ``out`` (as
     ``ftrnav collect``, same defaults, same bytes for the same seed).
-    ``maps``: names or files (not :class:`Map` objects). Returns what
+    ``maps``: names or files (not :class:`Map` objects). Maps of the test
+    split (``home``, the Fig. 19 maps, ROS and MovingAI maps …) raise
+    :class:`FtrnavError` unless ``allow_test_maps=True``. Returns what
     :func:`read_dataset` would."""
     names = None if maps is None else [os.fspath(m) for m in maps]  # type: ignore[arg-type]
     ctl = None if controllers is None else list(controllers)
-    return _ftrnav.collect(os.fspath(out), names, episodes, test_episodes, seed, ctl, keep_failures, mirror)
+    return _ftrnav.collect(
+        os.fspath(out), names, episodes, test_episodes, seed, ctl, keep_failures, mirror, allow_test_maps
+    )
 
 
 class Report(dict):

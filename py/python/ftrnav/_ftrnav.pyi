@@ -97,6 +97,7 @@ def collect(
     controllers: Optional[list[str]] = None,
     keep_failures: bool = False,
     mirror: bool = True,
+    allow_test_maps: bool = False,
 ) -> dict[str, Any]: ...
 def evaluate(
     suites: list[str],
