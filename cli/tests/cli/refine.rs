@@ -29,13 +29,13 @@ fn test_maps_are_refused_for_learning_unless_allowed() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stderr).contains("warning: --allow-test-maps"));
     // pretrain on it is refused in turn: the dataset's sequences are on home.
-    let pre =
-        ["pretrain", "--data", s(&data), "--out", s(&dir.path().join("m")), "--epochs", "1", "--success-pairs", "0"];
+    let model = dir.path().join("m");
+    let pre = ["pretrain", "--data", s(&data), "--out", s(&model), "--epochs", "1", "--success-pairs", "0"];
     let o = ftrnav(&pre, "2");
     let err = String::from_utf8_lossy(&o.stderr).into_owned();
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(err.contains("home is in the test split") && err.contains("home.mcap"), "{err}");
-    assert!(!dir.path().join("m").exists());
+    assert!(!model.exists());
 }
 
 /// A small `L8F4` planner pretrained on a few FL episodes.

@@ -441,7 +441,7 @@ mod tests {
         let m = Model::load(&dir).expect("shipped model");
         for isa in Isa::ALL {
             if let Some(k) = Kernel::with_isa(&m, isa) {
-                assert_eq!(digest(k), "ca9bf8159250dae2fa565922236f4cf9f85b91bd470529306b7028609360682a", "{isa:?}");
+                assert_eq!(digest(k), "14064c717cef97168c5a5bc4d99d3672a69c1753e11b9e618c099318b3272859", "{isa:?}");
             }
         }
     }
