@@ -497,7 +497,8 @@ mod tests {
     fn several_model_folders_make_one_controller_per_seed() {
         let ft = shipped_model_dir("lstm-ft");
         let ftr = shipped_model_dir("lstm-ftr");
-        let models = ModelDirs::from_lists(&[ft.clone()], &[ftr.clone(), ft.clone(), PathBuf::from("/no/such")]);
+        let models =
+            ModelDirs::from_lists(std::slice::from_ref(&ft), &[ftr.clone(), ft.clone(), PathBuf::from("/no/such")]);
         let (factories, missing) = resolve_controllers(&strings(&["fl", "lstm-ftr", "lstm-ft"]), &models).unwrap();
         let names: Vec<String> = factories.iter().map(|f| f.spec().name).collect();
         assert_eq!(names, ["fl", "lstm-ftr#1", "lstm-ftr#2", "lstm-ft"]);
