@@ -185,3 +185,12 @@ def test_cli_heading_in_degrees_equals_python_radians(cli, tmp_path, empty):
     r = ftrnav.run_episode(empty, "fl", start=(5, 5, math.pi / 2), goal=(25, 25))
     assert d["summary"]["steps"] == r.steps
     assert np.float32(d["summary"]["path_length"]) == np.float32(r.path_length)
+
+
+def test_the_shield_suffix_wraps_a_controller(home):
+    # Home pair 1: FL clips furniture; behind the safety shield it reaches the goal.
+    bare = ftrnav.run_episode(home, "fl", pair=1)
+    shielded = ftrnav.run_episode(home, "fl+shield", pair=1)
+    assert bare.outcome == "collision"
+    assert shielded.outcome == "reached"
+    assert shielded.controller == "fl+shield"

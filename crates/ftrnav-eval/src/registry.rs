@@ -28,14 +28,14 @@ use std::sync::Arc;
 
 use ftrnav_lstm::{FastPlanner, Model};
 use ftrnav_map::Map;
-use ftrnav_world::{Controller, Seek};
+use ftrnav_world::{Controller, SHIELD_SUFFIX, Seek, Shield};
 
 use crate::{BarnSettings, ControllerSpec, DEFAULT_BARN_SCALE, EvalError, Missing, Suite, SuiteKind};
 
 /// Help text for a controller argument: every name [`controller`] knows
 /// without a model folder.
 pub const CONTROLLER_HELP: &str = "Controller: seek (turn toward the goal, no avoidance); fl / fl-left (fuzzy, left-turn \
-variant, multi-U escape on), fl-right (right-turn variant), fl-no-trap, fl-left-no-trap, fl-right-no-trap (escape off); dwa (dynamic window approach); apf (artificial potential field); lstm-ft, lstm-ftr (the shipped LSTM planners in models/; --model DIR picks another); lstm (needs --model DIR)";
+variant, multi-U escape on), fl-right (right-turn variant), fl-no-trap, fl-left-no-trap, fl-right-no-trap (escape off); dwa (dynamic window approach); apf (artificial potential field); lstm-ft, lstm-ftr (the shipped LSTM planners in models/; --model DIR picks another); lstm (needs --model DIR). Any name + `+shield` (fl+shield, lstm-ftr+shield) wraps it in the scan-based safety shield";
 
 /// The shipped LSTM planners, each with its model folder under `models/`.
 const SHIPPED_LSTMS: [&str; 2] = ["lstm-ft", "lstm-ftr"];
@@ -86,7 +86,12 @@ fn named(name: &str) -> Option<Box<dyn Controller>> {
 /// a model is shared, not copied. Only [`controller`] and
 /// [`resolve_controllers`] build one, so its name is always a known one.
 #[derive(Clone)]
-pub struct ControllerFactory(Kind);
+pub struct ControllerFactory(Kind, Shielded);
+
+/// Whether a factory wraps its controller in the safety shield
+/// ([`ftrnav_world::Shield`], the `+shield` suffix).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Shielded(bool);
 
 #[derive(Clone)]
 enum Kind {
@@ -100,26 +105,40 @@ enum Kind {
 impl ControllerFactory {
     /// A fresh controller.
     pub fn make(&self) -> Box<dyn Controller> {
-        match &self.0 {
+        let inner: Box<dyn Controller> = match &self.0 {
             // `controller` accepted the name because `named` knows it.
             Kind::Named(name) => named(name).unwrap_or_else(|| Box::new(Seek::default())),
             Kind::Lstm { name, model } => Box::new(FastPlanner::new(model, name.as_str())),
+        };
+        if self.1.0 { Box::new(Shield::new(inner).with_name(self.name())) } else { inner }
+    }
+
+    /// The controller's name (with `+shield` when shielded; a seed's
+    /// `#k` stays last: `lstm-ftr+shield#2`).
+    pub fn name(&self) -> String {
+        let base = match &self.0 {
+            Kind::Named(name) | Kind::Lstm { name, .. } => name.as_str(),
+        };
+        if !self.1.0 {
+            return base.to_string();
+        }
+        match base.split_once('#') {
+            Some((g, k)) => format!("{g}{SHIELD_SUFFIX}#{k}"),
+            None => format!("{base}{SHIELD_SUFFIX}"),
         }
     }
 
-    /// The controller's name.
-    pub fn name(&self) -> &str {
-        match &self.0 {
-            Kind::Named(name) | Kind::Lstm { name, .. } => name,
-        }
+    /// The same controller behind the safety shield.
+    fn shielded(self) -> ControllerFactory {
+        ControllerFactory(self.0, Shielded(true))
     }
 
     /// The controller as [`crate::evaluate`] and the reports take it, with
     /// the model's digest for an LSTM planner.
     pub fn spec(&self) -> ControllerSpec {
         match &self.0 {
-            Kind::Named(name) => ControllerSpec::new(name.clone()),
-            Kind::Lstm { name, model } => ControllerSpec { name: name.clone(), model_digest: Some(model.digest()) },
+            Kind::Named(_) => ControllerSpec::new(self.name()),
+            Kind::Lstm { model, .. } => ControllerSpec { name: self.name(), model_digest: Some(model.digest()) },
         }
     }
 }
@@ -137,7 +156,9 @@ impl fmt::Debug for ControllerFactory {
 /// Loads the model in `dir` for the LSTM planner `name`.
 fn lstm(name: &str, dir: &Path) -> Result<ControllerFactory, EvalError> {
     match Model::load(dir) {
-        Ok(model) => Ok(ControllerFactory(Kind::Lstm { name: name.to_string(), model: Arc::new(model) })),
+        Ok(model) => {
+            Ok(ControllerFactory(Kind::Lstm { name: name.to_string(), model: Arc::new(model) }, Shielded(false)))
+        }
         Err(e) => Err(EvalError::Model { name: name.to_string(), dir: dir.to_path_buf(), error: Box::new(e) }),
     }
 }
@@ -153,6 +174,9 @@ fn lstm(name: &str, dir: &Path) -> Result<ControllerFactory, EvalError> {
 /// Fails on an unknown name (the error lists [`controller_names`]), and
 /// when a model cannot be loaded (the error names the folder).
 pub fn controller(name: &str, model: Option<&Path>) -> Result<ControllerFactory, EvalError> {
+    if let Some(base) = name.strip_suffix(SHIELD_SUFFIX) {
+        return controller(base, model).map(ControllerFactory::shielded);
+    }
     if name == LSTM {
         let dir = model.ok_or_else(|| EvalError::NeedsModel { name: name.to_string() })?;
         return lstm(name, dir);
@@ -166,7 +190,7 @@ pub fn controller(name: &str, model: Option<&Path>) -> Result<ControllerFactory,
     if model.is_some() {
         return Err(EvalError::TakesNoModel { name: name.to_string() });
     }
-    Ok(ControllerFactory(Kind::Named(name.to_string())))
+    Ok(ControllerFactory(Kind::Named(name.to_string()), Shielded(false)))
 }
 
 /// Model folders for the shipped LSTM planners; `None` uses
@@ -216,7 +240,12 @@ pub fn resolve_controllers(
         if names[..i].contains(name) {
             return Err(EvalError::DuplicateController { name: name.clone() });
         }
-        let (given, seeds, hint) = match name.as_str() {
+        let (base, shield) = match name.strip_suffix(SHIELD_SUFFIX) {
+            Some(b) => (b, true),
+            None => (name.as_str(), false),
+        };
+        let wrap = |f: ControllerFactory| if shield { f.shielded() } else { f };
+        let (given, seeds, hint) = match base {
             "lstm-ft" => (models.ft.as_deref(), &models.ft_seeds, PRETRAIN_HINT),
             "lstm-ftr" => (models.ftr.as_deref(), &models.ftr_seeds, REFINE_HINT),
             _ => {
@@ -224,23 +253,32 @@ pub fn resolve_controllers(
                 continue;
             }
         };
+        let name = base;
         let first = given.map_or_else(|| shipped_model_dir(name), Path::to_path_buf);
         let dirs: Vec<PathBuf> = std::iter::once(first).chain(seeds.iter().cloned()).collect();
         let several = dirs.len() > 1;
         for (k, dir) in dirs.iter().enumerate() {
-            let label = if several { format!("{name}#{}", k + 1) } else { name.clone() };
+            let label = if several { format!("{name}#{}", k + 1) } else { name.to_string() };
+            let shown = if !shield {
+                label.clone()
+            } else if several {
+                format!("{name}{SHIELD_SUFFIX}#{}", k + 1)
+            } else {
+                format!("{name}{SHIELD_SUFFIX}")
+            };
             if !dir.is_dir() {
                 missing.push(Missing {
-                    controller: label.clone(),
-                    reason: format!("{label}: model not found at {} (run {hint})", dir.display()),
+                    controller: shown.clone(),
+                    reason: format!("{shown}: model not found at {} (run {hint})", dir.display()),
                 });
                 continue;
             }
             match Model::load(dir) {
-                Ok(model) => factories.push(ControllerFactory(Kind::Lstm { name: label, model: Arc::new(model) })),
+                Ok(model) => factories
+                    .push(wrap(ControllerFactory(Kind::Lstm { name: label, model: Arc::new(model) }, Shielded(false)))),
                 Err(e) => missing.push(Missing {
-                    controller: label.clone(),
-                    reason: format!("{label}: cannot load the model at {}: {e} (run {hint})", dir.display()),
+                    controller: shown.clone(),
+                    reason: format!("{shown}: cannot load the model at {}: {e} (run {hint})", dir.display()),
                 }),
             }
         }
@@ -418,7 +456,7 @@ mod tests {
         assert!(names.contains(&"lstm-ft") && names.contains(&"lstm-ftr") && !names.contains(&"lstm"));
         for name in names {
             let f = controller(name, None).unwrap_or_else(|e| panic!("{name}: {e}"));
-            assert_eq!((f.name(), f.make().name()), (name, name));
+            assert_eq!((f.name(), f.make().name()), (name.to_string(), name));
             assert_eq!(f.spec().name, name);
             assert_eq!(f.spec().model_digest.is_some(), name.starts_with("lstm"), "{name}");
         }
@@ -491,6 +529,22 @@ mod tests {
         assert!(missing.is_empty(), "{missing:?}");
         assert_eq!(factories.iter().map(|f| f.spec().name).collect::<Vec<_>>(), ["lstm-ftr", "lstm-ft"]);
         assert!(factories.iter().all(|f| f.spec().model_digest.is_some()));
+    }
+
+    #[test]
+    fn a_shield_suffix_wraps_any_controller() {
+        for name in ["fl+shield", "dwa+shield", "lstm-ftr+shield", "seek+shield"] {
+            let f = controller(name, None).unwrap();
+            assert_eq!((f.name(), f.make().name().to_string(), f.spec().name), (name.into(), name.into(), name.into()));
+        }
+        assert!(matches!(controller("warp+shield", None), Err(EvalError::UnknownController { .. })));
+        let models = ModelDirs::from_lists(&[], &[shipped_model_dir("lstm-ftr"), shipped_model_dir("lstm-ft")]);
+        let (factories, missing) = resolve_controllers(&strings(&["lstm-ftr", "lstm-ftr+shield"]), &models).unwrap();
+        assert!(missing.is_empty());
+        let names: Vec<String> = factories.iter().map(ControllerFactory::name).collect();
+        assert_eq!(names, ["lstm-ftr#1", "lstm-ftr#2", "lstm-ftr+shield#1", "lstm-ftr+shield#2"]);
+        assert_eq!(factories[2].make().name(), "lstm-ftr+shield#1");
+        assert_eq!(crate::seed_group(&names[3]), "lstm-ftr+shield");
     }
 
     #[test]

@@ -393,6 +393,9 @@ pub fn display_name(controller: &str) -> String {
     if let Some((g, k)) = controller.split_once('#') {
         return format!("{}#{k}", display_name(g));
     }
+    if let Some(base) = controller.strip_suffix(ftrnav_world::SHIELD_SUFFIX) {
+        return format!("{}{}", display_name(base), ftrnav_world::SHIELD_SUFFIX);
+    }
     match controller {
         "fl" => "FL".into(),
         "lstm-ft" => "LSTM_FT".into(),

@@ -34,6 +34,7 @@ mod episode;
 mod error;
 mod features;
 mod kinematics;
+mod shield;
 mod world;
 
 pub use batch::{Job, run_batch};
@@ -42,6 +43,7 @@ pub use episode::{Episode, EpisodeRecord, Outcome, StepRecord, Summary, run_epis
 pub use error::EngineError;
 pub use features::{FEATURE_NAMES, Features};
 pub use kinematics::{integrate, speed_law};
+pub use shield::{SHIELD_SUFFIX, Shield};
 pub use world::{StepResult, World};
 
 pub use ftrnav_geom::{Lidar, LidarConfig, Pose};

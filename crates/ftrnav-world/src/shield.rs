@@ -54,6 +54,12 @@ impl Shield {
         Shield { inner, name, margin: 0.1, horizon: 3, interventions: 0, points: Vec::new() }
     }
 
+    /// The same shield under another name (a registry's `NAME+shield#k`).
+    pub fn with_name(mut self, name: impl Into<String>) -> Shield {
+        self.name = name.into();
+        self
+    }
+
     /// True when the disc of `radius + margin` swept by `steps` of
     /// `(v, omega)` from the origin (heading +x) stays clear of every
     /// point.
@@ -136,6 +142,66 @@ impl Controller for Shield {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::{Outcome, World, run_episode};
+    use ftrnav_map::Map;
+
+    /// Full speed straight ahead, whatever is there.
+    struct Reckless;
+
+    impl Controller for Reckless {
+        fn name(&self) -> &str {
+            "reckless"
+        }
+        fn reset(&mut self, _: &EpisodeSetup<'_>) {}
+        fn decide(&mut self, _: &Observation<'_>) -> Result<Action, ControllerError> {
+            Ok(Action { v: 0.6, omega: 0.0 })
+        }
+    }
+
+    fn wall_map() -> Map {
+        let text = r#"
+format = 1
+name = "wall"
+bounds = { min = [0.0, 0.0], max = [20.0, 20.0] }
+[[obstacle]]
+type = "box"
+center = [10.0, 10.0]
+size = [0.5, 19.0]
+[[pair]]
+start = [3.0, 10.0]
+goal = [17.0, 10.0]
+"#;
+        Map::from_toml_str(text, "wall.toml").unwrap()
+    }
+
+    #[test]
+    fn the_shield_stops_a_reckless_controller_short_of_a_wall() {
+        let map = wall_map();
+        let task = map.pairs(&map.robot_profile()).unwrap().remove(0);
+        let mut world = World::new(&map).unwrap();
+        let bare = run_episode(&mut world, &task, &mut Reckless, 0).unwrap();
+        assert_eq!(bare.outcome, Outcome::Collision);
+        let mut shielded = Shield::new(Box::new(Reckless));
+        let rec = run_episode(&mut world, &task, &mut shielded, 0).unwrap();
+        assert_ne!(rec.outcome, Outcome::Collision, "the shield must not let it hit anything");
+        assert!(shielded.interventions > 0);
+        // It did come up to the wall before being held back.
+        assert!(rec.path().iter().any(|p| p[0] > 8.5), "{:?}", rec.final_pose);
+    }
+
+    #[test]
+    fn in_the_open_the_shield_changes_nothing() {
+        let mut map = wall_map();
+        map.obstacles.clear();
+        let task = map.pairs(&map.robot_profile()).unwrap().remove(0);
+        let mut world = World::new(&map).unwrap();
+        let bare = run_episode(&mut world, &task, &mut crate::Seek::default(), 0).unwrap();
+        let mut shielded = Shield::new(Box::new(crate::Seek::default()));
+        let rec = run_episode(&mut world, &task, &mut shielded, 0).unwrap();
+        assert_eq!(shielded.interventions, 0);
+        assert_eq!(rec.path(), bare.path());
+        assert_eq!(rec.outcome, Outcome::Reached);
+    }
 
     #[test]
     fn segment_distance_is_to_the_nearest_point() {
