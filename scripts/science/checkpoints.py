@@ -78,15 +78,38 @@ def main():
                 best = (key, k)
         return best[1]
 
+    letters = lambda r: "".join("abcdef"[i] if ok else "·" for i, ok in enumerate(r["paper-static"]["reached"]))
     print("| run | rule | iteration | fig10 | barn-val | home | Fig. 19 reached (a–f) |")
     print("|---|---|---|---|---|---|---|")
     for run, rows in table.items():
         for rule in ["start", "paper", "val"]:
             k = 0 if rule == "start" else pick(rows, rule)
             r = rows[k]
-            ps = "".join("abcdef"[i] if ok else "·" for i, ok in enumerate(r["paper-static"]["reached"]))
+            ps = letters(r)
             print(f"| {os.path.basename(run.rstrip('/'))} | {rule} | {k} | {100*r['fig10']['success']:.0f} % "
                   f"| {100*r['barn-val']['success']:.0f} % | {100*r['home']['success']:.0f} % | {ps} |")
+
+    # Per variant (the run folder's name before "-s<seed>"): mean ± sd over
+    # its seeds of the checkpoint each rule picks.
+    import statistics as st
+
+    def ms(v):
+        v = [100 * x for x in v]
+        return f"{st.mean(v):.0f} ± {st.stdev(v):.0f}" if len(v) > 1 else f"{v[0]:.0f}"
+
+    groups = {}
+    for run, rows in table.items():
+        groups.setdefault(os.path.basename(run.rstrip("/")).rsplit("-s", 1)[0], []).append(rows)
+    print()
+    print("| variant | selection | seeds | iterations | fig10 % | barn-val % | home % (test) | Fig. 19 reached (test) |")
+    print("|---|---|---|---|---|---|---|---|")
+    for name, runs in groups.items():
+        for rule in ["start", "paper", "val"]:
+            picks = [(0 if rule == "start" else pick(rows, rule), rows) for rows in runs]
+            rs = [rows[k] for k, rows in picks]
+            print(f"| {name} | {rule} | {len(rs)} | {', '.join(str(k) for k, _ in picks)} "
+                  f"| {ms([r['fig10']['success'] for r in rs])} | {ms([r['barn-val']['success'] for r in rs])} "
+                  f"| {ms([r['home']['success'] for r in rs])} | {' / '.join(letters(r) for r in rs)} |")
 
 
 if __name__ == "__main__":
