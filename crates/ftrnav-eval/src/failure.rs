@@ -191,8 +191,15 @@ impl FailureCounts {
 
     /// The count of `kind`.
     pub fn get(&self, kind: FailureKind) -> usize {
-        let mut c = self.clone();
-        *c.slot(kind)
+        match kind {
+            FailureKind::CollisionFront => self.collision_front,
+            FailureKind::CollisionSide => self.collision_side,
+            FailureKind::CollisionUnseen => self.collision_unseen,
+            FailureKind::CollisionMover => self.collision_mover,
+            FailureKind::Stall => self.stall,
+            FailureKind::Loop => self.loops,
+            FailureKind::Progressing => self.progressing,
+        }
     }
 
     /// Every failure counted.
