@@ -105,18 +105,37 @@ pub fn seed_group(name: &str) -> &str {
     name.split_once('#').map_or(name, |(g, _)| g)
 }
 
+/// The suites of `results` in order of first appearance, each with its
+/// rows in controller order.
+fn by_suite(results: &[ControllerMetrics]) -> Vec<(&str, Vec<&ControllerMetrics>)> {
+    let mut out: Vec<(&str, Vec<&ControllerMetrics>)> = Vec::new();
+    for r in results {
+        match out.iter_mut().find(|(s, _)| *s == r.suite) {
+            Some((_, rows)) => rows.push(r),
+            None => out.push((r.suite.as_str(), vec![r])),
+        }
+    }
+    out
+}
+
+/// The seed groups among `rows` (controllers named `NAME#k`), in order of
+/// first appearance, each with its members.
+fn seed_members<'a>(rows: &[&'a ControllerMetrics]) -> Vec<(&'a str, Vec<&'a ControllerMetrics>)> {
+    let mut out: Vec<(&str, Vec<&ControllerMetrics>)> = Vec::new();
+    for r in rows.iter().copied().filter(|r| r.controller.contains('#')) {
+        let g = seed_group(&r.controller);
+        match out.iter_mut().find(|(x, _)| *x == g) {
+            Some((_, members)) => members.push(r),
+            None => out.push((g, vec![r])),
+        }
+    }
+    out
+}
+
 fn seed_groups(results: &[ControllerMetrics]) -> Vec<SeedGroup> {
     let mut out = Vec::new();
-    let mut suites: Vec<&str> = results.iter().map(|r| r.suite.as_str()).collect();
-    suites.dedup();
-    for suite in suites {
-        let rows: Vec<&ControllerMetrics> = results.iter().filter(|r| r.suite == suite).collect();
-        let mut groups: Vec<&str> =
-            rows.iter().filter(|r| r.controller.contains('#')).map(|r| seed_group(&r.controller)).collect();
-        groups.dedup();
-        for g in groups {
-            let members: Vec<&&ControllerMetrics> =
-                rows.iter().filter(|r| seed_group(&r.controller) == g && r.controller.contains('#')).collect();
+    for (suite, rows) in by_suite(results) {
+        for (g, members) in seed_members(&rows) {
             let ms = |f: &dyn Fn(&ControllerMetrics) -> Option<f64>| -> Option<[f64; 2]> {
                 let v: Vec<f64> = members.iter().filter_map(|r| f(r)).collect();
                 mean_sd(&v).map(|(m, s)| [m, s])
@@ -137,57 +156,39 @@ fn seed_groups(results: &[ControllerMetrics]) -> Vec<SeedGroup> {
 
 /// Every pair of controllers on each suite; then each seed group pooled
 /// over its members (`NAME#*`): against a single controller, every member
-/// against it; against another seed group, member `#k` against its `#k`
+/// against it; against a later seed group, member `#k` against its `#k`
 /// (the same training seed).
 fn paired_tests(results: &[ControllerMetrics]) -> Vec<PairedTest> {
     let ok = |r: &ControllerMetrics| -> Vec<bool> { r.per_episode.iter().map(|e| e.reached()).collect() };
+    let seed = |r: &ControllerMetrics| r.controller.rsplit_once('#').map(|(_, k)| k.to_string());
     let mut out = Vec::new();
-    let mut suites: Vec<&str> = results.iter().map(|r| r.suite.as_str()).collect();
-    suites.dedup();
-    for suite in suites {
-        let rows: Vec<&ControllerMetrics> = results.iter().filter(|r| r.suite == suite).collect();
+    for (suite, rows) in by_suite(results) {
         for (i, a) in rows.iter().enumerate() {
             for b in &rows[i + 1..] {
                 out.push(PairedTest::new(suite, &a.controller, &b.controller, &ok(a), &ok(b)));
             }
         }
-        let members = |g: &str| -> Vec<&ControllerMetrics> {
-            rows.iter().copied().filter(|r| r.controller.contains('#') && seed_group(&r.controller) == g).collect()
-        };
-        let mut groups: Vec<&str> =
-            rows.iter().filter(|r| r.controller.contains('#')).map(|r| seed_group(&r.controller)).collect();
-        groups.dedup();
-        for (gi, g) in groups.iter().enumerate() {
-            let mine = members(g);
-            let mut done = Vec::new();
-            for other in rows.iter().filter(|r| seed_group(&r.controller) != *g) {
-                let h = seed_group(&other.controller);
-                if other.controller.contains('#') {
-                    // Another seed group: once, seed by seed, from the first
-                    // of the two groups.
-                    if done.contains(&h) || groups.iter().position(|x| *x == h).is_some_and(|hi| hi < gi) {
-                        continue;
-                    }
-                    done.push(h);
-                    let theirs = members(h);
-                    let (mut a, mut b) = (Vec::new(), Vec::new());
-                    for m in &mine {
-                        let suffix = m.controller.rsplit_once('#').map(|(_, k)| k);
-                        if let Some(t) = theirs.iter().find(|t| t.controller.rsplit_once('#').map(|(_, k)| k) == suffix)
-                        {
-                            a.extend(ok(m));
-                            b.extend(ok(t));
-                        }
-                    }
-                    out.push(PairedTest::new(suite, &format!("{g}#*"), &format!("{h}#*"), &a, &b));
-                } else {
-                    let (mut a, mut b) = (Vec::new(), Vec::new());
-                    for m in &mine {
-                        a.extend(ok(m));
-                        b.extend(ok(other));
-                    }
-                    out.push(PairedTest::new(suite, &format!("{g}#*"), &other.controller, &a, &b));
+        let groups = seed_members(&rows);
+        for (gi, (g, mine)) in groups.iter().enumerate() {
+            // Against every single controller: each member against it.
+            for other in rows.iter().filter(|r| !r.controller.contains('#')) {
+                let (mut a, mut b) = (Vec::new(), Vec::new());
+                for m in mine {
+                    a.extend(ok(m));
+                    b.extend(ok(other));
                 }
+                out.push(PairedTest::new(suite, &format!("{g}#*"), &other.controller, &a, &b));
+            }
+            // Against every later group: seed by seed.
+            for (h, theirs) in &groups[gi + 1..] {
+                let (mut a, mut b) = (Vec::new(), Vec::new());
+                for m in mine {
+                    if let Some(t) = theirs.iter().find(|t| seed(t) == seed(m)) {
+                        a.extend(ok(m));
+                        b.extend(ok(t));
+                    }
+                }
+                out.push(PairedTest::new(suite, &format!("{g}#*"), &format!("{h}#*"), &a, &b));
             }
         }
     }
