@@ -45,7 +45,7 @@ fn bench_decision(c: &mut Criterion, label: &str, map: &Map, ctl: &mut dyn Contr
         run_episode(&mut world.clone(), &task, &mut ftrnav_fuzzy::by_name("fl").expect("fl"), 0).expect("episode");
     let (profile, lidar) = (world.profile().clone(), world.lidar().clone());
     let goal = ftrnav_geom::Vec2::from(task.goal);
-    ctl.reset(&EpisodeSetup { start: task.start, goal, profile: &profile, lidar: &lidar });
+    ctl.reset(&EpisodeSetup { start: task.start, goal, profile: &profile, lidar: &lidar, scene: Some(world.scene()) });
     let mut i = 0;
     c.bench_function(&format!("decision/{label}"), |b| {
         b.iter(|| {
@@ -77,6 +77,15 @@ fn decisions(c: &mut Criterion) {
     bench_decision(c, "lstm-ft (fast kernel)", &map, &mut ftrnav_lstm::FastPlanner::new(&model, "lstm-ft"));
     let mut candle = ftrnav_lstm::CandlePlanner::new(&model, "lstm-ft").expect("candle planner");
     bench_decision(c, "lstm-ft (candle)", &map, &mut candle);
+    // ftrnav's lstm-nav: 45 inputs (scan + goal), the clearance speed law.
+    let nav = ftrnav_lstm::Model::load(&ftrnav_benches::repo_root().join("models/lstm-nav")).expect("shipped model");
+    bench_decision(c, "lstm-nav (fast kernel)", &map, &mut ftrnav_lstm::FastPlanner::new(&nav, "lstm-nav"));
+    bench_decision(
+        c,
+        "lstm-nav+shield",
+        &map,
+        &mut ftrnav_world::Shield::new(Box::new(ftrnav_lstm::FastPlanner::new(&nav, "lstm-nav"))),
+    );
     for name in ftrnav_baselines::NAMES {
         let mut ctl = ftrnav_baselines::by_name(name).expect("known");
         bench_decision(c, name, &map, ctl.as_mut());

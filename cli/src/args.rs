@@ -38,6 +38,10 @@ pub enum Command {
     Log(LogCommand),
     /// Train the LSTM planner on a dataset from `collect` → LSTM_FT (§4.4).
     Pretrain(PretrainArgs),
+    /// Train `lstm-nav`: the privileged A* teacher drives and labels, then
+    /// DAgger rounds relabel the states the student visits; the best round
+    /// on the validation tasks is saved.
+    Imitate(ImitateArgs),
     /// Run the benchmark suites (the paper's Tables 9–10, Fig. 22's speed
     /// sweep, BARN, MovingAI, ROS maps) for every controller and print the
     /// tables.
@@ -56,21 +60,24 @@ pub struct EvaluateArgs {
     /// 0.5×, 1× and 1.5× the robot's mean speed (0.6 m/step); barn: BARN
     /// grids with the BARN score; barn-train, barn-val, barn-test: the BARN
     /// worlds of one split (index ≡ 1–3, 4, 5/0 mod 6); fig10: the
-    /// validation scenario's 100 pairs; movingai, rosmap: the --map files.
-    /// Test suites: paper-static, home, dynamic, barn-test, movingai,
-    /// rosmap (maps/README.md#splits). Default: paper-static and home, or
+    /// validation scenario's 100 pairs; gen-val, gen-test: 30 and 50
+    /// procedural worlds (`ftrnav map generate`) of the validation and test
+    /// splits; movingai, rosmap: the --map files. Test suites:
+    /// paper-static, home, dynamic, barn-test, gen-test, movingai, rosmap
+    /// (maps/README.md#splits). Default: paper-static and home, or
     /// with --map the suites its files belong to.
     #[arg(
         long = "suite",
         value_name = "NAME",
         value_delimiter = ',',
-        value_parser = ["paper-static", "home", "dynamic", "barn", "barn-train", "barn-val", "barn-test", "fig10", "movingai", "rosmap"],
+        value_parser = ["paper-static", "home", "dynamic", "barn", "barn-train", "barn-val", "barn-test", "fig10", "gen-val", "gen-test", "movingai", "rosmap"],
     )]
     pub suites: Vec<String>,
-    /// Controllers, comma-separated: fl, lstm-ft, lstm-ftr, dwa, apf, or any
+    /// Controllers, comma-separated: fl, lstm-ft, lstm-ftr, lstm-nav, dwa,
+    /// apf, astar (the privileged oracle), or any
     /// other name `ftrnav run --controller` knows. An LSTM whose model is
     /// missing is reported and skipped; the others still run.
-    #[arg(long, default_value = "fl,lstm-ft,lstm-ftr,dwa,apf", value_name = "LIST")]
+    #[arg(long, default_value = "fl,lstm-ft,lstm-ftr,lstm-nav,dwa,apf", value_name = "LIST")]
     pub controllers: String,
     /// Model folder of lstm-ft (default: models/lstm-ft in the current
     /// folder, else in the repository this binary was built from).
@@ -83,6 +90,10 @@ pub struct EvaluateArgs {
     /// --model-ft's; several as for --model-ft).
     #[arg(long, value_name = "DIR[,DIR…]", value_delimiter = ',')]
     pub model_ftr: Vec<PathBuf>,
+    /// Model folder(s) of lstm-nav (default: models/lstm-nav; several as
+    /// for --model-ft).
+    #[arg(long, value_name = "DIR[,DIR…]", value_delimiter = ',')]
+    pub model_nav: Vec<PathBuf>,
     /// Also print the failures of every controller by class (collision
     /// front / side / unseen / mover, stall, loop, progressing; see
     /// `ftrnav_eval::failure`) and the tasks most controllers fail. The
@@ -319,6 +330,31 @@ pub enum MapCommand {
         #[arg(long, value_name = "N")]
         pairs: Option<usize>,
     },
+    /// Make seeded procedural worlds (rooms joined by doors, U traps,
+    /// clutter, corridors, BARN-like caves) as map files, and draw them.
+    Generate {
+        /// Kind of world: rooms, traps, clutter, corridors, cave, mixed.
+        #[arg(long, default_value = "mixed", value_parser = ["rooms", "traps", "clutter", "corridors", "cave", "mixed"])]
+        kind: String,
+        /// Seed of the first world; world k gets seed + k.
+        #[arg(long, default_value_t = 0, value_name = "N")]
+        seed: u64,
+        /// Number of worlds.
+        #[arg(long, default_value_t = 1, value_name = "N")]
+        count: u64,
+        /// Seeded start–goal pairs per world.
+        #[arg(long, default_value_t = 10, value_name = "N")]
+        pairs: usize,
+        /// Protocol split recorded in the files (train, validation, test).
+        #[arg(long, default_value = "train", value_parser = ["train", "validation", "test"])]
+        split: String,
+        /// Folder to write gen-KIND-SEED.toml into (created if needed).
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Also draw each world as gen-KIND-SEED.svg beside its file.
+        #[arg(long)]
+        render: bool,
+    },
 }
 
 /// `ftrnav log …`.
@@ -431,7 +467,7 @@ pub struct RefineArgs {
     /// best iteration (pooled with --test-map's pairs); repeat or
     /// comma-separate. barn-val adds the 50 BARN validation worlds (≡ 4 mod
     /// 6). Default: none (the paper's method).
-    #[arg(long = "validation-suite", value_name = "NAME", value_delimiter = ',', value_parser = ["barn-val"])]
+    #[arg(long = "validation-suite", value_name = "NAME", value_delimiter = ',', value_parser = ["barn-val", "gen-val"])]
     pub validation_suites: Vec<String>,
     /// Folder of BARN grid_N.txt files for --validation-suite barn-val
     /// (default ../shared/data/barn/grid).
@@ -440,6 +476,95 @@ pub struct RefineArgs {
     /// Allow maps of the test split (home, the Fig. 19 maps, fig22-dynamic,
     /// BARN ≡ 5/0 mod 6, ROS and MovingAI maps; see maps/README.md#splits),
     /// which are refused by default: they are for reported results only.
+    #[arg(long)]
+    pub allow_test_maps: bool,
+}
+
+/// `ftrnav imitate`.
+#[derive(Debug, Args)]
+pub struct ImitateArgs {
+    /// Model folder to write (the best round on validation).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Training maps (train split), comma-separated names or paths; each
+    /// gets --pairs seeded start–goal pairs.
+    #[arg(
+        long,
+        default_value = "empty,collect-common,collect-u,collect-multi-u,collect-complex,fig15a-discrete-dense,fig15b-mixed",
+        value_name = "MAPS"
+    )]
+    pub maps: String,
+    /// Seeded start–goal pairs per training map.
+    #[arg(long, default_value_t = 40, value_name = "N")]
+    pub pairs: usize,
+    /// Procedural worlds (`ftrnav map generate --kind mixed`, train split,
+    /// seeds from --seed) whose pairs join the training tasks.
+    #[arg(long, default_value_t = 150, value_name = "N")]
+    pub generated: u64,
+    /// Procedural worlds of the validation split (the first N of the
+    /// gen-val suite's fixed set) whose pairs join the validation tasks.
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    pub generated_validation: u64,
+    /// Start–goal pairs per procedural world.
+    #[arg(long, default_value_t = 3, value_name = "N")]
+    pub generated_pairs: usize,
+    /// Suites whose worlds join the training tasks (train split only):
+    /// barn-train (the 125 BARN worlds ≡ 1–3 mod 6). Comma-separate; `none`
+    /// for none.
+    #[arg(long = "train-suite", value_name = "NAME", value_delimiter = ',', default_value = "barn-train")]
+    pub train_suites: Vec<String>,
+    /// Suites that choose the best round (validation split only): fig10,
+    /// barn-val, gen-val; `none` for none (then --generated-validation
+    /// must give some).
+    #[arg(
+        long = "validation-suite",
+        value_name = "NAME",
+        value_delimiter = ',',
+        default_value = "fig10,barn-val,gen-val"
+    )]
+    pub validation_suites: Vec<String>,
+    /// Folder of BARN grid_N.txt files (default ../shared/data/barn/grid).
+    #[arg(long, value_name = "DIR")]
+    pub barn_dir: Option<PathBuf>,
+    /// What the student reads: `scan` (the seven features, all beams and
+    /// the goal distance) or `paper` (the seven features).
+    #[arg(long, default_value = "scan", value_parser = ["scan", "paper"])]
+    pub input: String,
+    /// Hidden layers of the student.
+    #[arg(long, default_value = "L64F32", value_name = "LAYERS")]
+    pub hidden: String,
+    /// DAgger rounds after the teacher's round 0.
+    #[arg(long, default_value_t = 2, value_name = "N")]
+    pub rounds: usize,
+    /// Epochs of round 0 (fresh weights).
+    #[arg(long, default_value_t = 60, value_name = "N")]
+    pub first_epochs: usize,
+    /// Epochs of each DAgger round (fine-tuning on the aggregate).
+    #[arg(long, default_value_t = 8, value_name = "N")]
+    pub round_epochs: usize,
+    /// Adam learning rate.
+    #[arg(long, default_value_t = 0.003, value_name = "LR")]
+    pub lr: f64,
+    /// Tracks per mini-batch.
+    #[arg(long, default_value_t = 64, value_name = "N")]
+    pub batch: usize,
+    /// Noise on the teacher's executed turn in round 0 (rad/step, σ).
+    #[arg(long, default_value_t = 0.3, value_name = "RAD")]
+    pub teacher_noise: f32,
+    /// Noise on the student's executed turn in the DAgger rounds.
+    #[arg(long, default_value_t = 0.05, value_name = "RAD")]
+    pub student_noise: f32,
+    /// Who labels the states: astar (the privileged A* teacher), or a
+    /// controller such as fl or dwa (its turn is the label).
+    #[arg(long, default_value = "astar", value_name = "NAME")]
+    pub teacher: String,
+    /// The A* teacher's look-ahead along its path (m).
+    #[arg(long, default_value_t = 1.0, value_name = "M")]
+    pub lookahead: f32,
+    /// Seeds the pairs, the noise, the weights and the shuffles.
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    pub seed: u64,
+    /// Allow test-split maps among the training or validation maps.
     #[arg(long)]
     pub allow_test_maps: bool,
 }

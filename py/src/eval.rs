@@ -10,7 +10,7 @@ use crate::errors::{bad, must_exist, to_py};
 /// Runs `suites` for `controllers` and returns the report as JSON text
 /// (exactly `ftrnav evaluate --json`) and as markdown tables.
 #[pyfunction]
-#[pyo3(signature = (suites, controllers, pairs = None, seed = 0, model_ft = None, model_ftr = None, maps = None, scale = None, barn_dir = None, barn_scale = None, barn_k = None))]
+#[pyo3(signature = (suites, controllers, pairs = None, seed = 0, model_ft = None, model_ftr = None, maps = None, scale = None, barn_dir = None, barn_scale = None, barn_k = None, model_nav = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate(
     py: Python<'_>,
@@ -25,8 +25,9 @@ pub fn evaluate(
     barn_dir: Option<PathBuf>,
     barn_scale: Option<f32>,
     barn_k: Option<f32>,
+    model_nav: Option<PathBuf>,
 ) -> PyResult<(String, String)> {
-    for p in [&model_ft, &model_ftr, &barn_dir].into_iter().flatten().chain(maps.iter().flatten()) {
+    for p in [&model_ft, &model_ftr, &model_nav, &barn_dir].into_iter().flatten().chain(maps.iter().flatten()) {
         must_exist(p)?;
     }
     let defaults = SuiteOptions::default();
@@ -39,7 +40,7 @@ pub fn evaluate(
         barn_scale: barn_scale.unwrap_or(defaults.barn_scale),
         barn_k: barn_k.unwrap_or(defaults.barn_k),
     };
-    let models = ModelDirs { ft: model_ft, ftr: model_ftr, ..ModelDirs::default() };
+    let models = ModelDirs { ft: model_ft, ftr: model_ftr, nav: model_nav, ..ModelDirs::default() };
     py.detach(|| {
         let (factories, missing) = registry::resolve_controllers(&controllers, &models).map_err(to_py)?;
         if factories.is_empty() {

@@ -54,7 +54,7 @@ fn log_extra(ep: &EpisodeDone<'_>, evaluation_seed: u64) -> BTreeMap<String, Str
 pub fn run(args: EvaluateArgs) -> Result<ExitCode> {
     let names: Vec<String> =
         args.controllers.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
-    let models = ModelDirs::from_lists(&args.model_ft, &args.model_ftr);
+    let models = ModelDirs::from_lists(&args.model_ft, &args.model_ftr).with_nav(&args.model_nav);
     let (factories, missing) = registry::resolve_controllers(&names, &models).context("--controllers")?;
     let specs: Vec<ControllerSpec> = factories.iter().map(ControllerFactory::spec).collect();
     for m in &missing {

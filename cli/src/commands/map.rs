@@ -1,8 +1,8 @@
-//! `ftrnav map info` and `ftrnav map render`.
+//! `ftrnav map info`, `ftrnav map render` and `ftrnav map generate`.
 
 use std::process::ExitCode;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 
 use crate::args::MapCommand;
 
@@ -80,6 +80,36 @@ pub fn run(cmd: MapCommand) -> Result<ExitCode> {
                 ..ftrnav_plot::MapFigure::new(&map)
             };
             ftrnav_plot::render_map(&fig, &output)?;
+            Ok(ExitCode::SUCCESS)
+        }
+        MapCommand::Generate { kind, seed, count, pairs, split, out, render } => {
+            let kind = ftrnav_map::WorldKind::from_name(&kind).ok_or_else(|| anyhow::anyhow!("--kind {kind}"))?;
+            let split = match split.as_str() {
+                "validation" => ftrnav_map::Split::Validation,
+                "test" => ftrnav_map::Split::Test,
+                _ => ftrnav_map::Split::Train,
+            };
+            std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+            for k in 0..count {
+                let map = ftrnav_map::generate(kind, seed + k, pairs, split);
+                let path = out.join(format!("{}.toml", map.name));
+                map.save(&path)?;
+                if render {
+                    let tasks = map.pairs(&map.robot_profile())?;
+                    let fig = ftrnav_plot::MapFigure {
+                        map: &map,
+                        title: Some(map.name.clone()),
+                        paths: Vec::new(),
+                        tasks: tasks.iter().map(|t| ([t.start.x, t.start.y], t.goal)).collect(),
+                        ..ftrnav_plot::MapFigure::new(&map)
+                    };
+                    ftrnav_plot::render_map(&fig, &path.with_extension("svg"))?;
+                }
+                #[allow(clippy::print_stdout)]
+                {
+                    println!("{}", path.display());
+                }
+            }
             Ok(ExitCode::SUCCESS)
         }
     }

@@ -9,6 +9,7 @@ use crate::args::{Cli, Command};
 mod collect;
 mod dataset;
 mod evaluate;
+mod imitate;
 mod log;
 mod map;
 mod oed;
@@ -27,6 +28,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Collect(args) => collect::run(args),
         Command::Dataset(cmd) => dataset::run(cmd),
         Command::Pretrain(args) => pretrain::run(args),
+        Command::Imitate(args) => imitate::run(args),
         Command::Log(cmd) => log::run(cmd),
         Command::Evaluate(args) => evaluate::run(args),
         Command::Refine(args) => refine::run(args),

@@ -123,7 +123,7 @@ fn collect_then_dataset_info_and_export() {
 
 #[test]
 fn run_drives_the_shipped_lstm_planners() {
-    for name in ["lstm-ft", "lstm-ftr"] {
+    for name in ["lstm-ft", "lstm-ftr", "lstm-nav", "astar"] {
         let o = ftrnav(&["run", "--map", "maps/fig19a-near-target.toml", "--controller", name]);
         assert!(o.status.success(), "{name}: {}", stderr(&o));
         let out = stdout(&o);

@@ -9,6 +9,7 @@ use std::process::{Command, Output};
 
 mod basics;
 mod evaluate;
+mod imitate;
 mod refine;
 
 /// Runs the built `ftrnav` from the repository root with `threads` worker threads.

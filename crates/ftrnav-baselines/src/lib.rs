@@ -15,8 +15,17 @@
 //!   distance; the robot turns toward the total force ([`ApfParams`]).
 //!
 //! Both see only the current scan, the pose and the goal (never the map),
-//! decide in microseconds and allocate nothing per decision. [`by_name`]
-//! builds them from their [`NAMES`].
+//! decide in microseconds and allocate nothing per decision.
+//!
+//! - [`AStarTeacher`] (`astar`): a privileged oracle that does see the
+//!   known static map: it follows a clearance-weighted A*/Dijkstra cost
+//!   field ([`ftrnav_world::CostField`]) to the goal. It teaches `lstm-nav`
+//!   and bounds what a planner could do; it is not a local planner.
+//!   `astar-seen` is the same planner on only what its lidar has hit so
+//!   far (unknown = free, replanned when a new cell is seen): a map-less
+//!   planner with memory.
+//!
+//! [`by_name`] builds them all from their [`NAMES`].
 //!
 //! [`metrics`] holds SPL (Anderson et al. 2018) and the A* shortest path
 //! on the known map it needs.
@@ -50,21 +59,27 @@ mod dwa;
 mod error;
 pub mod metrics;
 mod scan;
+mod seen;
+mod teacher;
 
 pub use apf::{Apf, ApfParams};
 pub use dwa::{Dwa, DwaParams};
 pub use error::BaselineError;
+pub use seen::{SEEN_SUFFIX, SeenCarrot};
+pub use teacher::{AStarTeacher, Knowledge, TeacherParams};
 
 use ftrnav_world::Controller;
 
 /// The names [`by_name`] knows.
-pub const NAMES: [&str; 2] = ["dwa", "apf"];
+pub const NAMES: [&str; 4] = ["dwa", "apf", "astar", "astar-seen"];
 
 /// The baseline called `name` (one of [`NAMES`]) with default parameters.
 pub fn by_name(name: &str) -> Option<Box<dyn Controller>> {
     match name {
         "dwa" => Some(Box::new(Dwa::default())),
         "apf" => Some(Box::new(Apf::default())),
+        "astar" => Some(Box::new(AStarTeacher::default())),
+        "astar-seen" => Some(Box::new(AStarTeacher::new(TeacherParams::seen()))),
         _ => None,
     }
 }

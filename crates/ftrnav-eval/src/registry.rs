@@ -26,6 +26,7 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
+use ftrnav_baselines::{SEEN_SUFFIX, SeenCarrot};
 use ftrnav_lstm::{FastPlanner, Model};
 use ftrnav_map::Map;
 use ftrnav_world::{Controller, SHIELD_SUFFIX, Seek, Shield};
@@ -35,10 +36,10 @@ use crate::{BarnSettings, ControllerSpec, DEFAULT_BARN_SCALE, EvalError, Missing
 /// Help text for a controller argument: every name [`controller`] knows
 /// without a model folder.
 pub const CONTROLLER_HELP: &str = "Controller: seek (turn toward the goal, no avoidance); fl / fl-left (fuzzy, left-turn \
-variant, multi-U escape on), fl-right (right-turn variant), fl-no-trap, fl-left-no-trap, fl-right-no-trap (escape off); dwa (dynamic window approach); apf (artificial potential field); lstm-ft, lstm-ftr (the shipped LSTM planners in models/; --model DIR picks another); lstm (needs --model DIR). Any name + `+shield` (fl+shield, lstm-ftr+shield) wraps it in the scan-based safety shield";
+variant, multi-U escape on), fl-right (right-turn variant), fl-no-trap, fl-left-no-trap, fl-right-no-trap (escape off); dwa (dynamic window approach); apf (artificial potential field); astar (privileged oracle: follows A* on the known map; teacher of lstm-nav); astar-seen (the same A* on only what its lidar has hit so far, replanning: a map-less planner with memory); lstm-ft, lstm-ftr (the paper's LSTM planners in models/), lstm-nav (ftrnav's own: scan input, imitation of astar with DAgger; --model DIR picks another); lstm (needs --model DIR). Any name + `+seen` (dwa+seen, lstm-nav+seen) puts it behind the map-less global planner of astar-seen, which hands it carrots 3 m along its path; + `+shield` (fl+shield, lstm-nav+seen+shield) wraps it in the scan-based safety shield";
 
 /// The shipped LSTM planners, each with its model folder under `models/`.
-const SHIPPED_LSTMS: [&str; 2] = ["lstm-ft", "lstm-ftr"];
+const SHIPPED_LSTMS: [&str; 3] = ["lstm-ft", "lstm-ftr", "lstm-nav"];
 
 /// The LSTM planner on a model folder given by the caller.
 const LSTM: &str = "lstm";
@@ -50,6 +51,9 @@ const PAPER_STATIC_MAPS: [&str; 6] =
 /// How to make `lstm-ft` when its model is missing.
 const PRETRAIN_HINT: &str = "`ftrnav collect --out data/fl.mcap` then `ftrnav pretrain --data data/fl.mcap --out models/lstm-ft`, \
      or give --model-ft DIR";
+
+/// How to make `lstm-nav` when its model is missing.
+const IMITATE_HINT: &str = "`ftrnav imitate --out models/lstm-nav`, or give --model-nav DIR";
 
 /// How to make `lstm-ftr` when its model is missing.
 const REFINE_HINT: &str = "`ftrnav refine --model models/lstm-ft --out models/lstm-ftr`, or give --model-ftr DIR";
@@ -86,12 +90,35 @@ fn named(name: &str) -> Option<Box<dyn Controller>> {
 /// a model is shared, not copied. Only [`controller`] and
 /// [`resolve_controllers`] build one, so its name is always a known one.
 #[derive(Clone)]
-pub struct ControllerFactory(Kind, Shielded);
+pub struct ControllerFactory(Kind, Layers);
 
-/// Whether a factory wraps its controller in the safety shield
-/// ([`ftrnav_world::Shield`], the `+shield` suffix).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-struct Shielded(bool);
+/// What a factory wraps its controller in: the map-less global planner
+/// ([`ftrnav_baselines::SeenCarrot`], the `+seen` suffix) and then the
+/// safety shield ([`ftrnav_world::Shield`], `+shield`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+struct Layers {
+    seen: bool,
+    shield: bool,
+}
+
+impl Layers {
+    /// The suffixes, in order (`+seen+shield`).
+    fn suffix(self) -> String {
+        format!("{}{}", if self.seen { SEEN_SUFFIX } else { "" }, if self.shield { SHIELD_SUFFIX } else { "" })
+    }
+}
+
+/// Splits `dwa+seen+shield` into `dwa` and its layers.
+fn split_layers(name: &str) -> (&str, Layers) {
+    let (rest, shield) = match name.strip_suffix(SHIELD_SUFFIX) {
+        Some(b) => (b, true),
+        None => (name, false),
+    };
+    match rest.strip_suffix(SEEN_SUFFIX) {
+        Some(b) => (b, Layers { seen: true, shield }),
+        None => (rest, Layers { seen: false, shield }),
+    }
+}
 
 #[derive(Clone)]
 enum Kind {
@@ -110,27 +137,28 @@ impl ControllerFactory {
             Kind::Named(name) => named(name).unwrap_or_else(|| Box::new(Seek::default())),
             Kind::Lstm { name, model } => Box::new(FastPlanner::new(model, name.as_str())),
         };
-        if self.1.0 { Box::new(Shield::new(inner).with_name(self.name())) } else { inner }
+        let inner: Box<dyn Controller> =
+            if self.1.seen { Box::new(SeenCarrot::new(inner).with_name(self.name())) } else { inner };
+        if self.1.shield { Box::new(Shield::new(inner).with_name(self.name())) } else { inner }
     }
 
-    /// The controller's name (with `+shield` when shielded; a seed's
-    /// `#k` stays last: `lstm-ftr+shield#2`).
+    /// The controller's name (with `+seen`, `+shield` for its layers; a
+    /// seed's `#k` stays last: `lstm-ftr+shield#2`).
     pub fn name(&self) -> String {
         let base = match &self.0 {
             Kind::Named(name) | Kind::Lstm { name, .. } => name.as_str(),
         };
-        if !self.1.0 {
-            return base.to_string();
-        }
+        let suffix = self.1.suffix();
         match base.split_once('#') {
-            Some((g, k)) => format!("{g}{SHIELD_SUFFIX}#{k}"),
-            None => format!("{base}{SHIELD_SUFFIX}"),
+            Some((g, k)) => format!("{g}{suffix}#{k}"),
+            None => format!("{base}{suffix}"),
         }
     }
 
-    /// The same controller behind the safety shield.
-    fn shielded(self) -> ControllerFactory {
-        ControllerFactory(self.0, Shielded(true))
+    /// The same controller with `layers` added.
+    fn wrapped(self, layers: Layers) -> ControllerFactory {
+        let l = Layers { seen: self.1.seen || layers.seen, shield: self.1.shield || layers.shield };
+        ControllerFactory(self.0, l)
     }
 
     /// The controller as [`crate::evaluate`] and the reports take it, with
@@ -157,7 +185,7 @@ impl fmt::Debug for ControllerFactory {
 fn lstm(name: &str, dir: &Path) -> Result<ControllerFactory, EvalError> {
     match Model::load(dir) {
         Ok(model) => {
-            Ok(ControllerFactory(Kind::Lstm { name: name.to_string(), model: Arc::new(model) }, Shielded(false)))
+            Ok(ControllerFactory(Kind::Lstm { name: name.to_string(), model: Arc::new(model) }, Layers::default()))
         }
         Err(e) => Err(EvalError::Model { name: name.to_string(), dir: dir.to_path_buf(), error: Box::new(e) }),
     }
@@ -167,15 +195,16 @@ fn lstm(name: &str, dir: &Path) -> Result<ControllerFactory, EvalError> {
 ///
 /// - `seek`, `fl` and its variants, `dwa`, `apf`: by name (a `model`
 ///   folder is refused);
-/// - `lstm-ft`, `lstm-ftr`: the LSTM planner on `model`, else on the
-///   shipped model ([`shipped_model_dir`]);
+/// - `lstm-ft`, `lstm-ftr`, `lstm-nav`: the LSTM planner on `model`, else
+///   on the shipped model ([`shipped_model_dir`]);
 /// - `lstm`: the LSTM planner on `model`, which it requires.
 ///
 /// Fails on an unknown name (the error lists [`controller_names`]), and
 /// when a model cannot be loaded (the error names the folder).
 pub fn controller(name: &str, model: Option<&Path>) -> Result<ControllerFactory, EvalError> {
-    if let Some(base) = name.strip_suffix(SHIELD_SUFFIX) {
-        return controller(base, model).map(ControllerFactory::shielded);
+    let (base, layers) = split_layers(name);
+    if layers != Layers::default() {
+        return controller(base, model).map(|f| f.wrapped(layers));
     }
     if name == LSTM {
         let dir = model.ok_or_else(|| EvalError::NeedsModel { name: name.to_string() })?;
@@ -190,7 +219,7 @@ pub fn controller(name: &str, model: Option<&Path>) -> Result<ControllerFactory,
     if model.is_some() {
         return Err(EvalError::TakesNoModel { name: name.to_string() });
     }
-    Ok(ControllerFactory(Kind::Named(name.to_string()), Shielded(false)))
+    Ok(ControllerFactory(Kind::Named(name.to_string()), Layers::default()))
 }
 
 /// Model folders for the shipped LSTM planners; `None` uses
@@ -207,6 +236,10 @@ pub struct ModelDirs {
     pub ft_seeds: Vec<PathBuf>,
     /// The same for `lstm-ftr`.
     pub ftr_seeds: Vec<PathBuf>,
+    /// The model folder of `lstm-nav`.
+    pub nav: Option<PathBuf>,
+    /// The same as `ft_seeds` for `lstm-nav`.
+    pub nav_seeds: Vec<PathBuf>,
 }
 
 impl ModelDirs {
@@ -215,7 +248,14 @@ impl ModelDirs {
     pub fn from_lists(ft: &[PathBuf], ftr: &[PathBuf]) -> ModelDirs {
         let split = |v: &[PathBuf]| (v.first().cloned(), v.get(1..).map(<[PathBuf]>::to_vec).unwrap_or_default());
         let ((ft, ft_seeds), (ftr, ftr_seeds)) = (split(ft), split(ftr));
-        ModelDirs { ft, ftr, ft_seeds, ftr_seeds }
+        ModelDirs { ft, ftr, ft_seeds, ftr_seeds, ..ModelDirs::default() }
+    }
+
+    /// The same with a list for `lstm-nav`.
+    pub fn with_nav(mut self, nav: &[PathBuf]) -> ModelDirs {
+        self.nav = nav.first().cloned();
+        self.nav_seeds = nav.get(1..).map(<[PathBuf]>::to_vec).unwrap_or_default();
+        self
     }
 }
 
@@ -240,14 +280,12 @@ pub fn resolve_controllers(
         if names[..i].contains(name) {
             return Err(EvalError::DuplicateController { name: name.clone() });
         }
-        let (base, shield) = match name.strip_suffix(SHIELD_SUFFIX) {
-            Some(b) => (b, true),
-            None => (name.as_str(), false),
-        };
-        let wrap = |f: ControllerFactory| if shield { f.shielded() } else { f };
+        let (base, layers) = split_layers(name);
+        let wrap = |f: ControllerFactory| f.wrapped(layers);
         let (given, seeds, hint) = match base {
             "lstm-ft" => (models.ft.as_deref(), &models.ft_seeds, PRETRAIN_HINT),
             "lstm-ftr" => (models.ftr.as_deref(), &models.ftr_seeds, REFINE_HINT),
+            "lstm-nav" => (models.nav.as_deref(), &models.nav_seeds, IMITATE_HINT),
             _ => {
                 factories.push(controller(name, None)?);
                 continue;
@@ -259,12 +297,10 @@ pub fn resolve_controllers(
         let several = dirs.len() > 1;
         for (k, dir) in dirs.iter().enumerate() {
             let label = if several { format!("{name}#{}", k + 1) } else { name.to_string() };
-            let shown = if !shield {
-                label.clone()
-            } else if several {
-                format!("{name}{SHIELD_SUFFIX}#{}", k + 1)
+            let shown = if several {
+                format!("{name}{}#{}", layers.suffix(), k + 1)
             } else {
-                format!("{name}{SHIELD_SUFFIX}")
+                format!("{name}{}", layers.suffix())
             };
             if !dir.is_dir() {
                 missing.push(Missing {
@@ -274,8 +310,10 @@ pub fn resolve_controllers(
                 continue;
             }
             match Model::load(dir) {
-                Ok(model) => factories
-                    .push(wrap(ControllerFactory(Kind::Lstm { name: label, model: Arc::new(model) }, Shielded(false)))),
+                Ok(model) => factories.push(wrap(ControllerFactory(
+                    Kind::Lstm { name: label, model: Arc::new(model) },
+                    Layers::default(),
+                ))),
                 Err(e) => missing.push(Missing {
                     controller: shown.clone(),
                     reason: format!("{shown}: cannot load the model at {}: {e} (run {hint})", dir.display()),
@@ -403,6 +441,7 @@ pub fn build_suites(suites: &[String], options: &SuiteOptions) -> Result<Vec<Sui
                 Suite::dynamic(load("fig22-dynamic")?, &crate::DYNAMIC_FACTORS, crate::ROBOT_MEAN_SPEED, pairs, seed)?
             }
             SuiteKind::Fig10 => Suite::fig10(load("fig10-success-test")?, pairs, seed)?,
+            SuiteKind::GenVal | SuiteKind::GenTest => Suite::generated(kind, pairs, seed)?,
             SuiteKind::Barn | SuiteKind::BarnTrain | SuiteKind::BarnVal | SuiteKind::BarnTest => {
                 let dir = match &options.barn_dir {
                     Some(d) => d.clone(),
@@ -468,7 +507,7 @@ mod tests {
         assert!(matches!(&e, EvalError::UnknownController { name } if name == "warp"), "{e}");
         let msg = e.to_string();
         assert!(msg.starts_with("unknown controller `warp` (known: seek, fl, fl-left"), "{msg}");
-        assert!(msg.contains("dwa, apf, lstm-ft, lstm-ftr)"), "{msg}");
+        assert!(msg.contains("dwa, apf, astar, astar-seen, lstm-ft, lstm-ftr, lstm-nav)"), "{msg}");
     }
 
     #[test]
@@ -532,6 +571,16 @@ mod tests {
     }
 
     #[test]
+    fn seen_and_shield_suffixes_stack_in_order() {
+        let f = controller("dwa+seen+shield", None).unwrap();
+        assert_eq!((f.name(), f.make().name().to_string()), ("dwa+seen+shield".into(), "dwa+seen+shield".into()));
+        let (fs, missing) = resolve_controllers(&strings(&["lstm-nav+seen", "fl+seen"]), &ModelDirs::default()).unwrap();
+        assert!(missing.is_empty());
+        assert_eq!(fs.iter().map(ControllerFactory::name).collect::<Vec<_>>(), ["lstm-nav+seen", "fl+seen"]);
+        assert!(controller("warp+seen", None).is_err());
+    }
+
+    #[test]
     fn a_shield_suffix_wraps_any_controller() {
         for name in ["fl+shield", "dwa+shield", "lstm-ftr+shield", "seek+shield"] {
             let f = controller(name, None).unwrap();
@@ -579,7 +628,7 @@ mod tests {
         assert!(matches!(&e, EvalError::UnknownSuite { name } if name == "nope"), "{e}");
         assert_eq!(
             e.to_string(),
-            "unknown suite `nope` (known: paper-static, home, dynamic, barn, movingai, rosmap, barn-train, barn-val, barn-test, fig10)"
+            "unknown suite `nope` (known: paper-static, home, dynamic, barn, movingai, rosmap, barn-train, barn-val, barn-test, fig10, gen-val, gen-test)"
         );
         let options = SuiteOptions { maps: vec![PathBuf::from("maps/home.toml")], ..SuiteOptions::default() };
         let e = build_suites(&[], &options).unwrap_err().to_string();

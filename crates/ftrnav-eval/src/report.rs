@@ -397,6 +397,9 @@ pub fn display_name(controller: &str) -> String {
     if let Some(base) = controller.strip_suffix(ftrnav_world::SHIELD_SUFFIX) {
         return format!("{}{}", display_name(base), ftrnav_world::SHIELD_SUFFIX);
     }
+    if let Some(base) = controller.strip_suffix(ftrnav_baselines::SEEN_SUFFIX) {
+        return format!("{}{}", display_name(base), ftrnav_baselines::SEEN_SUFFIX);
+    }
     match controller {
         "fl" => "FL".into(),
         "lstm-ft" => "LSTM_FT".into(),

@@ -34,6 +34,11 @@ pub enum SuiteKind {
     /// `fig10-success-test`'s 100 seeded pairs: the validation scenario
     /// that `pretrain` and `refine` select on.
     Fig10,
+    /// Procedural worlds of the validation split
+    /// ([`ftrnav_map::generate`], `mixed`, [`GENERATED_VAL_WORLDS`] worlds).
+    GenVal,
+    /// Procedural worlds of the test split ([`GENERATED_TEST_WORLDS`]).
+    GenTest,
     /// MovingAI maps and scenarios.
     Movingai,
     /// ROS `map_server` maps.
@@ -42,7 +47,7 @@ pub enum SuiteKind {
 
 impl SuiteKind {
     /// Every kind, in the order reports list them.
-    pub const ALL: [SuiteKind; 10] = [
+    pub const ALL: [SuiteKind; 12] = [
         SuiteKind::PaperStatic,
         SuiteKind::Home,
         SuiteKind::Dynamic,
@@ -53,6 +58,8 @@ impl SuiteKind {
         SuiteKind::BarnVal,
         SuiteKind::BarnTest,
         SuiteKind::Fig10,
+        SuiteKind::GenVal,
+        SuiteKind::GenTest,
     ];
 
     /// The name on the command line and in reports.
@@ -68,6 +75,8 @@ impl SuiteKind {
             SuiteKind::BarnVal => "barn-val",
             SuiteKind::BarnTest => "barn-test",
             SuiteKind::Fig10 => "fig10",
+            SuiteKind::GenVal => "gen-val",
+            SuiteKind::GenTest => "gen-test",
         }
     }
 
@@ -76,12 +85,13 @@ impl SuiteKind {
     pub fn split(self) -> Option<Split> {
         match self {
             SuiteKind::BarnTrain => Some(Split::Train),
-            SuiteKind::BarnVal | SuiteKind::Fig10 => Some(Split::Validation),
+            SuiteKind::BarnVal | SuiteKind::Fig10 | SuiteKind::GenVal => Some(Split::Validation),
             SuiteKind::Barn => None,
             SuiteKind::PaperStatic
             | SuiteKind::Home
             | SuiteKind::Dynamic
             | SuiteKind::BarnTest
+            | SuiteKind::GenTest
             | SuiteKind::Movingai
             | SuiteKind::Rosmap => Some(Split::Test),
         }
@@ -190,6 +200,15 @@ pub const DYNAMIC_FACTORS: [f32; 3] = [0.5, 1.0, 1.5];
 
 /// Tasks per map of `movingai` and `rosmap` when `--pairs` is not given.
 pub const DEFAULT_SAMPLED_PAIRS: usize = 100;
+
+/// Worlds of the `gen-val` suite.
+pub const GENERATED_VAL_WORLDS: u64 = 30;
+
+/// Worlds of the `gen-test` suite.
+pub const GENERATED_TEST_WORLDS: u64 = 50;
+
+/// Sampled pairs per generated world (trap worlds add their escape tasks).
+pub const GENERATED_PAIRS: usize = 3;
 
 /// A benchmark: maps with their tasks, run by every controller.
 #[derive(Debug, Clone)]
@@ -580,6 +599,49 @@ impl Suite {
                 ("maps".into(), names.into()),
             ]),
             notes,
+        })
+    }
+
+    /// `gen-val` or `gen-test`: the fixed procedural worlds of the split
+    /// ([`ftrnav_map::world_seed`]), `mixed` kind, [`GENERATED_PAIRS`]
+    /// sampled pairs each plus a trap world's escape tasks, only pairs
+    /// joined by an A* path. `worlds` caps the number of worlds.
+    pub fn generated(kind: SuiteKind, worlds: Option<usize>, seed: u64) -> Result<Suite, EvalError> {
+        let (split, count) = match kind {
+            SuiteKind::GenVal => (Split::Validation, GENERATED_VAL_WORLDS),
+            _ => (Split::Test, GENERATED_TEST_WORLDS),
+        };
+        let count = worlds.map_or(count, |w| (w as u64).min(count));
+        let mut out = Vec::new();
+        for k in 0..count {
+            let map = ftrnav_map::generate(
+                ftrnav_map::WorldKind::Mixed,
+                ftrnav_map::world_seed(split, k, 0),
+                GENERATED_PAIRS,
+                split,
+            );
+            let drawn = map.pairs(&map.robot_profile())?;
+            let lengths = shortest_lengths(&map, &drawn)?;
+            let (tasks, shortest): (Vec<StartGoal>, Vec<Option<f32>>) =
+                drawn.into_iter().zip(lengths).filter(|(_, l)| l.is_some()).unzip();
+            if tasks.is_empty() {
+                continue;
+            }
+            let index = out.len();
+            out.push(suite_map(kind, seed, index, map, tasks, shortest));
+        }
+        let episodes: usize = out.iter().map(|m| m.tasks.len()).sum();
+        nonempty(Suite {
+            kind,
+            description: format!(
+                "{episodes} start–goal pairs on {} procedural worlds of the {} split (`ftrnav map generate --kind mixed`)",
+                out.len(),
+                split.as_str()
+            ),
+            maps: out,
+            barn: None,
+            settings: BTreeMap::from([("seed".into(), seed.into()), ("worlds".into(), count.into())]),
+            notes: Vec::new(),
         })
     }
 

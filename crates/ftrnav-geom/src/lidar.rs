@@ -151,6 +151,12 @@ impl Lidar {
         &self.angles
     }
 
+    /// Beam directions relative to the heading as `(cos, sin)` pairs,
+    /// rightmost first.
+    pub fn beam_dirs(&self) -> &[(f32, f32)] {
+        &self.dirs
+    }
+
     /// The sector each beam belongs to.
     pub fn beam_sectors(&self) -> &[Sector] {
         &self.sector_of

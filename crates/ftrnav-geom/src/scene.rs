@@ -17,6 +17,12 @@ pub struct StaticScene {
     bvh: Bvh,
 }
 
+impl std::fmt::Debug for StaticScene {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("StaticScene").field("shapes", &self.shapes.len()).finish_non_exhaustive()
+    }
+}
+
 /// The beams of a lidar fan: `count` rays from one origin, beam `i` at
 /// world angle `first + i·step` (radians).
 #[derive(Debug, Clone, Copy)]

@@ -3,11 +3,11 @@
 
 use std::path::Path;
 
-use ftrnav_world::FEATURE_NAMES;
+use ftrnav_world::{InputKind, SpeedLaw};
 use safetensors::{Dtype, SafeTensors, tensor::TensorView};
 use serde::{Deserialize, Serialize};
 
-use crate::model::{Model, Normalization, TrainingStage, Weights, check_shapes};
+use crate::model::{Model, Normalization, TrainingStage, Weights, check_norm, check_shapes};
 use crate::{Arch, LstmError};
 
 /// File name of the weights inside a model directory.
@@ -30,6 +30,9 @@ struct ModelJson {
     arch: Arch,
     activation: String,
     inputs: Vec<String>,
+    /// Absent in files of the paper's models (eq. 9).
+    #[serde(default, skip_serializing_if = "is_paper")]
+    speed_law: SpeedLaw,
     normalization: Normalization,
     seed: u64,
     dataset_digest: String,
@@ -37,6 +40,10 @@ struct ModelJson {
     parameters: usize,
     training: Vec<TrainingStage>,
     program: String,
+}
+
+fn is_paper(s: &SpeedLaw) -> bool {
+    *s == SpeedLaw::Paper
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> LstmError + '_ {
@@ -75,7 +82,8 @@ impl Model {
             version: FORMAT_VERSION,
             arch: self.arch.clone(),
             activation: ACTIVATION.into(),
-            inputs: FEATURE_NAMES.iter().map(|s| s.to_string()).collect(),
+            inputs: self.input.names(),
+            speed_law: self.speed,
             normalization: self.norm.clone(),
             seed: self.seed,
             dataset_digest: self.dataset_digest().to_string(),
@@ -126,11 +134,21 @@ impl Model {
                 format!("unsupported activation '{}' (expected '{ACTIVATION}')", json.activation),
             ));
         }
-        json.normalization.check().map_err(|r| bad(&config_path, r))?;
+        let input = InputKind::from_names(&json.inputs).ok_or_else(|| {
+            bad(
+                &config_path,
+                format!(
+                    "unknown \"inputs\" list ({} names starting {:?}); expected the paper's seven features, optionally followed by beam_0… and goal_distance",
+                    json.inputs.len(),
+                    json.inputs.first().map_or("", String::as_str)
+                ),
+            )
+        })?;
+        check_norm(&json.normalization, input).map_err(|r| bad(&config_path, r))?;
 
         let weights_path = dir.join(WEIGHTS_FILE);
         let bytes = std::fs::read(&weights_path).map_err(io_err(&weights_path))?;
-        let weights = read_weights(&weights_path, &bytes, &json.arch)?;
+        let weights = read_weights(&weights_path, &bytes, &json.arch, input.width())?;
         let digest = weights.digest();
         if digest != json.weights_digest {
             return Err(bad(
@@ -138,14 +156,22 @@ impl Model {
                 format!("weights digest {digest} does not match {} recorded in {CONFIG_FILE}", json.weights_digest),
             ));
         }
-        Ok(Model { arch: json.arch, norm: json.normalization, weights, seed: json.seed, stages: json.training })
+        Ok(Model {
+            input,
+            speed: json.speed_law,
+            arch: json.arch,
+            norm: json.normalization,
+            weights,
+            seed: json.seed,
+            stages: json.training,
+        })
     }
 }
 
 /// Decodes and checks the safetensors file against `arch`.
-fn read_weights(path: &Path, bytes: &[u8], arch: &Arch) -> Result<Weights, LstmError> {
+fn read_weights(path: &Path, bytes: &[u8], arch: &Arch, inputs: usize) -> Result<Weights, LstmError> {
     let st = SafeTensors::deserialize(bytes).map_err(|e| bad(path, format!("not a valid safetensors file: {e}")))?;
-    let mut weights = Weights::zeros(arch);
+    let mut weights = Weights::zeros(arch, inputs);
     let expected: Vec<(String, Vec<usize>)> = weights.named().into_iter().map(|(n, s, _)| (n, s)).collect();
     for name in st.names() {
         if !expected.iter().any(|(n, _)| n == name) {
@@ -162,6 +188,6 @@ fn read_weights(path: &Path, bytes: &[u8], arch: &Arch) -> Result<Weights, LstmE
         }
         *buf = t.data().chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
     }
-    check_shapes(arch, &weights).map_err(|r| bad(path, r))?;
+    check_shapes(arch, inputs, &weights).map_err(|r| bad(path, r))?;
     Ok(weights)
 }

@@ -45,7 +45,9 @@
 //! hint (which reads nothing and cannot fault).
 
 use crate::cell::cell_row;
-use crate::model::{INPUTS, Model, Normalization, OMEGA_LIMIT};
+#[cfg(test)]
+use crate::model::INPUTS;
+use crate::model::{Model, Normalization, OMEGA_LIMIT};
 
 #[cfg(target_arch = "x86_64")]
 mod x86;
@@ -292,6 +294,11 @@ impl Kernel {
         }
     }
 
+    /// Inputs per step.
+    pub(crate) fn width(&self) -> usize {
+        self.norm.width()
+    }
+
     /// Zeroes the recurrent state (start of an episode).
     pub(crate) fn reset(&mut self) {
         for l in &mut self.layers {
@@ -301,7 +308,8 @@ impl Kernel {
     }
 
     /// One step on the raw (unnormalised) inputs; returns ω, not clamped.
-    pub(crate) fn step_raw(&mut self, x: &[f32; INPUTS]) -> f32 {
+    pub(crate) fn step_raw(&mut self, x: &[f32]) -> f32 {
+        debug_assert_eq!(x.len(), self.norm.width(), "input row width");
         #[cfg(target_arch = "x86_64")]
         #[allow(unsafe_code)]
         // SAFETY: `step_avx` and `step_avx512` need only the instructions
@@ -321,14 +329,14 @@ impl Kernel {
     /// The step compiled for AVX.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
-    fn step_avx(&mut self, x: &[f32; INPUTS]) -> f32 {
+    fn step_avx(&mut self, x: &[f32]) -> f32 {
         self.step_with(x, |p, v, out| x86::matvec_avx(p, v, out))
     }
 
     /// The step compiled for AVX-512F.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
-    fn step_avx512(&mut self, x: &[f32; INPUTS]) -> f32 {
+    fn step_avx512(&mut self, x: &[f32]) -> f32 {
         self.step_with(x, |p, v, out| x86::matvec_avx512(p, v, out))
     }
 
@@ -336,7 +344,7 @@ impl Kernel {
     /// each compiled copy, so that the cell and FC loops are vectorised
     /// for the copy's instruction set too.
     #[inline(always)]
-    fn step_with(&mut self, x: &[f32; INPUTS], matvec: impl Fn(&Packed, &[f32], &mut [f32])) -> f32 {
+    fn step_with(&mut self, x: &[f32], matvec: impl Fn(&Packed, &[f32], &mut [f32])) -> f32 {
         let z = &mut self.z[..];
         for li in 0..self.layers.len() {
             // The layer's input: the normalised features, or the new output
@@ -344,7 +352,7 @@ impl Kernel {
             let (lo, hi) = self.layers.split_at_mut(li);
             let layer = &mut hi[0];
             match lo.last() {
-                None => layer.v[..INPUTS].copy_from_slice(&self.norm.apply(x)),
+                None => self.norm.apply_into(x, &mut layer.v[..layer.input]),
                 Some(below) => layer.v[..below.hidden].copy_from_slice(&below.v[below.input..]),
             }
             let h = layer.hidden;
@@ -370,7 +378,7 @@ impl Kernel {
     }
 
     /// One step; returns ω clamped to ±π/2 (§3.2).
-    pub(crate) fn step(&mut self, x: &[f32; INPUTS]) -> f32 {
+    pub(crate) fn step(&mut self, x: &[f32]) -> f32 {
         self.step_raw(x).clamp(-OMEGA_LIMIT, OMEGA_LIMIT)
     }
 }

@@ -105,6 +105,7 @@ mod layer;
 mod model;
 mod net;
 mod planner;
+mod track;
 mod train;
 
 #[cfg(test)]
@@ -112,12 +113,15 @@ mod tests;
 
 pub use arch::{Arch, MAX_LAYER};
 pub use error::LstmError;
+pub use ftrnav_world::InputKind;
 pub use io::{CONFIG_FILE, FORMAT_NAME, FORMAT_VERSION, WEIGHTS_FILE};
 pub use kernel::BLOCK;
 pub use model::{
     DenseWeights, INPUTS, LstmWeights, Model, Normalization, OMEGA_LIMIT, StageKind, TrainingStage, Weights,
 };
-pub use planner::{CandlePlanner, FastPlanner};
+pub use planner::{CandlePlanner, FastPlanner, encode};
+pub use track::Track;
 pub use train::{
-    EpochReport, FineTuneConfig, Metrics, ModelConfig, TrainConfig, TrainOutcome, evaluate, fine_tune, train,
+    EpochReport, FineTuneConfig, Metrics, ModelConfig, TrainConfig, TrainOutcome, evaluate, evaluate_tracks, fine_tune,
+    fine_tune_tracks, train, train_tracks,
 };

@@ -1,12 +1,14 @@
-use ftrnav_data::Sequence;
+use ftrnav_world::{InputKind, SpeedLaw};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
+use crate::track::Track;
 use crate::{Arch, LstmError};
 
-/// Number of network inputs: `d_L, d_LM, d_M, d_RM, d_R, Angle_θ, r_GR`.
+/// Number of inputs of a paper network: `d_L, d_LM, d_M, d_RM, d_R,
+/// Angle_θ, r_GR` ([`InputKind::Paper`]).
 pub const INPUTS: usize = 7;
 
 /// The output clamp of §3.2: ω ∈ [−π/2, π/2].
@@ -16,7 +18,8 @@ pub const OMEGA_LIMIT: f32 = std::f32::consts::FRAC_PI_2;
 /// and replaced by 1 so normalisation never divides by ~0.
 const MIN_STD: f64 = 1e-6;
 
-/// Per-feature z-score normalisation of the seven inputs, fitted on the
+/// Per-input z-score normalisation (one entry per input of the model's
+/// [`InputKind`]), fitted on the
 /// training split and stored with the model, plus an optional affine
 /// scaling of the target.
 ///
@@ -26,10 +29,10 @@ const MIN_STD: f64 = 1e-6;
 /// `target_std = 1`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Normalization {
-    /// Per-feature mean.
-    pub mean: [f32; INPUTS],
-    /// Per-feature standard deviation (population), never 0.
-    pub std: [f32; INPUTS],
+    /// Per-input mean.
+    pub mean: Vec<f32>,
+    /// Per-input standard deviation (population), never 0.
+    pub std: Vec<f32>,
     /// Mean subtracted from the target.
     pub target_mean: f32,
     /// Divisor of the target, never 0.
@@ -37,31 +40,42 @@ pub struct Normalization {
 }
 
 impl Default for Normalization {
-    /// The identity.
+    /// The identity on the paper's seven inputs.
     fn default() -> Self {
-        Normalization { mean: [0.0; INPUTS], std: [1.0; INPUTS], target_mean: 0.0, target_std: 1.0 }
+        Normalization::identity(INPUTS)
     }
 }
 
 impl Normalization {
+    /// The identity on `width` inputs.
+    pub fn identity(width: usize) -> Normalization {
+        Normalization { mean: vec![0.0; width], std: vec![1.0; width], target_mean: 0.0, target_std: 1.0 }
+    }
+
+    /// Number of inputs.
+    pub fn width(&self) -> usize {
+        self.mean.len()
+    }
+
     /// Fits mean and standard deviation of every input over all steps of
     /// `seqs` (in f64), and of the target when `scale_target` is set.
-    /// A constant feature (std < 1e-6) gets std 1.
-    pub fn fit(seqs: &[Sequence], scale_target: bool) -> Normalization {
+    /// A constant input (std < 1e-6) gets std 1. Every track must have
+    /// `width` inputs per step.
+    pub fn fit(width: usize, seqs: &[Track], scale_target: bool) -> Normalization {
         let mut n = 0.0f64;
-        let mut sum = [0.0f64; INPUTS + 1];
-        let mut sq = [0.0f64; INPUTS + 1];
+        let mut sum = vec![0.0f64; width + 1];
+        let mut sq = vec![0.0f64; width + 1];
         for s in seqs {
-            for (x, &w) in s.inputs.iter().zip(&s.omega) {
+            for t in 0..s.len() {
                 n += 1.0;
-                for (k, v) in x.iter().copied().chain([w]).enumerate() {
+                for (k, v) in s.input(t).iter().copied().chain([s.omega[t]]).enumerate() {
                     sum[k] += f64::from(v);
                     sq[k] += f64::from(v) * f64::from(v);
                 }
             }
         }
         if n == 0.0 {
-            return Normalization::default();
+            return Normalization::identity(width);
         }
         let stats = |k: usize| {
             let mean = sum[k] / n;
@@ -69,20 +83,30 @@ impl Normalization {
             let std = var.sqrt();
             (mean as f32, if std < MIN_STD { 1.0 } else { std as f32 })
         };
-        let mut norm = Normalization::default();
-        for k in 0..INPUTS {
+        let mut norm = Normalization::identity(width);
+        for k in 0..width {
             (norm.mean[k], norm.std[k]) = stats(k);
         }
         if scale_target {
-            (norm.target_mean, norm.target_std) = stats(INPUTS);
+            (norm.target_mean, norm.target_std) = stats(width);
         }
         norm
     }
 
-    /// The normalised input row `(x − mean) / std`.
+    /// Writes the normalised row `(x − mean) / std` into `out` (both of
+    /// [`Normalization::width`] values).
     #[inline]
-    pub fn apply(&self, x: &[f32; INPUTS]) -> [f32; INPUTS] {
-        std::array::from_fn(|k| (x[k] - self.mean[k]) / self.std[k])
+    pub fn apply_into(&self, x: &[f32], out: &mut [f32]) {
+        for (((o, &x), &m), &s) in out.iter_mut().zip(x).zip(&self.mean).zip(&self.std) {
+            *o = (x - m) / s;
+        }
+    }
+
+    /// The normalised row `(x − mean) / std`.
+    pub fn apply(&self, x: &[f32]) -> Vec<f32> {
+        let mut out = vec![0.0; self.width()];
+        self.apply_into(x, &mut out);
+        out
     }
 
     /// The scaled target `(ω − target_mean) / target_std`.
@@ -101,6 +125,9 @@ impl Normalization {
         let all = self.mean.iter().chain(&self.std).chain([&self.target_mean, &self.target_std]);
         if all.clone().any(|v| !v.is_finite()) {
             return Err("normalisation contains a non-finite value".into());
+        }
+        if self.std.len() != self.mean.len() {
+            return Err(format!("normalisation has {} means but {} deviations", self.mean.len(), self.std.len()));
         }
         if self.std.iter().chain([&self.target_std]).any(|&s| s <= 0.0) {
             return Err("normalisation has a standard deviation ≤ 0".into());
@@ -161,12 +188,12 @@ impl Weights {
     ///   flowing through time);
     /// - hidden FC layers (ReLU): He uniform ±√(6/in), bias 0;
     /// - output layer: Glorot uniform, bias 0.
-    pub fn init(arch: &Arch, seed: u64) -> Weights {
+    pub fn init(arch: &Arch, inputs: usize, seed: u64) -> Weights {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut uniform =
             |n: usize, limit: f64| -> Vec<f32> { (0..n).map(|_| rng.random_range(-limit..limit) as f32).collect() };
         let mut lstm = Vec::new();
-        let mut input = INPUTS;
+        let mut input = inputs;
         for &h in arch.lstm() {
             let w_ih = uniform(4 * h * input, (6.0 / (input + 4 * h) as f64).sqrt());
             let w_hh = uniform(4 * h * h, 1.0 / (h as f64).sqrt());
@@ -231,8 +258,8 @@ impl Weights {
     }
 
     /// Zero-filled weights with the shapes of `arch`.
-    pub(crate) fn zeros(arch: &Arch) -> Weights {
-        let mut w = Weights::init(arch, 0);
+    pub(crate) fn zeros(arch: &Arch, inputs: usize) -> Weights {
+        let mut w = Weights::init(arch, inputs, 0);
         for b in w.buffers_mut() {
             b.fill(0.0);
         }
@@ -304,6 +331,8 @@ pub enum StageKind {
 /// training; immutable once built (fine-tuning returns a new model).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Model {
+    pub(crate) input: InputKind,
+    pub(crate) speed: SpeedLaw,
     pub(crate) arch: Arch,
     pub(crate) norm: Normalization,
     pub(crate) weights: Weights,
@@ -312,18 +341,45 @@ pub struct Model {
 }
 
 impl Model {
-    /// A model with fresh weights ([`Weights::init`]) and the given
-    /// normalisation; `seed` is recorded as the model's seed.
+    /// A paper-input model ([`InputKind::Paper`]) with fresh weights
+    /// ([`Weights::init`]) and the given normalisation; `seed` is recorded
+    /// as the model's seed.
     pub fn new(arch: Arch, norm: Normalization, seed: u64) -> Model {
-        let weights = Weights::init(&arch, seed);
-        Model { arch, norm, weights, seed, stages: Vec::new() }
+        Model::with_input(InputKind::Paper, arch, norm, seed)
     }
 
-    /// A model from explicit weights (checked against `arch`).
+    /// A model reading `input` with fresh weights; `norm` must have
+    /// `input.width()` entries (else the identity is used).
+    pub fn with_input(input: InputKind, arch: Arch, norm: Normalization, seed: u64) -> Model {
+        let norm = if norm.width() == input.width() { norm } else { Normalization::identity(input.width()) };
+        let weights = Weights::init(&arch, input.width(), seed);
+        Model { input, speed: SpeedLaw::Paper, arch, norm, weights, seed, stages: Vec::new() }
+    }
+
+    /// A paper-input model from explicit weights (checked against `arch`).
     pub fn from_weights(arch: Arch, norm: Normalization, weights: Weights) -> Result<Model, LstmError> {
-        check_shapes(&arch, &weights).map_err(|r| LstmError::BadConfig(format!("weights do not fit {arch}: {r}")))?;
-        norm.check().map_err(LstmError::BadConfig)?;
-        Ok(Model { arch, norm, weights, seed: 0, stages: Vec::new() })
+        let input = InputKind::Paper;
+        check_shapes(&arch, input.width(), &weights)
+            .map_err(|r| LstmError::BadConfig(format!("weights do not fit {arch}: {r}")))?;
+        check_norm(&norm, input).map_err(LstmError::BadConfig)?;
+        Ok(Model { input, speed: SpeedLaw::Paper, arch, norm, weights, seed: 0, stages: Vec::new() })
+    }
+
+    /// What the network reads at each step.
+    pub fn input(&self) -> InputKind {
+        self.input
+    }
+
+    /// How a planner on this model picks its linear speed (eq. (9) for the
+    /// paper's models).
+    pub fn speed_law(&self) -> SpeedLaw {
+        self.speed
+    }
+
+    /// The same model with another speed law (recorded in the file).
+    pub fn with_speed_law(mut self, speed: SpeedLaw) -> Model {
+        self.speed = speed;
+        self
     }
 
     /// The hidden layers.
@@ -367,9 +423,23 @@ impl Model {
     }
 }
 
-/// Checks that `w` has exactly the shapes `arch` needs.
-pub(crate) fn check_shapes(arch: &Arch, w: &Weights) -> Result<(), String> {
-    let want = Weights::zeros(arch);
+/// Checks a normalisation against the input it must serve.
+pub(crate) fn check_norm(norm: &Normalization, input: InputKind) -> Result<(), String> {
+    norm.check()?;
+    if norm.width() != input.width() {
+        return Err(format!(
+            "normalisation has {} entries, the {} input has {}",
+            norm.width(),
+            input.label(),
+            input.width()
+        ));
+    }
+    Ok(())
+}
+
+/// Checks that `w` has exactly the shapes `arch` on `inputs` inputs needs.
+pub(crate) fn check_shapes(arch: &Arch, inputs: usize, w: &Weights) -> Result<(), String> {
+    let want = Weights::zeros(arch, inputs);
     if want.lstm.len() != w.lstm.len() || want.dense.len() != w.dense.len() {
         return Err(format!("expected {} LSTM and {} dense layers", want.lstm.len(), want.dense.len()));
     }
@@ -393,30 +463,30 @@ mod tests {
     #[test]
     fn init_is_seeded_and_shaped() {
         let arch: Arch = "L100L50F20".parse().unwrap();
-        let a = Weights::init(&arch, 7);
-        assert_eq!(a, Weights::init(&arch, 7));
-        assert_ne!(a.digest(), Weights::init(&arch, 8).digest());
-        assert!(check_shapes(&arch, &a).is_ok());
+        let a = Weights::init(&arch, INPUTS, 7);
+        assert_eq!(a, Weights::init(&arch, INPUTS, 7));
+        assert_ne!(a.digest(), Weights::init(&arch, INPUTS, 8).digest());
+        assert!(check_shapes(&arch, INPUTS, &a).is_ok());
+        assert!(check_shapes(&arch, 45, &a).is_err());
         let names: Vec<String> = a.named().into_iter().map(|(n, _, _)| n).collect();
         assert_eq!(names.first().map(String::as_str), Some("lstm.0.weight_ih"));
         assert!(names.contains(&"lstm.1.weight_hh".to_string()) && names.contains(&"fc.0.weight".to_string()));
         assert_eq!(names.last().map(String::as_str), Some("out.bias"));
-        assert!(check_shapes(&"L100L50".parse().unwrap(), &a).is_err());
+        assert!(check_shapes(&"L100L50".parse().unwrap(), INPUTS, &a).is_err());
     }
 
     #[test]
     fn normalization_guards_constant_features() {
-        let mut s = Sequence { meta: ftrnav_data::SequenceMeta::example(), inputs: vec![], omega: vec![] };
+        let mut s = Track::new(INPUTS);
         for t in 0..10 {
-            s.inputs.push([5.0, t as f32, 0.0, 0.0, 0.0, 0.0, 0.0]);
-            s.omega.push(0.1 * t as f32);
+            s.push(&[5.0, t as f32, 0.0, 0.0, 0.0, 0.0, 0.0], 0.1 * t as f32);
         }
-        let n = Normalization::fit(std::slice::from_ref(&s), true);
+        let n = Normalization::fit(INPUTS, std::slice::from_ref(&s), true);
         assert_eq!(n.std[0], 1.0);
         assert_eq!(n.mean[0], 5.0);
         assert!((n.mean[1] - 4.5).abs() < 1e-6 && (n.std[1] - 8.25f32.sqrt()).abs() < 1e-5);
         assert!((n.decode(n.encode(0.3)) - 0.3).abs() < 1e-6);
-        assert_eq!(n.apply(&s.inputs[0])[0], 0.0);
-        assert_eq!(Normalization::fit(&[s], false).target_std, 1.0);
+        assert_eq!(n.apply(s.input(0))[0], 0.0);
+        assert_eq!(Normalization::fit(INPUTS, &[s], false).target_std, 1.0);
     }
 }

@@ -26,8 +26,8 @@ use candle_core::{DType, Device, Result, Tensor, Var};
 use crate::cell::{check_dtype, lstm_cell};
 use crate::dense::DenseOp;
 use crate::layer::{LstmLayerOp, Packing, Pool};
-use crate::model::{DenseWeights, INPUTS, LstmWeights, Normalization, Weights};
-use ftrnav_data::Sequence;
+use crate::model::{DenseWeights, LstmWeights, Normalization, Weights};
+use crate::track::Track;
 
 /// One LSTM layer: `w` is `[input + 1 + hidden, 4·hidden]`.
 struct LstmLayer {
@@ -44,7 +44,7 @@ struct DenseLayer {
 
 /// A packed, sorted mini-batch (see the module docs).
 pub(crate) struct Batch {
-    /// `[N, INPUTS]` normalised inputs, step-major.
+    /// `[N, width]` normalised inputs, step-major.
     x: Tensor,
     /// Row layout (shards, rows per step).
     packing: Packing,
@@ -57,8 +57,9 @@ pub(crate) struct Batch {
 impl Batch {
     /// Builds the batch from sequences in any order (empty ones are
     /// skipped).
-    pub(crate) fn new(seqs: &[&Sequence], norm: &Normalization, dtype: DType, dev: &Device) -> Result<Batch> {
-        let mut order: Vec<&Sequence> = seqs.iter().copied().filter(|s| !s.is_empty()).collect();
+    pub(crate) fn new(seqs: &[&Track], norm: &Normalization, dtype: DType, dev: &Device) -> Result<Batch> {
+        let width = norm.width();
+        let mut order: Vec<&Track> = seqs.iter().copied().filter(|s| !s.is_empty()).collect();
         // Stable: equal lengths keep the caller's order.
         order.sort_by_key(|s| std::cmp::Reverse(s.len()));
         let lengths: Vec<usize> = order.iter().map(|s| s.len()).collect();
@@ -68,14 +69,16 @@ impl Batch {
         for (shard, m) in packing.shards.iter().zip(&members) {
             for t in 0..shard.active.len() {
                 for &i in m.iter().take_while(|&&i| lengths[i] > t) {
-                    x.extend(norm.apply(&order[i].inputs[t]));
+                    let at = x.len();
+                    x.resize(at + width, 0.0);
+                    norm.apply_into(order[i].input(t), &mut x[at..]);
                     target.push(norm.encode(order[i].omega[t]));
                 }
             }
         }
         let steps = target.len();
         debug_assert_eq!(steps, packing.rows());
-        let x = Tensor::from_vec(x, (steps, INPUTS), dev)?.to_dtype(dtype)?;
+        let x = Tensor::from_vec(x, (steps, width), dev)?.to_dtype(dtype)?;
         let target = Tensor::from_vec(target, (steps, 1), dev)?.to_dtype(dtype)?;
         Ok(Batch { x, packing, target, steps })
     }
@@ -211,10 +214,10 @@ impl Net {
 
     /// One step for a single sequence: `x` is the normalised input row; the
     /// state is updated in place; returns the encoded output.
-    pub(crate) fn step(&self, x: &[f32; INPUTS], state: &mut [(Tensor, Tensor)]) -> Result<f64> {
-        let mut row = [1f32; INPUTS + 1];
-        row[..INPUTS].copy_from_slice(x);
-        let mut inp = Tensor::from_slice(&row, (1, INPUTS + 1), &self.device)?.to_dtype(self.dtype)?;
+    pub(crate) fn step(&self, x: &[f32], state: &mut [(Tensor, Tensor)]) -> Result<f64> {
+        let mut row = vec![1f32; x.len() + 1];
+        row[..x.len()].copy_from_slice(x);
+        let mut inp = Tensor::from_slice(&row, (1, x.len() + 1), &self.device)?.to_dtype(self.dtype)?;
         let one = Tensor::ones((1, 1), self.dtype, &self.device)?;
         for (li, (layer, (h, c))) in self.lstm.iter().zip(state.iter_mut()).enumerate() {
             let v = if li == 0 { Tensor::cat(&[&inp, &*h], 1)? } else { Tensor::cat(&[&inp, &one, &*h], 1)? };

@@ -1,17 +1,19 @@
 use candle_core::{DType, Tensor};
-use ftrnav_world::{Action, Controller, ControllerError, EpisodeSetup, Observation};
+use ftrnav_world::{Action, Controller, ControllerError, EpisodeSetup, InputKind, Observation, SpeedLaw};
 
 use crate::LstmError;
 use crate::kernel::Kernel;
-use crate::model::{INPUTS, Model, Normalization, OMEGA_LIMIT};
+use crate::model::{Model, Normalization, OMEGA_LIMIT};
 use crate::net::Net;
 
 /// The LSTM path planner of §3.2 as an engine [`Controller`], on the fast
 /// hand-written kernel (see the crate docs for its speed and accuracy).
 ///
-/// Each decision normalises the seven features, advances the LSTM by one
-/// step, runs the FC head, clamps ω to ±π/2 and takes the linear speed
-/// from eq. (9) ([`Observation::speed_for`]). The hidden state lives
+/// Each decision encodes the model's inputs ([`InputKind`]: the seven
+/// features, or those plus the scan and goal distance), normalises them,
+/// advances the LSTM by one step, runs the FC head, clamps ω to ±π/2 and
+/// takes the linear speed from the model's [`SpeedLaw`] (eq. (9) for the
+/// paper's models, [`Observation::speed_by`]). The hidden state lives
 /// across the steps of an episode and is zeroed by [`Controller::reset`].
 /// Nothing is allocated per decision. A non-finite output (NaN features)
 /// is returned as an error, which ends the episode.
@@ -24,25 +26,45 @@ use crate::net::Net;
 pub struct FastPlanner {
     name: String,
     kernel: Kernel,
+    input: InputKind,
+    speed: SpeedLaw,
+    /// The encoded input row of the current step.
+    row: Vec<f32>,
 }
 
 impl FastPlanner {
     /// A planner over `model`'s weights, reported under `name` (e.g.
     /// `lstm`, `lstm-ft`, `lstm-ftr`).
     pub fn new(model: &Model, name: impl Into<String>) -> FastPlanner {
-        FastPlanner { name: name.into(), kernel: Kernel::new(model) }
+        let input = model.input();
+        FastPlanner {
+            name: name.into(),
+            kernel: Kernel::new(model),
+            input,
+            speed: model.speed_law(),
+            row: vec![0.0; input.width()],
+        }
     }
 
-    /// One step on a raw feature row (Table 3 order); returns ω clamped to
-    /// ±π/2. Advances the hidden state.
-    pub fn predict(&mut self, features: &[f32; INPUTS]) -> f32 {
-        self.kernel.step(features)
+    /// One step on a raw input row (Table 3 order for a paper model, see
+    /// [`InputKind`] otherwise); returns ω clamped to ±π/2. Advances the
+    /// hidden state. Panics when the row is not [`FastPlanner::input`]'s
+    /// width.
+    pub fn predict(&mut self, inputs: &[f32]) -> f32 {
+        assert_eq!(inputs.len(), self.kernel.width(), "input row width");
+        self.kernel.step(inputs)
     }
 
     /// Like [`FastPlanner::predict`] but without the clamp (for comparing
     /// with the training target).
-    pub fn predict_raw(&mut self, features: &[f32; INPUTS]) -> f32 {
-        self.kernel.step_raw(features)
+    pub fn predict_raw(&mut self, inputs: &[f32]) -> f32 {
+        assert_eq!(inputs.len(), self.kernel.width(), "input row width");
+        self.kernel.step_raw(inputs)
+    }
+
+    /// What the network reads.
+    pub fn input(&self) -> InputKind {
+        self.input
     }
 
     /// Zeroes the hidden state.
@@ -61,12 +83,19 @@ impl Controller for FastPlanner {
     }
 
     fn decide(&mut self, obs: &Observation<'_>) -> Result<Action, ControllerError> {
-        let omega = self.kernel.step(&obs.features.to_array());
+        encode(self.input, obs, &mut self.row).map_err(|e| format!("{}: {e}", self.name))?;
+        let omega = self.kernel.step(&self.row);
         if !omega.is_finite() {
             return Err(format!("{}: the network output is not finite (features {:?})", self.name, obs.features).into());
         }
-        Ok(Action { v: obs.speed_for(omega), omega })
+        Ok(Action { v: obs.speed_by(self.speed, omega), omega })
     }
+}
+
+/// The input row of `obs` for a network reading `input`.
+pub fn encode(input: InputKind, obs: &Observation<'_>, row: &mut [f32]) -> Result<(), String> {
+    let goal_distance = (obs.goal - obs.pose.position()).length();
+    input.encode(&obs.features, obs.scan, goal_distance, row)
 }
 
 /// The same planner on candle tensors, one op at a time (~4× slower than
@@ -74,6 +103,9 @@ impl Controller for FastPlanner {
 /// a baseline for decision-time comparisons.
 pub struct CandlePlanner {
     name: String,
+    input: InputKind,
+    speed: SpeedLaw,
+    row: Vec<f32>,
     net: Net,
     norm: Normalization,
     state: Vec<(Tensor, Tensor)>,
@@ -93,18 +125,35 @@ impl CandlePlanner {
     pub fn new(model: &Model, name: impl Into<String>) -> Result<CandlePlanner, LstmError> {
         let net = Net::new(&model.weights, DType::F32, false)?;
         let zero = net.zero_state()?;
-        Ok(CandlePlanner { name: name.into(), net, norm: model.norm.clone(), state: zero.clone(), zero })
+        let input = model.input();
+        Ok(CandlePlanner {
+            name: name.into(),
+            input,
+            speed: model.speed_law(),
+            row: vec![0.0; input.width()],
+            net,
+            norm: model.norm.clone(),
+            state: zero.clone(),
+            zero,
+        })
     }
 
     /// One step on a raw feature row; returns ω, not clamped.
-    pub fn predict_raw(&mut self, features: &[f32; INPUTS]) -> Result<f32, LstmError> {
-        let y = self.net.step(&self.norm.apply(features), &mut self.state)?;
+    pub fn predict_raw(&mut self, inputs: &[f32]) -> Result<f32, LstmError> {
+        if inputs.len() != self.norm.width() {
+            return Err(LstmError::BadData(format!(
+                "an input row of {} values; the network reads {}",
+                inputs.len(),
+                self.norm.width()
+            )));
+        }
+        let y = self.net.step(&self.norm.apply(inputs), &mut self.state)?;
         Ok(self.norm.decode(y as f32))
     }
 
     /// One step; returns ω clamped to ±π/2.
-    pub fn predict(&mut self, features: &[f32; INPUTS]) -> Result<f32, LstmError> {
-        Ok(self.predict_raw(features)?.clamp(-OMEGA_LIMIT, OMEGA_LIMIT))
+    pub fn predict(&mut self, inputs: &[f32]) -> Result<f32, LstmError> {
+        Ok(self.predict_raw(inputs)?.clamp(-OMEGA_LIMIT, OMEGA_LIMIT))
     }
 
     /// Zeroes the hidden state.
@@ -123,10 +172,14 @@ impl Controller for CandlePlanner {
     }
 
     fn decide(&mut self, obs: &Observation<'_>) -> Result<Action, ControllerError> {
-        let omega = self.predict(&obs.features.to_array())?;
+        encode(self.input, obs, &mut self.row).map_err(|e| format!("{}: {e}", self.name))?;
+        let row = std::mem::take(&mut self.row);
+        let omega = self.predict(&row);
+        self.row = row;
+        let omega = omega?;
         if !omega.is_finite() {
             return Err(format!("{}: the network output is not finite (features {:?})", self.name, obs.features).into());
         }
-        Ok(Action { v: obs.speed_for(omega), omega })
+        Ok(Action { v: obs.speed_by(self.speed, omega), omega })
     }
 }

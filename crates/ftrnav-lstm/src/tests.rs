@@ -8,13 +8,13 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::model::{DenseWeights, LstmWeights};
 use crate::net::{Batch, Net};
-use crate::{Arch, CandlePlanner, FastPlanner, Model, Normalization, Weights};
+use crate::{Arch, CandlePlanner, FastPlanner, Model, Normalization, Track, Weights};
 
 fn seq(inputs: Vec<[f32; 7]>, omega: Vec<f32>) -> Sequence {
     Sequence { meta: SequenceMeta::example(), inputs, omega }
 }
 
-fn random_seq(rng: &mut ChaCha8Rng, len: usize) -> Sequence {
+fn random_seq(rng: &mut ChaCha8Rng, len: usize) -> Track {
     let inputs: Vec<[f32; 7]> = (0..len)
         .map(|_| {
             let mut r = [0f32; 7];
@@ -29,7 +29,7 @@ fn random_seq(rng: &mut ChaCha8Rng, len: usize) -> Sequence {
         })
         .collect();
     let omega = (0..len).map(|_| rng.random_range(-1.5..1.5)).collect();
-    seq(inputs, omega)
+    Track::from(&seq(inputs, omega))
 }
 
 fn sigmoid(x: f64) -> f64 {
@@ -95,8 +95,8 @@ fn tiny_model() -> Model {
         DenseWeights { input: 2, output: 1, w: vec![1.2, -0.9], bias: vec![0.02] },
     ];
     let norm = Normalization {
-        mean: [2.5, 2.5, 2.5, 2.5, 2.5, 0.0, 0.2],
-        std: [1.5, 1.5, 1.5, 1.5, 1.5, 1.0, 0.5],
+        mean: vec![2.5, 2.5, 2.5, 2.5, 2.5, 0.0, 0.2],
+        std: vec![1.5, 1.5, 1.5, 1.5, 1.5, 1.0, 0.5],
         target_mean: 0.0,
         target_std: 1.0,
     };
@@ -135,7 +135,7 @@ fn reference_values_match_candle_and_kernel() {
     // batch; the fast kernel.
     let mut candle = CandlePlanner::new(&model, "c").unwrap();
     let mut fast = FastPlanner::new(&model, "f");
-    let s = seq(xs.clone(), vec![0.0; xs.len()]);
+    let s = Track::from(&seq(xs.clone(), vec![0.0; xs.len()]));
     let batch_out = batch_forward(&model, &[&s]);
     for ((x, r), b) in xs.iter().zip(&reference).zip(&batch_out) {
         let c = f64::from(candle.predict_raw(x).unwrap());
@@ -149,7 +149,7 @@ fn reference_values_match_candle_and_kernel() {
 
 /// Decoded per-step outputs of the candle batch forward, sequence by
 /// sequence (inputs sorted longest first inside the batch).
-fn batch_forward(model: &Model, seqs: &[&Sequence]) -> Vec<f64> {
+fn batch_forward(model: &Model, seqs: &[&Track]) -> Vec<f64> {
     let net = Net::new(&model.weights, DType::F32, false).unwrap();
     let batch = Batch::new(seqs, &model.norm, DType::F32, net.device()).unwrap();
     let y: Vec<f32> = net.forward(&batch).unwrap().flatten_all().unwrap().to_vec1().unwrap();
@@ -188,10 +188,10 @@ fn gradients_match_finite_differences() {
     let arch: Arch = "L4L3F3".parse().unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let seqs = [random_seq(&mut rng, 6), random_seq(&mut rng, 4)];
-    let norm = Normalization::fit(&seqs, false);
+    let norm = Normalization::fit(crate::INPUTS, &seqs, false);
     let model = Model::new(arch, norm.clone(), 11);
     let net = Net::new(&model.weights, DType::F64, true).unwrap();
-    let refs: Vec<&Sequence> = seqs.iter().collect();
+    let refs: Vec<&Track> = seqs.iter().collect();
     let batch = Batch::new(&refs, &norm, DType::F64, net.device()).unwrap();
     let (_, grads) = loss_and_grads(&net, &batch);
     let eps = 1e-6;
@@ -221,11 +221,11 @@ fn padded_batch_equals_sequences_one_by_one() {
     let arch: Arch = "L5F3".parse().unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(9);
     let seqs = [random_seq(&mut rng, 5), random_seq(&mut rng, 2), random_seq(&mut rng, 7)];
-    let norm = Normalization::fit(&seqs, true);
+    let norm = Normalization::fit(crate::INPUTS, &seqs, true);
     let model = Model::new(arch, norm.clone(), 3);
     let net = Net::new(&model.weights, DType::F64, true).unwrap();
     // Given in an order that is not sorted by length.
-    let refs: Vec<&Sequence> = seqs.iter().collect();
+    let refs: Vec<&Track> = seqs.iter().collect();
     let batch = Batch::new(&refs, &norm, DType::F64, net.device()).unwrap();
     assert_eq!(batch.steps, 14);
     let (loss, grads) = loss_and_grads(&net, &batch);
@@ -255,10 +255,10 @@ fn padded_batch_equals_sequences_one_by_one() {
 #[test]
 fn threaded_shards_give_bit_identical_gradients() {
     let mut rng = ChaCha8Rng::seed_from_u64(2);
-    let seqs: Vec<Sequence> = (0..7).map(|k| random_seq(&mut rng, 20 + 3 * k)).collect();
-    let norm = Normalization::fit(&seqs, false);
+    let seqs: Vec<Track> = (0..7).map(|k| random_seq(&mut rng, 20 + 3 * k)).collect();
+    let norm = Normalization::fit(crate::INPUTS, &seqs, false);
     let model = Model::new("L9L4F3".parse().unwrap(), norm.clone(), 8);
-    let refs: Vec<&Sequence> = seqs.iter().collect();
+    let refs: Vec<&Track> = seqs.iter().collect();
     let run = |threads: bool| {
         let mut net = Net::new(&model.weights, DType::F32, true).unwrap();
         net.threads = threads;
@@ -290,7 +290,7 @@ fn packing_deals_sequences_round_robin() {
 fn kernel_matches_candle(spec: &str) {
     let mut rng = ChaCha8Rng::seed_from_u64(21);
     let s = random_seq(&mut rng, 200);
-    let norm = Normalization::fit(std::slice::from_ref(&s), false);
+    let norm = Normalization::fit(crate::INPUTS, std::slice::from_ref(&s), false);
     let mut model = Model::new(spec.parse().unwrap(), norm, 4);
     // Larger weights than at initialisation, so gates saturate sometimes
     // and the state carries real signal (at ×2 the f32 recurrence becomes
@@ -306,7 +306,7 @@ fn kernel_matches_candle(spec: &str) {
     let batch = batch_forward(&model, &[&s]);
     let mut worst = 0f64;
     let mut spread = 0f64;
-    for (x, b) in s.inputs.iter().zip(&batch) {
+    for (x, b) in s.inputs().chunks(crate::INPUTS).zip(&batch) {
         let f = f64::from(fast.predict_raw(x));
         let c = f64::from(candle.predict_raw(x).unwrap());
         worst = worst.max((f - c).abs()).max((f - b).abs());
@@ -337,4 +337,84 @@ fn net_round_trips_weights() {
     let model = Model::new("L6L5F4".parse().unwrap(), Normalization::default(), 1);
     let net = Net::new(&model.weights, DType::F32, true).unwrap();
     assert_eq!(net.weights().unwrap(), model.weights);
+}
+
+/// A track of `len` random rows of the 37-beam scan input.
+fn random_scan_track(rng: &mut ChaCha8Rng, len: usize) -> Track {
+    let kind = crate::InputKind::Scan { beams: 37 };
+    let mut t = Track::new(kind.width());
+    for _ in 0..len {
+        let row: Vec<f32> = (0..kind.width())
+            .map(|k| match k {
+                0..=4 | 7..=43 => rng.random_range(0.2..5.0),
+                5 => rng.random_range(-3.1..3.1),
+                6 => rng.random_range(-0.6..1.0),
+                _ => rng.random_range(0.0..10.0),
+            })
+            .collect();
+        t.push(&row, rng.random_range(-1.5..1.5));
+    }
+    t
+}
+
+#[test]
+fn scan_input_kernel_equals_candle_and_survives_save_load() {
+    let mut rng = ChaCha8Rng::seed_from_u64(8);
+    let kind = crate::InputKind::Scan { beams: 37 };
+    let s = random_scan_track(&mut rng, 120);
+    let norm = Normalization::fit(kind.width(), std::slice::from_ref(&s), false);
+    let mut model = Model::with_input(kind, "L33F9".parse().unwrap(), norm, 2);
+    for b in model.weights.buffers_mut() {
+        for v in b.iter_mut() {
+            *v *= 1.5;
+        }
+    }
+    assert_eq!(model.weights.lstm[0].input, 45);
+    let model = model.with_speed_law(ftrnav_world::SpeedLaw::Clearance);
+    let mut fast = FastPlanner::new(&model, "fast");
+    let mut candle = CandlePlanner::new(&model, "candle").unwrap();
+    let batch = batch_forward(&model, &[&s]);
+    let mut worst = 0f64;
+    for (x, b) in s.inputs().chunks(kind.width()).zip(&batch) {
+        let f = f64::from(fast.predict_raw(x));
+        let c = f64::from(candle.predict_raw(x).unwrap());
+        worst = worst.max((f - c).abs()).max((f - b).abs());
+    }
+    assert!(worst < 1e-5, "scan input: fast kernel vs candle: max |diff| = {worst:e}");
+    // A row of the paper's width is refused by the candle planner.
+    assert!(candle.predict_raw(&[0.0; 7]).is_err());
+
+    let dir = tempfile::tempdir().unwrap();
+    model.save(dir.path()).unwrap();
+    let back = Model::load(dir.path()).unwrap();
+    assert_eq!((back.input(), back.speed_law()), (kind, ftrnav_world::SpeedLaw::Clearance));
+    assert_eq!(back.digest(), model.digest());
+    let text = std::fs::read_to_string(dir.path().join(crate::CONFIG_FILE)).unwrap();
+    assert!(text.contains("\"beam_36\"") && text.contains("\"speed_law\": \"clearance\""));
+    // An inputs list this build does not know is refused, naming the file.
+    let broken = text.replace("\"goal_distance\"", "\"wind\"");
+    std::fs::write(dir.path().join(crate::CONFIG_FILE), broken).unwrap();
+    let e = Model::load(dir.path()).unwrap_err().to_string();
+    assert!(e.contains("model.json") && e.contains("unknown \"inputs\""), "{e}");
+}
+
+#[test]
+fn tracks_of_the_wrong_width_are_refused_and_training_is_seeded() {
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let kind = crate::InputKind::Scan { beams: 37 };
+    let tracks: Vec<Track> = (0..6).map(|k| random_scan_track(&mut rng, 10 + k)).collect();
+    let mut config = crate::TrainConfig { epochs: 3, batch_size: 4, ..crate::TrainConfig::default() };
+    config.model.arch = "L8F4".parse().unwrap();
+    config.model.input = kind;
+    let a = crate::train_tracks(&config, &tracks, &[], &mut |_| {}).unwrap();
+    let b = crate::train_tracks(&config, &tracks, &[], &mut |_| {}).unwrap();
+    assert_eq!(a.model.digest(), b.model.digest());
+    assert_eq!(a.model.input(), kind);
+    assert!(a.train.steps > 0);
+    let narrow = vec![random_seq(&mut rng, 5)];
+    let e = crate::train_tracks(&config, &narrow, &[], &mut |_| {}).unwrap_err().to_string();
+    assert!(e.contains("7 inputs per step, the network reads 45"), "{e}");
+    // Dataset sequences only train a paper-input network.
+    let e = crate::train(&config, &[], &[], &mut |_| {}).unwrap_err().to_string();
+    assert!(e.contains("needs tracks"), "{e}");
 }

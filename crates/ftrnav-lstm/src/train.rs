@@ -4,6 +4,7 @@ use candle_core::backprop::GradStore;
 use candle_core::{DType, Var};
 use candle_nn::{AdamW, Optimizer, ParamsAdamW};
 use ftrnav_data::Sequence;
+use ftrnav_world::InputKind;
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
@@ -12,6 +13,7 @@ use serde::{Deserialize, Serialize};
 use crate::kernel::Kernel;
 use crate::model::{Model, Normalization, StageKind, TrainingStage};
 use crate::net::{Batch, Net};
+use crate::track::Track;
 use crate::{Arch, LstmError};
 
 /// What network to build.
@@ -23,6 +25,9 @@ pub struct ModelConfig {
     /// default: ω already lies in ±π/2, and the paper trains on raw ω.
     /// Losses and RMSE are always reported in rad/step, whatever this says.
     pub scale_target: bool,
+    /// What the network reads (default the paper's seven features).
+    #[serde(default)]
+    pub input: InputKind,
 }
 
 /// Supervised pretraining settings; the defaults are the paper's (§4.4,
@@ -141,28 +146,49 @@ pub struct TrainOutcome {
     pub history: Vec<EpochReport>,
 }
 
-/// Trains a fresh network on `train` (§4.4) — BPTT over mini-batches of
-/// whole sequences, Adam (candle-nn `AdamW` with weight decay 0), MSE —
-/// and measures it on `train` and `test` at the end.
+/// Trains a fresh paper-input network on `train` (§4.4) — BPTT over
+/// mini-batches of whole sequences, Adam (candle-nn `AdamW` with weight
+/// decay 0), MSE — and measures it on `train` and `test` at the end.
 ///
 /// Normalisation is fitted on `train`. Every random choice (initial
 /// weights, the shuffle before each epoch) follows `config.seed`; the same
 /// call gives the same model bit for bit. Empty sequences are skipped.
-/// `progress` is called after every epoch.
+/// `progress` is called after every epoch. `config.model.input` must be
+/// [`InputKind::Paper`] (dataset sequences hold the seven features); see
+/// [`train_tracks`] for other inputs.
 pub fn train(
     config: &TrainConfig,
     train: &[Sequence],
     test: &[Sequence],
     progress: &mut dyn FnMut(EpochReport),
 ) -> Result<TrainOutcome, LstmError> {
+    if config.model.input != InputKind::Paper {
+        return Err(LstmError::BadConfig(format!(
+            "dataset sequences hold the paper's seven features; a {} input network needs tracks",
+            config.model.input.label()
+        )));
+    }
+    let (train, test) = (tracks(train, "training")?, tracks(test, "test")?);
+    train_tracks(config, &train, &test, progress)
+}
+
+/// [`train`] on tracks of any input width: every track must have
+/// `config.model.input.width()` inputs per step.
+pub fn train_tracks(
+    config: &TrainConfig,
+    train: &[Track],
+    test: &[Track],
+    progress: &mut dyn FnMut(EpochReport),
+) -> Result<TrainOutcome, LstmError> {
     check_settings(config.learning_rate, config.batch_size, config.grad_clip)?;
-    let train_refs = usable(train, "training")?;
-    usable(test, "test")?;
+    let input = config.model.input;
+    let train_refs = usable(train, input.width(), "training")?;
+    usable(test, input.width(), "test")?;
     if train_refs.is_empty() {
         return Err(LstmError::BadData("the training set has no steps".into()));
     }
-    let norm = Normalization::fit(train, config.model.scale_target);
-    let mut model = Model::new(config.model.arch.clone(), norm, config.seed);
+    let norm = Normalization::fit(input.width(), train, config.model.scale_target);
+    let mut model = Model::with_input(input, config.model.arch.clone(), norm, config.seed);
     let settings = Settings {
         learning_rate: config.learning_rate,
         batch_size: config.batch_size,
@@ -173,13 +199,13 @@ pub fn train(
     let (weights, history) = fit(&model, &train_refs, &settings, DType::F32, progress)?;
     model.weights = weights;
     model.stages.push(stage(StageKind::Pretrain, &settings, &config.dataset_digest, &train_refs, &history));
-    Ok(TrainOutcome { train: evaluate(&model, train), test: evaluate(&model, test), model, history })
+    Ok(TrainOutcome { train: evaluate_tracks(&model, train), test: evaluate_tracks(&model, test), model, history })
 }
 
-/// Continues training `model` on new sequences (the reinforcement stage,
-/// §5.4) and measures it on `train` and `test` at the end. The model's
-/// normalisation is kept; the Adam state starts fresh. The returned model
-/// records the run in its [`Model::stages`].
+/// Continues training a paper-input `model` on new sequences (the
+/// reinforcement stage, §5.4) and measures it on `train` and `test` at the
+/// end. The model's normalisation is kept; the Adam state starts fresh.
+/// The returned model records the run in its [`Model::stages`].
 pub fn fine_tune(
     model: &Model,
     config: &FineTuneConfig,
@@ -187,9 +213,28 @@ pub fn fine_tune(
     test: &[Sequence],
     progress: &mut dyn FnMut(EpochReport),
 ) -> Result<TrainOutcome, LstmError> {
+    if model.input != InputKind::Paper {
+        return Err(LstmError::BadConfig(format!(
+            "dataset sequences hold the paper's seven features; this model reads the {} input",
+            model.input.label()
+        )));
+    }
+    let (train, test) = (tracks(train, "fine-tuning")?, tracks(test, "test")?);
+    fine_tune_tracks(model, config, &train, &test, progress)
+}
+
+/// [`fine_tune`] on tracks of the model's input width.
+pub fn fine_tune_tracks(
+    model: &Model,
+    config: &FineTuneConfig,
+    train: &[Track],
+    test: &[Track],
+    progress: &mut dyn FnMut(EpochReport),
+) -> Result<TrainOutcome, LstmError> {
     check_settings(config.learning_rate, config.batch_size, config.grad_clip)?;
-    let train_refs = usable(train, "fine-tuning")?;
-    usable(test, "test")?;
+    let width = model.input.width();
+    let train_refs = usable(train, width, "fine-tuning")?;
+    usable(test, width, "test")?;
     if train_refs.is_empty() && config.epochs > 0 {
         return Err(LstmError::BadData("the fine-tuning set has no steps".into()));
     }
@@ -204,19 +249,37 @@ pub fn fine_tune(
     let mut tuned = model.clone();
     tuned.weights = weights;
     tuned.stages.push(stage(StageKind::FineTune, &settings, &config.dataset_digest, &train_refs, &history));
-    Ok(TrainOutcome { train: evaluate(&tuned, train), test: evaluate(&tuned, test), model: tuned, history })
+    Ok(TrainOutcome {
+        train: evaluate_tracks(&tuned, train),
+        test: evaluate_tracks(&tuned, test),
+        model: tuned,
+        history,
+    })
 }
 
 /// R², RMSE and loss of `model` over every step of `seqs` (eq. 12), each
 /// sequence run from a zero state. Uses the fast kernel (the network output
 /// before the ±π/2 clamp, so it matches the training loss); sums in f64.
+/// A model that does not read the paper's seven features gets the
+/// default (empty) metrics.
 pub fn evaluate(model: &Model, seqs: &[Sequence]) -> Metrics {
+    if model.input != InputKind::Paper {
+        return Metrics::default();
+    }
+    let tracks: Vec<Track> = seqs.iter().map(Track::from).collect();
+    evaluate_tracks(model, &tracks)
+}
+
+/// [`evaluate`] on tracks; tracks of another width than the model's input
+/// are skipped.
+pub fn evaluate_tracks(model: &Model, seqs: &[Track]) -> Metrics {
     let mut kernel = Kernel::new(model);
+    let width = kernel.width();
     let mut pairs = Vec::new();
-    for s in seqs {
+    for s in seqs.iter().filter(|s| s.width() == width) {
         kernel.reset();
-        for (x, &y) in s.inputs.iter().zip(&s.omega) {
-            pairs.push((f64::from(y), f64::from(kernel.step_raw(x))));
+        for t in 0..s.len() {
+            pairs.push((f64::from(s.omega[t]), f64::from(kernel.step_raw(s.input(t)))));
         }
     }
     metrics(&pairs)
@@ -266,9 +329,9 @@ fn check_settings(lr: f64, batch: usize, clip: Option<f64>) -> Result<(), LstmEr
     Ok(())
 }
 
-/// The non-empty sequences, after checking that each has one target per
-/// input row and only finite values.
-fn usable<'a>(seqs: &'a [Sequence], what: &str) -> Result<Vec<&'a Sequence>, LstmError> {
+/// Dataset sequences as tracks, after checking that each has one target
+/// per input row.
+fn tracks(seqs: &[Sequence], what: &str) -> Result<Vec<Track>, LstmError> {
     for (i, s) in seqs.iter().enumerate() {
         if s.inputs.len() != s.omega.len() {
             return Err(LstmError::BadData(format!(
@@ -277,7 +340,21 @@ fn usable<'a>(seqs: &'a [Sequence], what: &str) -> Result<Vec<&'a Sequence>, Lst
                 s.omega.len()
             )));
         }
-        if s.inputs.iter().flatten().chain(&s.omega).any(|v| !v.is_finite()) {
+    }
+    Ok(seqs.iter().map(Track::from).collect())
+}
+
+/// The non-empty tracks, after checking that each has `width` inputs per
+/// step and only finite values.
+fn usable<'a>(seqs: &'a [Track], width: usize, what: &str) -> Result<Vec<&'a Track>, LstmError> {
+    for (i, s) in seqs.iter().enumerate() {
+        if s.width() != width {
+            return Err(LstmError::BadData(format!(
+                "{what} sequence {i} has {} inputs per step, the network reads {width}",
+                s.width()
+            )));
+        }
+        if !s.is_finite() {
             return Err(LstmError::BadData(format!("{what} sequence {i} contains a non-finite value")));
         }
     }
@@ -288,7 +365,7 @@ fn usable<'a>(seqs: &'a [Sequence], what: &str) -> Result<Vec<&'a Sequence>, Lst
 /// `model`'s weights, returns the new weights and the epoch reports.
 pub(crate) fn fit(
     model: &Model,
-    seqs: &[&Sequence],
+    seqs: &[&Track],
     s: &Settings,
     dtype: DType,
     progress: &mut dyn FnMut(EpochReport),
@@ -308,7 +385,7 @@ pub(crate) fn fit(
         order.shuffle(&mut rng);
         let (mut sse, mut steps) = (0.0, 0usize);
         for chunk in order.chunks(s.batch_size) {
-            let members: Vec<&Sequence> = chunk.iter().map(|&i| seqs[i]).collect();
+            let members: Vec<&Track> = chunk.iter().map(|&i| seqs[i]).collect();
             let batch = Batch::new(&members, &model.norm, dtype, net.device())?;
             let loss = net.loss(&batch)?;
             let value = loss.to_dtype(DType::F64)?.to_scalar::<f64>()?;
@@ -363,7 +440,7 @@ fn clip_gradients(grads: &mut GradStore, vars: &[Var], max: f64) -> Result<(), L
     Ok(())
 }
 
-fn stage(kind: StageKind, s: &Settings, digest: &str, seqs: &[&Sequence], history: &[EpochReport]) -> TrainingStage {
+fn stage(kind: StageKind, s: &Settings, digest: &str, seqs: &[&Track], history: &[EpochReport]) -> TrainingStage {
     TrainingStage {
         kind,
         learning_rate: s.learning_rate,

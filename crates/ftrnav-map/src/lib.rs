@@ -41,6 +41,7 @@
 
 mod atomic;
 mod error;
+mod generate;
 mod map;
 mod mover;
 mod profile;
@@ -53,6 +54,7 @@ pub mod shipped;
 pub use atomic::write_atomic;
 pub use error::MapError;
 pub use ftrnav_geom::Shape;
+pub use generate::{WorldKind, generate, world_seed};
 pub use map::{Bounds, FORMAT_VERSION, Map, Pair, StartGoal};
 pub use mover::{MoveMode, Mover};
 pub use profile::RobotProfile;

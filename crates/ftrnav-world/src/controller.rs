@@ -1,7 +1,8 @@
-use ftrnav_geom::{Lidar, Pose, Vec2};
+use ftrnav_geom::{Lidar, Pose, StaticScene, Vec2};
 use ftrnav_map::RobotProfile;
 use serde::{Deserialize, Serialize};
 
+use crate::kinematics::{CLEARANCE_MARGIN, SpeedLaw, clearance_speed, free_travel};
 use crate::{Features, speed_law};
 
 /// The error a controller may return; the runner stops the episode with
@@ -30,6 +31,10 @@ pub struct EpisodeSetup<'a> {
     pub profile: &'a RobotProfile,
     /// The scanner (beam angles, sectors).
     pub lidar: &'a Lidar,
+    /// The known static map. Privileged: the robot's own controllers do
+    /// not read it; only oracles such as the A* teacher do. `None` where
+    /// no world is at hand (a controller driven by hand).
+    pub scene: Option<&'a StaticScene>,
 }
 
 /// What a controller sees at one step.
@@ -61,6 +66,18 @@ impl Observation<'_> {
     /// The speed eq. (9) gives for turning by `omega` now.
     pub fn speed_for(&self, omega: f32) -> f32 {
         speed_law(self.distance_toward(omega), omega, self.profile)
+    }
+
+    /// The speed `law` gives for turning by `omega` now.
+    pub fn speed_by(&self, law: SpeedLaw, omega: f32) -> f32 {
+        match law {
+            SpeedLaw::Paper => self.speed_for(omega),
+            SpeedLaw::Clearance => {
+                let clearance = self.profile.radius + CLEARANCE_MARGIN;
+                let free = free_travel(self.scan, self.lidar.beam_dirs(), self.lidar.config().range, clearance);
+                clearance_speed(free, omega, self.profile)
+            }
+        }
     }
 }
 

@@ -1,6 +1,6 @@
 use std::time::Instant;
 
-use ftrnav_geom::Lidar;
+use ftrnav_geom::{Lidar, StaticScene};
 use ftrnav_geom::{Pose, Vec2};
 use ftrnav_map::{RobotProfile, StartGoal};
 use rand::{RngCore, SeedableRng};
@@ -157,6 +157,7 @@ pub struct Episode {
     seed: u64,
     profile: RobotProfile,
     lidar: Lidar,
+    scene: std::sync::Arc<StaticScene>,
     rng: ChaCha8Rng,
     pose: Pose,
     last_distance: Option<f32>,
@@ -207,6 +208,7 @@ impl Episode {
             scan: vec![0.0; lidar.beam_count()],
             profile,
             lidar,
+            scene: world.shared_scene(),
             rng: ChaCha8Rng::seed_from_u64(seed),
             pose: task.start,
             last_distance: None,
@@ -247,7 +249,13 @@ impl Episode {
 
     /// What a controller is told before the first step.
     pub fn setup(&self) -> EpisodeSetup<'_> {
-        EpisodeSetup { start: self.task.start, goal: self.goal, profile: &self.profile, lidar: &self.lidar }
+        EpisodeSetup {
+            start: self.task.start,
+            goal: self.goal,
+            profile: &self.profile,
+            lidar: &self.lidar,
+            scene: Some(&self.scene),
+        }
     }
 
     /// How the episode ended, or `None` while it runs.

@@ -1,5 +1,54 @@
 use ftrnav_geom::{Pose, wrap_angle};
 use ftrnav_map::RobotProfile;
+use serde::{Deserialize, Serialize};
+
+/// Extra clearance beyond the robot radius that [`SpeedLaw::Clearance`]
+/// keeps from every lidar hit (m), as the shield does.
+pub const CLEARANCE_MARGIN: f32 = 0.1;
+
+/// How a controller that decides only ω picks its linear speed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SpeedLaw {
+    /// Eq. (9) ([`speed_law`]): slows to a crawl whenever the beam in the
+    /// new heading reads less than `l + d_safe` = 1.5 m, which stalls the
+    /// robot in passages narrower than about 3 m.
+    #[default]
+    Paper,
+    /// [`clearance_speed`]: as fast as the straight sweep of the robot's
+    /// disc (radius + [`CLEARANCE_MARGIN`]) is free of lidar hits, up to
+    /// `v_cap`, times eq. (9)'s turn factor `1 − 2|ω|/π`. It never drives
+    /// the disc into what the lidar sees within one step.
+    Clearance,
+}
+
+/// How far the robot's disc of radius `clearance` can move straight ahead
+/// before it touches a lidar hit (m): `min over hits in front of x −
+/// √(clearance² − y²)` over the hits `(x, y)` in the robot frame whose
+/// lateral offset `|y|` is below `clearance`; infinite when none is.
+/// `dirs` are the beams' directions relative to the heading as `(cos,
+/// sin)` ([`ftrnav_geom::Lidar::beam_dirs`]); readings at or beyond
+/// `range` are misses.
+pub fn free_travel(scan: &[f32], dirs: &[(f32, f32)], range: f32, clearance: f32) -> f32 {
+    let mut free = f32::INFINITY;
+    for (&r, &(c, s)) in scan.iter().zip(dirs) {
+        if r >= range {
+            continue;
+        }
+        let (x, y) = (r * c, r * s);
+        if x > 0.0 && y.abs() < clearance {
+            free = free.min(x - (clearance * clearance - y * y).sqrt());
+        }
+    }
+    free.max(0.0)
+}
+
+/// The clearance speed law ([`SpeedLaw::Clearance`]) for a straight free
+/// travel of `free` metres: `min(free, v_cap) · (1 − 2|ω|/π)`.
+pub fn clearance_speed(free: f32, omega: f32, profile: &RobotProfile) -> f32 {
+    let turn = (1.0 - 2.0 * omega.abs() / std::f32::consts::PI).max(0.0);
+    free.clamp(0.0, profile.speed_cap) * turn
+}
 
 /// Kinematics eq. (1) with sampling period `T = 1`: the robot moves `v`
 /// metres along its current heading, then turns by `ω`. The heading is
@@ -24,6 +73,20 @@ pub fn speed_law(d_fo: f32, omega: f32, profile: &RobotProfile) -> f32 {
 mod tests {
     use super::*;
     use std::f32::consts::{FRAC_PI_2, FRAC_PI_4};
+
+    #[test]
+    fn free_travel_sweeps_the_disc_straight_ahead() {
+        let dirs: Vec<(f32, f32)> = [-0.5f32, 0.0, 0.5].iter().map(|a| (a.cos(), a.sin())).collect();
+        // A hit 2 m dead ahead: the 0.35 m disc stops 0.35 m short.
+        assert!((free_travel(&[5.0, 2.0, 5.0], &dirs, 5.0, 0.35) - 1.65).abs() < 1e-5);
+        // A hit beside the path does not limit it; nothing seen: infinite.
+        assert_eq!(free_travel(&[1.0, 5.0, 5.0], &dirs, 5.0, 0.35), f32::INFINITY);
+        assert_eq!(free_travel(&[5.0, 5.0, 5.0], &dirs, 5.0, 0.35), f32::INFINITY);
+        let p = RobotProfile::default();
+        assert_eq!(clearance_speed(f32::INFINITY, 0.0, &p), p.speed_cap);
+        assert!((clearance_speed(0.3, 0.0, &p) - 0.3).abs() < 1e-6);
+        assert_eq!(clearance_speed(0.3, FRAC_PI_2, &p), 0.0);
+    }
 
     #[test]
     fn kinematics_follow_eq_1() {

@@ -30,6 +30,7 @@
 
 mod batch;
 mod controller;
+mod costfield;
 mod episode;
 mod error;
 mod features;
@@ -39,10 +40,11 @@ mod world;
 
 pub use batch::{Job, run_batch};
 pub use controller::{Action, Controller, ControllerError, EpisodeSetup, Observation, Seek};
+pub use costfield::{CostField, FieldConfig, SeenMap};
 pub use episode::{Episode, EpisodeRecord, Outcome, StepRecord, Summary, run_episode};
 pub use error::EngineError;
-pub use features::{FEATURE_NAMES, Features};
-pub use kinematics::{integrate, speed_law};
+pub use features::{FEATURE_NAMES, Features, GOAL_DISTANCE_CLIP, InputKind};
+pub use kinematics::{CLEARANCE_MARGIN, SpeedLaw, clearance_speed, free_travel, integrate, speed_law};
 pub use shield::{SHIELD_SUFFIX, Shield};
 pub use world::{StepResult, World};
 

@@ -128,6 +128,11 @@ impl World {
         Ok(world)
     }
 
+    /// The static scene, shared (cheap to clone).
+    pub fn shared_scene(&self) -> std::sync::Arc<StaticScene> {
+        self.scene.clone()
+    }
+
     /// The map's name.
     pub fn map_name(&self) -> &str {
         &self.map_name

@@ -18,7 +18,7 @@ MapLike = Union[Map, PathLike]
 Controller = Union[str, Callable[[np.ndarray, np.ndarray], Tuple[float, float]]]
 
 #: The controllers `evaluate` runs when none are named (as the CLI).
-DEFAULT_CONTROLLERS = ("fl", "lstm-ft", "lstm-ftr", "dwa", "apf")
+DEFAULT_CONTROLLERS = ("fl", "lstm-ft", "lstm-ftr", "lstm-nav", "dwa", "apf")
 
 
 def _map(m: MapLike) -> Map:
@@ -180,6 +180,7 @@ def evaluate(
     barn_dir: Optional[PathLike] = None,
     barn_scale: Optional[float] = None,
     barn_k: Optional[float] = None,
+    model_nav: Optional[PathLike] = None,
 ) -> Report:
     """Runs the benchmark suites (``paper-static``, ``home``, ``dynamic``,
     ``barn``, ``movingai``, ``rosmap``; none = ``paper-static`` and ``home``)
@@ -200,6 +201,7 @@ def evaluate(
         _opt_path(barn_dir),
         barn_scale,
         barn_k,
+        _opt_path(model_nav),
     )
     report = Report(json.loads(text))
     report.markdown = markdown

@@ -111,5 +111,6 @@ def evaluate(
     barn_dir: Optional[str] = None,
     barn_scale: Optional[float] = None,
     barn_k: Optional[float] = None,
+    model_nav: Optional[str] = None,
 ) -> Tuple[str, str]:
     """The report as JSON text and as markdown."""

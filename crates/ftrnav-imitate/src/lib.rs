@@ -1,0 +1,545 @@
+//! Imitation of a privileged teacher with DAgger (Ross, Gordon & Bagnell
+//! 2011): how ftrnav trains `lstm-nav`.
+//!
+//! - **Teacher.** [`AStarTeacher`] sees the known static map: it follows a
+//!   clearance-weighted A* cost field to the goal. It labels any pose with
+//!   the turn it would command there ([`AStarTeacher::label`]).
+//! - **Student.** An LSTM on the lidar and the goal only (by default the
+//!   37-beam [`InputKind::Scan`] input: the paper's seven features, every
+//!   beam and the goal distance). It never sees the map. It learns ω; both
+//!   teacher and student take v from the clearance law
+//!   ([`SpeedLaw::Clearance`], recorded in the model file).
+//! - **Round 0** (behaviour cloning): the teacher drives every training
+//!   task, its executed turn perturbed by Gaussian noise
+//!   ([`ImitateConfig::teacher_noise`], so the data covers recoveries from
+//!   small mistakes, as in DART and the 2024 BARN Challenge winner's noised
+//!   expert); every visited state is labelled with the teacher's clean
+//!   turn. A fresh network is trained on these tracks.
+//! - **Rounds 1…n** (DAgger): the student drives (slight noise), the
+//!   teacher labels every state the student visits, the new tracks join
+//!   the aggregate, and the student is fine-tuned on all of it.
+//! - **Selection on validation only.** After every round the student runs
+//!   the validation tasks; the round with the best success rate (then
+//!   fewer collisions) is the result. Test maps are never touched.
+//! - **Mirroring** (on by default) adds the left–right mirror image of
+//!   every track, as the paper does for its FL data (§4.3).
+//! - **Deterministic.** Every random choice flows from
+//!   [`ImitateConfig::seed`]; rollouts run in parallel (rayon) and are
+//!   collected in task order, so the thread count does not change the
+//!   result.
+//!
+//! The library never prints: progress goes to the `progress` callback.
+
+use ftrnav_baselines::{AStarTeacher, TeacherParams};
+use ftrnav_data::collect::mix_seed;
+use ftrnav_lstm::{
+    Arch, EpochReport, FastPlanner, FineTuneConfig, InputKind, LstmError, Model, ModelConfig, Track, TrainConfig,
+    encode, fine_tune_tracks, train_tracks,
+};
+use ftrnav_map::StartGoal;
+use ftrnav_world::{
+    Action, Controller, ControllerError, EngineError, EpisodeSetup, Observation, Outcome, SpeedLaw, World,
+};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// What can go wrong in an imitation run.
+#[derive(Debug, thiserror::Error)]
+pub enum ImitateError {
+    /// Bad settings.
+    #[error("imitation settings: {0}")]
+    Config(String),
+    /// Training failed.
+    #[error(transparent)]
+    Lstm(#[from] LstmError),
+    /// A rollout failed (e.g. a task starts inside an obstacle).
+    #[error("rollout of task {task}: {source}")]
+    Rollout {
+        /// Index of the task.
+        task: usize,
+        /// The engine's error.
+        source: EngineError,
+    },
+}
+
+/// Settings of an imitation run; the defaults are `lstm-nav`'s.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ImitateConfig {
+    /// What the student reads.
+    pub input: InputKind,
+    /// The student's hidden layers.
+    pub arch: Arch,
+    /// DAgger rounds after the teacher's round 0.
+    pub rounds: usize,
+    /// Epochs of the round-0 training from fresh weights.
+    pub first_epochs: usize,
+    /// Epochs of each DAgger round's fine-tuning on the aggregate.
+    pub round_epochs: usize,
+    /// Adam learning rate.
+    pub learning_rate: f64,
+    /// Tracks per mini-batch.
+    pub batch_size: usize,
+    /// Global gradient-norm clip.
+    pub grad_clip: Option<f64>,
+    /// Standard deviation of the noise added to the teacher's executed
+    /// turn in round 0 (rad/step); labels stay clean.
+    pub teacher_noise: f32,
+    /// The same for the student's executed turn in the DAgger rounds.
+    pub student_noise: f32,
+    /// Add the mirror image of every track.
+    pub mirror: bool,
+    /// Who labels the states: `astar` (the privileged A* teacher, the
+    /// default) or any controller name of `ftrnav_fuzzy::by_name` /
+    /// `ftrnav_baselines::by_name` (`fl`, `dwa` …): its turn at each
+    /// visited state is the label.
+    pub teacher_name: String,
+    /// The A* teacher's settings.
+    pub teacher: TeacherParams,
+    /// Seeds everything.
+    pub seed: u64,
+}
+
+impl Default for ImitateConfig {
+    fn default() -> Self {
+        ImitateConfig {
+            input: InputKind::Scan { beams: 37 },
+            arch: Arch::new(vec![64], vec![32]).unwrap_or_default(),
+            rounds: 2,
+            first_epochs: 60,
+            round_epochs: 8,
+            learning_rate: 0.003,
+            batch_size: 64,
+            grad_clip: Some(1.0),
+            teacher_noise: 0.3,
+            student_noise: 0.05,
+            mirror: true,
+            teacher_name: "astar".into(),
+            teacher: TeacherParams::default(),
+            seed: 0,
+        }
+    }
+}
+
+impl ImitateConfig {
+    fn validate(&self) -> Result<(), ImitateError> {
+        let bad = |m: &str| Err(ImitateError::Config(m.to_string()));
+        if !(self.teacher_noise.is_finite() && self.teacher_noise >= 0.0) {
+            return bad("teacher noise must be ≥ 0");
+        }
+        if !(self.student_noise.is_finite() && self.student_noise >= 0.0) {
+            return bad("student noise must be ≥ 0");
+        }
+        if !(self.teacher.lookahead.is_finite() && self.teacher.lookahead > 0.0) {
+            return bad("the teacher's look-ahead must be > 0");
+        }
+        if self.first_epochs == 0 {
+            return bad("round 0 needs at least one epoch");
+        }
+        if !is_astar(&self.teacher_name) && other_teacher(&self.teacher_name).is_none() {
+            return Err(ImitateError::Config(format!(
+                "unknown teacher `{}` (astar, or a controller such as fl or dwa)",
+                self.teacher_name
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// One task: a world (index into [`Tasks::worlds`]), a start–goal pair and
+/// the episode's seed.
+#[derive(Debug, Clone)]
+pub struct Task {
+    /// Index of the world.
+    pub world: usize,
+    /// Start and goal.
+    pub task: StartGoal,
+    /// Episode seed (sensor noise).
+    pub seed: u64,
+}
+
+/// The worlds and the training and validation tasks on them.
+#[derive(Clone, Default)]
+pub struct Tasks {
+    /// World templates (cloned for every rollout).
+    pub worlds: Vec<World>,
+    /// Tasks the teacher and student drive, and whose states are labelled.
+    pub train: Vec<Task>,
+    /// Tasks that choose the best round (never trained on).
+    pub validation: Vec<Task>,
+}
+
+/// What one round did.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct RoundReport {
+    /// 0 for the teacher's round, then the DAgger rounds.
+    pub round: usize,
+    /// Share of the training rollouts that reached the goal (the teacher's
+    /// in round 0, the student's after).
+    pub rollout_success: f64,
+    /// Tracks in the aggregate (mirror images included).
+    pub tracks: usize,
+    /// Steps in the aggregate.
+    pub steps: usize,
+    /// Mean training loss of the last epoch (rad²/step²).
+    pub loss: f64,
+    /// The student's success on the validation tasks after this round.
+    pub validation_success: f64,
+    /// The student's collision rate on the validation tasks.
+    pub validation_collisions: f64,
+    /// Seconds since the run started.
+    pub elapsed_s: f64,
+}
+
+/// Progress of a run, for a progress bar.
+#[derive(Debug, Clone, Copy)]
+pub enum Progress {
+    /// Rollouts of a round start.
+    Rollouts {
+        /// The round.
+        round: usize,
+        /// Number of rollouts.
+        tasks: usize,
+    },
+    /// One training epoch finished.
+    Epoch {
+        /// The round.
+        round: usize,
+        /// The epoch's report.
+        report: EpochReport,
+    },
+    /// A round finished.
+    Round(RoundReport),
+}
+
+/// The result of [`run`].
+#[derive(Debug, Clone)]
+pub struct ImitateOutcome {
+    /// The student of the best round on validation.
+    pub best: Model,
+    /// Which round that is.
+    pub best_round: usize,
+    /// One report per round.
+    pub rounds: Vec<RoundReport>,
+}
+
+/// `astar` (the map) or `astar-seen` (what the lidar saw).
+fn is_astar(name: &str) -> bool {
+    name == "astar" || name == "astar-seen"
+}
+
+/// A teacher other than the A* ones, by name.
+fn other_teacher(name: &str) -> Option<Box<dyn Controller>> {
+    if is_astar(name) {
+        return None;
+    }
+    ftrnav_fuzzy::by_name(name).map(|f| Box::new(f) as Box<dyn Controller>).or_else(|| ftrnav_baselines::by_name(name))
+}
+
+/// Drives an episode (teacher or student), labelling every state with the
+/// teacher's turn.
+struct Recorder {
+    teacher: AStarTeacher,
+    /// A controller teacher (`fl`, `dwa` …) instead of the A* one.
+    other: Option<Box<dyn Controller>>,
+    student: Option<FastPlanner>,
+    input: InputKind,
+    noise: Option<Normal<f32>>,
+    rng: ChaCha8Rng,
+    row: Vec<f32>,
+    track: Track,
+    max_turn: f32,
+    /// The teacher could not label the first state (no path to the goal).
+    unreachable: bool,
+}
+
+impl Controller for Recorder {
+    fn name(&self) -> &str {
+        if self.student.is_some() { "dagger-student" } else { "dagger-teacher" }
+    }
+
+    fn reset(&mut self, setup: &EpisodeSetup<'_>) {
+        self.teacher.reset(setup);
+        if let Some(t) = &mut self.other {
+            t.reset(setup);
+        }
+        if let Some(s) = &mut self.student {
+            s.reset(setup);
+        }
+        self.max_turn = setup.profile.max_turn;
+        self.track = Track::new(self.input.width());
+    }
+
+    fn decide(&mut self, obs: &Observation<'_>) -> Result<Action, ControllerError> {
+        encode(self.input, obs, &mut self.row)?;
+        let label = match &mut self.other {
+            Some(t) => Some(t.decide(obs)?.omega),
+            None => {
+                self.teacher.observe(obs);
+                self.teacher.label(obs.pose)
+            }
+        };
+        if obs.step == 0 && label.is_none() {
+            self.unreachable = true;
+        }
+        let label = label.unwrap_or(obs.features.angle.clamp(-self.max_turn, self.max_turn));
+        self.track.push(&self.row, label);
+        let mut omega = match &mut self.student {
+            Some(s) => s.predict(&self.row),
+            None => label,
+        };
+        if let Some(n) = &self.noise {
+            omega += n.sample(&mut self.rng);
+        }
+        let omega = omega.clamp(-self.max_turn, self.max_turn);
+        if !omega.is_finite() {
+            return Err("the student's output is not finite".into());
+        }
+        Ok(Action { v: obs.speed_by(SpeedLaw::Clearance, omega), omega })
+    }
+}
+
+/// Runs every task with the teacher (no `student`) or the student, and
+/// returns the labelled tracks and the outcomes, in task order. The track
+/// of a task whose goal the teacher cannot reach is empty.
+fn rollouts(
+    config: &ImitateConfig,
+    worlds: &[World],
+    tasks: &[Task],
+    student: Option<&Model>,
+    round: usize,
+) -> Result<(Vec<Track>, Vec<Outcome>), ImitateError> {
+    let sigma = if student.is_some() { config.student_noise } else { config.teacher_noise };
+    let results: Vec<Result<(Track, Outcome), ImitateError>> = tasks
+        .par_iter()
+        .enumerate()
+        .map(|(i, t)| {
+            let mut rec = Recorder {
+                teacher: AStarTeacher::new(if config.teacher_name == "astar-seen" {
+                    TeacherParams { knowledge: ftrnav_baselines::Knowledge::Seen, ..config.teacher }
+                } else {
+                    config.teacher
+                }),
+                other: other_teacher(&config.teacher_name),
+                student: student.map(|m| FastPlanner::new(m, "student")),
+                input: config.input,
+                noise: (sigma > 0.0).then(|| Normal::new(0.0, sigma)).and_then(Result::ok),
+                rng: ChaCha8Rng::seed_from_u64(mix_seed(&[config.seed, round as u64, i as u64])),
+                row: vec![0.0; config.input.width()],
+                track: Track::new(config.input.width()),
+                max_turn: std::f32::consts::FRAC_PI_2,
+                unreachable: false,
+            };
+            let mut world = worlds[t.world].clone();
+            let record = ftrnav_world::run_episode(&mut world, &t.task, &mut rec, t.seed)
+                .map_err(|source| ImitateError::Rollout { task: i, source })?;
+            let track = if rec.unreachable { Track::new(config.input.width()) } else { rec.track };
+            Ok((track, record.outcome))
+        })
+        .collect();
+    let mut tracks = Vec::with_capacity(results.len());
+    let mut outcomes = Vec::with_capacity(results.len());
+    for r in results {
+        let (t, o) = r?;
+        tracks.push(t);
+        outcomes.push(o);
+    }
+    Ok((tracks, outcomes))
+}
+
+/// The student's (success, collision) rates on `tasks`.
+pub fn validate(model: &Model, worlds: &[World], tasks: &[Task]) -> Result<(f64, f64), ImitateError> {
+    let outcomes: Vec<Result<Outcome, ImitateError>> = tasks
+        .par_iter()
+        .enumerate()
+        .map(|(i, t)| {
+            let mut world = worlds[t.world].clone();
+            let mut planner = FastPlanner::new(model, "student");
+            ftrnav_world::run_episode(&mut world, &t.task, &mut planner, t.seed)
+                .map(|r| r.outcome)
+                .map_err(|source| ImitateError::Rollout { task: i, source })
+        })
+        .collect();
+    let (mut reached, mut collided) = (0usize, 0usize);
+    for o in outcomes {
+        match o? {
+            Outcome::Reached => reached += 1,
+            Outcome::Collision => collided += 1,
+            _ => {}
+        }
+    }
+    let n = tasks.len().max(1) as f64;
+    Ok((reached as f64 / n, collided as f64 / n))
+}
+
+fn rate(outcomes: &[Outcome]) -> f64 {
+    outcomes.iter().filter(|&&o| o == Outcome::Reached).count() as f64 / outcomes.len().max(1) as f64
+}
+
+/// Appends `tracks` (and their mirror images) to the aggregate.
+fn aggregate(all: &mut Vec<Track>, tracks: Vec<Track>, config: &ImitateConfig) {
+    for t in tracks.into_iter().filter(|t| !t.is_empty()) {
+        if config.mirror {
+            let mut inputs = t.inputs().to_vec();
+            for row in inputs.chunks_mut(t.width()) {
+                config.input.mirror_row(row);
+            }
+            let omega = t.omega.iter().map(|w| -w).collect();
+            if let Ok(m) = Track::from_rows(t.width(), inputs, omega) {
+                all.push(m);
+            }
+        }
+        all.push(t);
+    }
+}
+
+/// Runs round 0 and the DAgger rounds (see the crate docs).
+pub fn run(
+    config: &ImitateConfig,
+    tasks: &Tasks,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<ImitateOutcome, ImitateError> {
+    config.validate()?;
+    if tasks.train.is_empty() {
+        return Err(ImitateError::Config("no training tasks".into()));
+    }
+    if tasks.validation.is_empty() {
+        return Err(ImitateError::Config("no validation tasks (the best round is chosen on them)".into()));
+    }
+    let start = std::time::Instant::now();
+    let mut all: Vec<Track> = Vec::new();
+    let mut reports: Vec<RoundReport> = Vec::new();
+    let mut best: Option<(Model, usize, (f64, f64))> = None;
+    let mut model: Option<Model> = None;
+    for round in 0..=config.rounds {
+        progress(Progress::Rollouts { round, tasks: tasks.train.len() });
+        let (tracks, outcomes) = rollouts(config, &tasks.worlds, &tasks.train, model.as_ref(), round)?;
+        aggregate(&mut all, tracks, config);
+        let mut on_epoch = |report: EpochReport| progress(Progress::Epoch { round, report });
+        let outcome = match &model {
+            None => {
+                let train = TrainConfig {
+                    model: ModelConfig { arch: config.arch.clone(), scale_target: false, input: config.input },
+                    learning_rate: config.learning_rate,
+                    batch_size: config.batch_size,
+                    epochs: config.first_epochs,
+                    seed: config.seed,
+                    grad_clip: config.grad_clip,
+                    dataset_digest: format!("imitate:seed={}:round=0", config.seed),
+                };
+                train_tracks(&train, &all, &[], &mut on_epoch)?
+            }
+            Some(m) => {
+                let tune = FineTuneConfig {
+                    learning_rate: config.learning_rate,
+                    batch_size: config.batch_size,
+                    epochs: config.round_epochs,
+                    seed: mix_seed(&[config.seed, round as u64]),
+                    grad_clip: config.grad_clip,
+                    dataset_digest: format!("imitate:seed={}:round={round}", config.seed),
+                };
+                fine_tune_tracks(m, &tune, &all, &[], &mut on_epoch)?
+            }
+        };
+        let student = outcome.model.with_speed_law(SpeedLaw::Clearance);
+        let (success, collisions) = validate(&student, &tasks.worlds, &tasks.validation)?;
+        let report = RoundReport {
+            round,
+            rollout_success: rate(&outcomes),
+            tracks: all.len(),
+            steps: all.iter().map(Track::len).sum(),
+            loss: outcome.history.last().map_or(f64::NAN, |h| h.loss),
+            validation_success: success,
+            validation_collisions: collisions,
+            elapsed_s: start.elapsed().as_secs_f64(),
+        };
+        progress(Progress::Round(report));
+        reports.push(report);
+        let better = best.as_ref().is_none_or(|(_, _, (s, c))| success > *s || (success == *s && collisions < *c));
+        if better {
+            best = Some((student.clone(), round, (success, collisions)));
+        }
+        model = Some(student);
+    }
+    let (best, best_round, _) = best.ok_or_else(|| ImitateError::Config("no round ran".into()))?;
+    Ok(ImitateOutcome { best, best_round, rounds: reports })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ftrnav_map::{Map, Shape};
+
+    fn tasks() -> Tasks {
+        let mut map = Map::new("wall", [0.0, 0.0], [14.0, 14.0]);
+        map.obstacles.push(Shape::Wall { from: [7.0, 0.0], to: [7.0, 10.0], thickness: 0.2 });
+        // A sealed pocket: its goal cannot be reached.
+        map.obstacles.push(Shape::Box { center: [12.5, 1.5], size: [0.2, 3.0], angle_deg: 0.0 });
+        map.obstacles.push(Shape::Box { center: [13.0, 3.0], size: [2.0, 0.2], angle_deg: 0.0 });
+        let world = World::new(&map).unwrap();
+        let t = |s: [f32; 2], g: [f32; 2], seed| Task { world: 0, task: StartGoal::facing_goal(s, g), seed };
+        Tasks {
+            worlds: vec![world],
+            train: vec![
+                t([3.0, 3.0], [11.0, 3.0], 1),
+                t([3.0, 8.0], [11.0, 6.0], 2),
+                t([11.0, 12.0], [2.0, 2.0], 3),
+                t([2.0, 12.0], [13.3, 1.0], 4),
+            ],
+            validation: vec![t([2.0, 5.0], [11.0, 5.0], 5), t([4.0, 12.0], [10.0, 12.0], 6)],
+        }
+    }
+
+    fn small() -> ImitateConfig {
+        ImitateConfig {
+            arch: "L8F4".parse().unwrap(),
+            rounds: 1,
+            first_epochs: 3,
+            round_epochs: 2,
+            batch_size: 4,
+            ..ImitateConfig::default()
+        }
+    }
+
+    #[test]
+    fn rounds_aggregate_relabelled_tracks_and_are_seeded() {
+        let tasks = tasks();
+        let a = run(&small(), &tasks, &mut |_| {}).unwrap();
+        let b = run(&small(), &tasks, &mut |_| {}).unwrap();
+        assert_eq!(a.best.digest(), b.best.digest());
+        assert_eq!(
+            a.rounds,
+            b.rounds.iter().map(|r| RoundReport { elapsed_s: a.rounds[r.round].elapsed_s, ..*r }).collect::<Vec<_>>()
+        );
+        let (r0, r1) = (a.rounds[0], a.rounds[1]);
+        // The teacher reaches the three reachable goals (not the sealed one);
+        // that task's track is dropped; mirror images double the rest.
+        assert_eq!(r0.rollout_success, 0.75);
+        assert_eq!(r0.tracks, 6);
+        assert!(r1.tracks > r0.tracks && r1.steps > r0.steps);
+        assert!(a.best_round <= 1);
+        assert_eq!(a.best.input(), InputKind::Scan { beams: 37 });
+        assert_eq!(a.best.speed_law(), SpeedLaw::Clearance);
+        let other = run(&ImitateConfig { seed: 9, ..small() }, &tasks, &mut |_| {}).unwrap();
+        assert_ne!(other.best.digest(), a.best.digest());
+    }
+
+    #[test]
+    fn bad_settings_and_missing_tasks_are_refused() {
+        let tasks = tasks();
+        let no_val = Tasks { validation: Vec::new(), ..tasks.clone() };
+        assert!(run(&small(), &no_val, &mut |_| {}).unwrap_err().to_string().contains("validation"));
+        let no_train = Tasks { train: Vec::new(), ..tasks.clone() };
+        assert!(run(&small(), &no_train, &mut |_| {}).unwrap_err().to_string().contains("no training tasks"));
+        let noisy = ImitateConfig { teacher_noise: f32::NAN, ..small() };
+        assert!(run(&noisy, &tasks, &mut |_| {}).unwrap_err().to_string().contains("noise"));
+        let blocked = Tasks {
+            train: vec![Task { world: 0, task: StartGoal::facing_goal([7.0, 5.0], [2.0, 2.0]), seed: 0 }],
+            ..tasks
+        };
+        let e = run(&small(), &blocked, &mut |_| {}).unwrap_err().to_string();
+        assert!(e.contains("rollout of task 0"), "{e}");
+    }
+}

@@ -1,0 +1,365 @@
+//! Seeded procedural worlds: training (and validation) maps beyond the
+//! paper's few, for imitation and refinement at scale.
+//!
+//! [`generate`] builds one map of a [`WorldKind`] from a seed:
+//!
+//! - `rooms`: a grid of rooms (5–10 m) separated by 0.2 m walls, each wall
+//!   between two neighbouring rooms pierced by a door of 1.0–1.8 m (some
+//!   walls left out for open-plan spaces), and furniture boxes.
+//! - `traps`: U and double-U shaped walls of random size, opening and
+//!   orientation, with a few columns between them.
+//! - `clutter`: boxes and discs scattered at random.
+//! - `corridors`: long walls leaving corridors 1.2–3 m wide with gaps.
+//! - `cave`: a BARN-like cellular-automaton field (fill 35–45 %, four
+//!   smoothing passes of the 4-5 rule) on a 1 m grid.
+//! - `mixed`: one of the above, drawn from the seed.
+//!
+//! Every map gets a seeded pair sampler (`pairs` pairs at least 8 m
+//! apart; a `traps` world adds one escape task per trap: start inside,
+//! facing the closed side, goal behind it) and the split the caller asks for; its name records kind and
+//! seed (`gen-rooms-17`), so the same name always means the same world.
+//!
+//! ```
+//! use ftrnav_map::{Split, WorldKind, generate};
+//! let a = generate(WorldKind::Rooms, 17, 10, Split::Train);
+//! assert_eq!(a, generate(WorldKind::Rooms, 17, 10, Split::Train));
+//! assert_eq!(a.name, "gen-rooms-17");
+//! assert!(a.validate().is_ok() && !a.obstacles.is_empty());
+//! ```
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use ftrnav_geom::Vec2;
+
+use crate::{Map, Pair, Sampler, Shape, Split};
+
+/// The seed of generated world `index` of `split`. Train worlds depend on
+/// the training seed (`1 000 000·(training_seed + 1) + index`); the
+/// validation worlds (`500 000 + index`) and test worlds (`900 000 +
+/// index`) are one fixed set for every training run, and the three never
+/// meet (for indices below 400 000 and training seeds below 2⁴⁰).
+pub fn world_seed(split: Split, index: u64, training_seed: u64) -> u64 {
+    match split {
+        Split::Train => 1_000_000 * (training_seed + 1) + index,
+        Split::Validation => 500_000 + index,
+        Split::Test => 900_000 + index,
+    }
+}
+
+/// Side of every generated map (m): the paper's 30 m field.
+pub const SIZE: f32 = 30.0;
+
+/// Wall thickness of generated rooms, traps and corridors (m).
+const WALL: f32 = 0.2;
+
+/// What kind of world [`generate`] builds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WorldKind {
+    /// Rooms joined by doors, with furniture.
+    Rooms,
+    /// U and double-U traps.
+    Traps,
+    /// Scattered boxes and discs.
+    Clutter,
+    /// Long walls and corridors.
+    Corridors,
+    /// A BARN-like cellular-automaton field.
+    Cave,
+    /// One of the others, drawn from the seed.
+    Mixed,
+}
+
+impl WorldKind {
+    /// Every kind, `mixed` last.
+    pub const ALL: [WorldKind; 6] = [
+        WorldKind::Rooms,
+        WorldKind::Traps,
+        WorldKind::Clutter,
+        WorldKind::Corridors,
+        WorldKind::Cave,
+        WorldKind::Mixed,
+    ];
+
+    /// The kind's name (`rooms`, `traps` …).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            WorldKind::Rooms => "rooms",
+            WorldKind::Traps => "traps",
+            WorldKind::Clutter => "clutter",
+            WorldKind::Corridors => "corridors",
+            WorldKind::Cave => "cave",
+            WorldKind::Mixed => "mixed",
+        }
+    }
+
+    /// The kind called `name`.
+    pub fn from_name(name: &str) -> Option<WorldKind> {
+        WorldKind::ALL.into_iter().find(|k| k.as_str() == name)
+    }
+}
+
+fn wall(from: [f32; 2], to: [f32; 2]) -> Shape {
+    Shape::Wall { from, to, thickness: WALL }
+}
+
+/// A wall from `a` to `b` (axis-aligned) with a door of `width` whose
+/// near edge lies `at` metres from `a`; pieces shorter than 0.2 m are
+/// dropped.
+fn wall_with_door(out: &mut Vec<Shape>, a: [f32; 2], b: [f32; 2], at: f32, width: f32) {
+    let len = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+    let dir = [(b[0] - a[0]) / len, (b[1] - a[1]) / len];
+    let point = |s: f32| [a[0] + dir[0] * s, a[1] + dir[1] * s];
+    if at > 0.2 {
+        out.push(wall(a, point(at)));
+    }
+    if len - at - width > 0.2 {
+        out.push(wall(point(at + width), b));
+    }
+}
+
+fn rooms(rng: &mut ChaCha8Rng) -> Vec<Shape> {
+    let mut out = Vec::new();
+    // Column and row boundaries: rooms 5–10 m.
+    let cuts = |rng: &mut ChaCha8Rng| {
+        let mut v = vec![0.0f32];
+        while SIZE - v[v.len() - 1] > 10.0 {
+            let last = v[v.len() - 1];
+            let next = last + rng.random_range(5.0..10.0);
+            v.push(if SIZE - next < 5.0 { SIZE } else { next });
+        }
+        if v[v.len() - 1] < SIZE {
+            v.push(SIZE);
+        }
+        v
+    };
+    let xs = cuts(rng);
+    let ys = cuts(rng);
+    let door = |rng: &mut ChaCha8Rng, len: f32| {
+        let width = rng.random_range(1.0f32..1.8).min(len - 0.4);
+        (rng.random_range(0.2..(len - width - 0.2).max(0.21)), width)
+    };
+    // Vertical walls at the inner x cuts, one segment per row of rooms.
+    for &x in &xs[1..xs.len() - 1] {
+        for w in ys.windows(2) {
+            if rng.random_bool(0.15) {
+                continue; // open plan
+            }
+            let (at, width) = door(rng, w[1] - w[0]);
+            wall_with_door(&mut out, [x, w[0]], [x, w[1]], at, width);
+        }
+    }
+    for &y in &ys[1..ys.len() - 1] {
+        for w in xs.windows(2) {
+            if rng.random_bool(0.15) {
+                continue;
+            }
+            let (at, width) = door(rng, w[1] - w[0]);
+            wall_with_door(&mut out, [w[0], y], [w[1], y], at, width);
+        }
+    }
+    // Furniture: up to two boxes per room, kept off the walls.
+    for wx in xs.windows(2) {
+        for wy in ys.windows(2) {
+            for _ in 0..rng.random_range(0..3) {
+                let size = [rng.random_range(0.5f32..2.0), rng.random_range(0.5f32..1.5)];
+                let cx = rng.random_range(wx[0] + 1.5..(wx[1] - 1.5).max(wx[0] + 1.6));
+                let cy = rng.random_range(wy[0] + 1.5..(wy[1] - 1.5).max(wy[0] + 1.6));
+                out.push(Shape::Box { center: [cx, cy], size, angle_deg: rng.random_range(0.0..90.0) });
+            }
+        }
+    }
+    out
+}
+
+/// A U of `width` × `depth` opening toward `angle` (rad) at `c`; with
+/// `double`, a second, larger U around it opening the other way. Adds the
+/// trap's escape task to `pairs`: start inside facing the closed side,
+/// goal 3.5 m behind it.
+fn u_trap(out: &mut Vec<Shape>, pairs: &mut Vec<Pair>, c: [f32; 2], width: f32, depth: f32, angle: f32, double: bool) {
+    let (s, co) = angle.sin_cos();
+    let p = |x: f32, y: f32| [c[0] + x * co - y * s, c[1] + x * s + y * co];
+    // Opening toward +x in the local frame: the closed side at x = −depth/2.
+    let (hx, hy) = (depth / 2.0, width / 2.0);
+    out.push(wall(p(-hx, -hy), p(-hx, hy)));
+    out.push(wall(p(-hx, hy), p(hx, hy)));
+    out.push(wall(p(-hx, -hy), p(hx, -hy)));
+    if double {
+        let (gx, gy) = (hx + 1.5, hy + 1.5);
+        out.push(wall(p(gx, -gy), p(gx, gy)));
+        out.push(wall(p(-gx, gy), p(gx, gy)));
+        out.push(wall(p(-gx, -gy), p(gx, -gy)));
+    }
+    let back = if double { hx + 1.5 } else { hx } + 3.5;
+    pairs.push(Pair {
+        start: p(-hx + 1.0, 0.0),
+        heading_deg: Some((angle + std::f32::consts::PI).to_degrees()),
+        goal: p(-back, 0.0),
+        reference_path: None,
+        optimal_length: None,
+    });
+}
+
+fn traps(rng: &mut ChaCha8Rng, pairs: &mut Vec<Pair>) -> Vec<Shape> {
+    let mut out = Vec::new();
+    let n = rng.random_range(2..5);
+    for _ in 0..n {
+        let c = [rng.random_range(6.0..SIZE - 6.0), rng.random_range(6.0..SIZE - 6.0)];
+        let width = rng.random_range(3.0f32..6.0);
+        let depth = rng.random_range(2.5f32..5.0);
+        let angle = rng.random_range(-std::f32::consts::PI..std::f32::consts::PI);
+        u_trap(&mut out, pairs, c, width, depth, angle, rng.random_bool(0.3));
+    }
+    for _ in 0..rng.random_range(3..10) {
+        let c = [rng.random_range(2.0..SIZE - 2.0), rng.random_range(2.0..SIZE - 2.0)];
+        out.push(Shape::Disc { center: c, radius: rng.random_range(0.2..0.6) });
+    }
+    out
+}
+
+fn clutter(rng: &mut ChaCha8Rng) -> Vec<Shape> {
+    let n = rng.random_range(20..60);
+    (0..n)
+        .map(|_| {
+            let c = [rng.random_range(1.0..SIZE - 1.0), rng.random_range(1.0..SIZE - 1.0)];
+            if rng.random_bool(0.5) {
+                Shape::Disc { center: c, radius: rng.random_range(0.2..0.9) }
+            } else {
+                let size = [rng.random_range(0.4f32..2.5), rng.random_range(0.4f32..2.5)];
+                Shape::Box { center: c, size, angle_deg: rng.random_range(0.0..90.0) }
+            }
+        })
+        .collect()
+}
+
+fn corridors(rng: &mut ChaCha8Rng) -> Vec<Shape> {
+    let mut out = Vec::new();
+    let vertical = rng.random_bool(0.5);
+    let mut at = rng.random_range(2.0f32..5.0);
+    while at < SIZE - 2.0 {
+        // A long wall with one or two gaps.
+        let mut pieces = vec![0.0f32, SIZE];
+        for _ in 0..rng.random_range(1..3) {
+            let g = rng.random_range(2.0..SIZE - 4.0);
+            pieces.extend([g, g + rng.random_range(1.0f32..2.5)]);
+        }
+        pieces.sort_by(f32::total_cmp);
+        for seg in pieces.chunks(2) {
+            if seg.len() == 2 && seg[1] - seg[0] > 0.3 {
+                let (a, b) = if vertical { ([at, seg[0]], [at, seg[1]]) } else { ([seg[0], at], [seg[1], at]) };
+                out.push(wall(a, b));
+            }
+        }
+        at += rng.random_range(1.2f32..3.0) + WALL;
+    }
+    out
+}
+
+fn cave(rng: &mut ChaCha8Rng) -> Vec<Shape> {
+    let n = SIZE as usize;
+    let fill = rng.random_range(0.35..0.45);
+    let mut grid: Vec<bool> = (0..n * n).map(|_| rng.random_bool(fill)).collect();
+    for _ in 0..4 {
+        let prev = grid.clone();
+        for y in 0..n {
+            for x in 0..n {
+                let mut walls = 0;
+                for dy in -1i64..=1 {
+                    for dx in -1i64..=1 {
+                        let (xx, yy) = (x as i64 + dx, y as i64 + dy);
+                        let solid =
+                            xx < 0 || yy < 0 || xx >= n as i64 || yy >= n as i64 || prev[yy as usize * n + xx as usize];
+                        walls += usize::from(solid && (dx, dy) != (0, 0));
+                    }
+                }
+                grid[y * n + x] = if prev[y * n + x] { walls >= 4 } else { walls >= 5 };
+            }
+        }
+    }
+    (0..n * n)
+        .filter(|&i| grid[i])
+        .map(|i| Shape::Box { center: [(i % n) as f32 + 0.5, (i / n) as f32 + 0.5], size: [1.0, 1.0], angle_deg: 0.0 })
+        .collect()
+}
+
+/// One seeded world of `kind` (see the module docs) with a sampler of
+/// `pairs` start–goal pairs, in `split`.
+pub fn generate(kind: WorldKind, seed: u64, pairs: usize, split: Split) -> Map {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(u64::from(kind as u8) + 1);
+    let concrete = match kind {
+        WorldKind::Mixed => WorldKind::ALL[rng.random_range(0..WorldKind::ALL.len() - 1)],
+        k => k,
+    };
+    let mut pairs_fixed = Vec::new();
+    let obstacles = match concrete {
+        WorldKind::Rooms => rooms(&mut rng),
+        WorldKind::Traps => traps(&mut rng, &mut pairs_fixed),
+        WorldKind::Clutter => clutter(&mut rng),
+        WorldKind::Corridors => corridors(&mut rng),
+        WorldKind::Cave | WorldKind::Mixed => cave(&mut rng),
+    };
+    let mut map = Map::new(format!("gen-{}-{seed}", kind.as_str()), [0.0, 0.0], [SIZE, SIZE]);
+    map.description = format!("generated {} world, seed {seed} (ftrnav map generate)", concrete.as_str());
+    map.obstacles = obstacles;
+    // The traps' escape tasks where both ends are free (another trap or a
+    // column may cover them), then the sampled pairs.
+    if let Ok(scene) = map.static_scene() {
+        let margin = map.robot_profile().radius + 0.3;
+        let free = |p: [f32; 2]| {
+            p.iter().all(|&v| (1.0..SIZE - 1.0).contains(&v)) && scene.distance_to_point(Vec2::new(p[0], p[1])) > margin
+        };
+        map.pairs = pairs_fixed.into_iter().filter(|q| free(q.start) && free(q.goal)).collect();
+    }
+    let mut sampler = Sampler::new(pairs, seed);
+    sampler.min_separation = 8.0;
+    map.sampler = Some(sampler);
+    map.split = Some(split);
+    map
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_kind_is_valid_seeded_and_has_pairs() {
+        for kind in WorldKind::ALL {
+            for seed in 0..4 {
+                let m = generate(kind, seed, 5, Split::Validation);
+                m.validate().unwrap_or_else(|e| panic!("{kind:?} {seed}: {e}"));
+                assert_eq!(m, generate(kind, seed, 5, Split::Validation));
+                assert!(!m.obstacles.is_empty(), "{kind:?} {seed}");
+                assert_eq!(m.split, Some(Split::Validation));
+                let pairs = m.pairs(&m.robot_profile()).unwrap();
+                assert_eq!(pairs.len(), 5 + m.pairs.len(), "{kind:?} {seed}");
+            }
+            assert_ne!(generate(kind, 1, 5, Split::Train).obstacles, generate(kind, 2, 5, Split::Train).obstacles);
+            assert_eq!(WorldKind::from_name(kind.as_str()), Some(kind));
+        }
+    }
+
+    #[test]
+    fn trap_worlds_carry_escape_tasks_behind_the_closed_side() {
+        let with: usize = (0..10).map(|s| generate(WorldKind::Traps, s, 0, Split::Train).pairs.len()).sum();
+        assert!(with >= 10, "{with} escape tasks in 10 trap worlds");
+        let m = generate(WorldKind::Traps, 0, 0, Split::Train);
+        let scene = m.static_scene().unwrap();
+        for p in &m.pairs {
+            // The straight line from start to goal crosses a wall.
+            let (a, b) = (Vec2::new(p.start[0], p.start[1]), Vec2::new(p.goal[0], p.goal[1]));
+            let hit = scene.cast_ray(a, (b - a).normalize(), (b - a).length());
+            assert!(hit.is_some(), "{p:?}");
+        }
+    }
+
+    #[test]
+    fn a_map_round_trips_through_toml() {
+        let m = generate(WorldKind::Rooms, 3, 4, Split::Train);
+        let back = Map::from_toml_str(&m.to_toml_string(), "gen.toml").unwrap();
+        assert_eq!(back.obstacles, m.obstacles);
+        assert_eq!(back.split, m.split);
+    }
+}

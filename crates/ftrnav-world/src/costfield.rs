@@ -1,0 +1,443 @@
+//! A global cost-to-go field over the known static map: the planner the
+//! privileged teacher follows (and a global planner for any controller).
+//!
+//! The map's static obstacles are rasterised onto a grid (default 0.1 m),
+//! a brushfire pass gives every cell its clearance (distance to the
+//! nearest occupied cell), and Dijkstra from the goal over the 8-connected
+//! free cells gives every cell its cost to go. A move costs its length
+//! times `1 + clearance_weight · max(0, preferred − clearance) /
+//! (preferred − radius)`, so paths keep away from walls where they can and
+//! squeeze through narrow gaps where they must. Cells closer to an
+//! obstacle than the robot radius are lethal. Dijkstra from the goal is A*
+//! from every start at once (with a zero heuristic): one field answers any
+//! pose, which is what relabelling visited states (DAgger) needs.
+//!
+//! [`CostField::carrot`] walks steepest descent from a position for a
+//! look-ahead distance and returns the point reached: heading for it is the
+//! path-following law.
+//!
+//! ```
+//! use ftrnav_world::{CostField, FieldConfig, Map};
+//! use ftrnav_geom::Vec2;
+//! let map = Map::new("box", [0.0, 0.0], [10.0, 10.0]);
+//! let scene = map.static_scene().unwrap();
+//! let f = CostField::new(&scene, Vec2::new(8.0, 5.0), &FieldConfig::default());
+//! let c = f.cost_at(Vec2::new(2.0, 5.0)).unwrap();
+//! assert!((c - 6.0).abs() < 0.3, "{c}");
+//! let carrot = f.carrot(Vec2::new(2.0, 5.0), 1.0).unwrap();
+//! assert!(carrot.x > 2.8 && (carrot.y - 5.0).abs() < 0.2);
+//! ```
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+use ftrnav_geom::{StaticScene, Vec2};
+use serde::{Deserialize, Serialize};
+
+/// Grid and cost settings of a [`CostField`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FieldConfig {
+    /// Cell size (m).
+    pub resolution: f32,
+    /// Robot radius (m): cells with less clearance are lethal.
+    pub radius: f32,
+    /// Clearance below which moves cost extra (m).
+    pub preferred_clearance: f32,
+    /// Extra cost factor at the robot radius (0 at the preferred clearance).
+    pub clearance_weight: f32,
+}
+
+impl Default for FieldConfig {
+    /// 0.1 m cells, the 0.25 m robot, extra cost below 1 m (the safe
+    /// distance of eq. 9), up to ×5 next to a wall.
+    fn default() -> Self {
+        FieldConfig { resolution: 0.1, radius: 0.25, preferred_clearance: 1.0, clearance_weight: 4.0 }
+    }
+}
+
+/// Cost to go from every cell of the map to one goal.
+#[derive(Debug, Clone)]
+pub struct CostField {
+    origin: Vec2,
+    res: f32,
+    nx: usize,
+    ny: usize,
+    /// Distance to the nearest occupied cell centre (m).
+    clearance: Vec<f32>,
+    /// Cost to the goal (m, weighted); infinite where unreachable.
+    cost: Vec<f32>,
+}
+
+/// A heap entry ordered by smallest cost first.
+#[derive(PartialEq)]
+struct Open(f32, usize);
+
+impl Eq for Open {}
+
+impl PartialOrd for Open {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Open {
+    fn cmp(&self, other: &Self) -> Ordering {
+        other.0.total_cmp(&self.0).then_with(|| other.1.cmp(&self.1))
+    }
+}
+
+const NEIGHBOURS: [(i64, i64, f32); 8] = [
+    (1, 0, 1.0),
+    (-1, 0, 1.0),
+    (0, 1, 1.0),
+    (0, -1, 1.0),
+    (1, 1, std::f32::consts::SQRT_2),
+    (1, -1, std::f32::consts::SQRT_2),
+    (-1, 1, std::f32::consts::SQRT_2),
+    (-1, -1, std::f32::consts::SQRT_2),
+];
+
+impl CostField {
+    /// The field of `scene` toward `goal`. The grid covers the scene's
+    /// bounding box (the map's bounds, which are walls).
+    pub fn new(scene: &StaticScene, goal: Vec2, config: &FieldConfig) -> CostField {
+        let res = config.resolution.max(0.01);
+        let (mut lo, mut hi) = (goal, goal);
+        for s in scene.shapes() {
+            let b = s.aabb();
+            lo = lo.min(b.mins);
+            hi = hi.max(b.maxs);
+        }
+        let nx = (((hi.x - lo.x) / res).ceil() as usize + 1).max(1);
+        let ny = (((hi.y - lo.y) / res).ceil() as usize + 1).max(1);
+        let mut field = CostField {
+            origin: lo,
+            res,
+            nx,
+            ny,
+            clearance: vec![f32::INFINITY; nx * ny],
+            cost: vec![f32::INFINITY; nx * ny],
+        };
+        field.rasterise(scene);
+        field.brushfire();
+        field.dijkstra(goal, config);
+        field
+    }
+
+    /// The field of an occupancy grid (`occupied[y·nx + x]`, cell
+    /// centres at `origin + (x, y)·config.resolution`) toward `goal`;
+    /// unknown cells count as free. What a robot can plan on with only the
+    /// obstacles its lidar has seen ([`SeenMap`]).
+    pub fn from_grid(grid: &SeenMap, goal: Vec2, config: &FieldConfig) -> CostField {
+        let (nx, ny) = (grid.nx, grid.ny);
+        let clearance = grid.occupied.iter().map(|&o| if o { 0.0 } else { f32::INFINITY }).collect();
+        let mut field =
+            CostField { origin: grid.origin, res: grid.res, nx, ny, clearance, cost: vec![f32::INFINITY; nx * ny] };
+        field.brushfire();
+        field.dijkstra(goal, config);
+        field
+    }
+
+    fn centre(&self, i: usize) -> Vec2 {
+        let (x, y) = (i % self.nx, i / self.nx);
+        self.origin + Vec2::new(x as f32 * self.res, y as f32 * self.res)
+    }
+
+    fn index(&self, x: i64, y: i64) -> Option<usize> {
+        (x >= 0 && y >= 0 && (x as usize) < self.nx && (y as usize) < self.ny)
+            .then(|| y as usize * self.nx + x as usize)
+    }
+
+    /// The cell containing `p`, if on the grid.
+    fn cell(&self, p: Vec2) -> Option<usize> {
+        let q = (p - self.origin) / self.res;
+        self.index(q.x.round() as i64, q.y.round() as i64)
+    }
+
+    /// Marks cells whose centre is within half a cell of an obstacle
+    /// (clearance 0), testing only the cells of each shape's bounding box.
+    fn rasterise(&mut self, scene: &StaticScene) {
+        let half = 0.5 * self.res;
+        for s in scene.shapes() {
+            let b = s.aabb();
+            let x0 = (((b.mins.x - self.origin.x) / self.res).floor() as i64 - 1).max(0);
+            let y0 = (((b.mins.y - self.origin.y) / self.res).floor() as i64 - 1).max(0);
+            let x1 = (((b.maxs.x - self.origin.x) / self.res).ceil() as i64 + 1).min(self.nx as i64 - 1);
+            let y1 = (((b.maxs.y - self.origin.y) / self.res).ceil() as i64 + 1).min(self.ny as i64 - 1);
+            for y in y0..=y1 {
+                for x in x0..=x1 {
+                    let i = y as usize * self.nx + x as usize;
+                    if self.clearance[i] > 0.0 && s.shape.distance_to_point(&s.pose, self.centre(i), true) <= half {
+                        self.clearance[i] = 0.0;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Clearance of every cell: Dijkstra from the occupied cells over the
+    /// 8-connected grid (a chamfer distance, within ~8 % of Euclidean).
+    fn brushfire(&mut self) {
+        let mut heap: BinaryHeap<Open> =
+            (0..self.clearance.len()).filter(|&i| self.clearance[i] == 0.0).map(|i| Open(0.0, i)).collect();
+        while let Some(Open(d, i)) = heap.pop() {
+            if d > self.clearance[i] {
+                continue;
+            }
+            let (x, y) = ((i % self.nx) as i64, (i / self.nx) as i64);
+            for (dx, dy, len) in NEIGHBOURS {
+                if let Some(j) = self.index(x + dx, y + dy) {
+                    let nd = d + len * self.res;
+                    if nd < self.clearance[j] {
+                        self.clearance[j] = nd;
+                        heap.push(Open(nd, j));
+                    }
+                }
+            }
+        }
+    }
+
+    /// The cost of entering a cell of clearance `c` per metre.
+    fn weight(c: f32, config: &FieldConfig) -> f32 {
+        let span = (config.preferred_clearance - config.radius).max(1e-3);
+        1.0 + config.clearance_weight * ((config.preferred_clearance - c) / span).clamp(0.0, 1.0)
+    }
+
+    fn dijkstra(&mut self, goal: Vec2, config: &FieldConfig) {
+        // Clearance is measured to occupied cell centres, which lie up to
+        // half a cell inside the obstacle surface.
+        let lethal = config.radius + 0.5 * self.res;
+        let Some(g) = self.cell(goal) else { return };
+        self.cost[g] = 0.0;
+        let mut heap = BinaryHeap::from([Open(0.0, g)]);
+        while let Some(Open(d, i)) = heap.pop() {
+            if d > self.cost[i] {
+                continue;
+            }
+            let (x, y) = ((i % self.nx) as i64, (i / self.nx) as i64);
+            for (dx, dy, len) in NEIGHBOURS {
+                let Some(j) = self.index(x + dx, y + dy) else { continue };
+                let c = self.clearance[j];
+                if c < lethal {
+                    continue;
+                }
+                let nd = d + len * self.res * CostField::weight(c - 0.5 * self.res, config);
+                if nd < self.cost[j] {
+                    self.cost[j] = nd;
+                    heap.push(Open(nd, j));
+                }
+            }
+        }
+    }
+
+    /// Cost to go from `p` (`None` off the grid or where the goal cannot
+    /// be reached).
+    pub fn cost_at(&self, p: Vec2) -> Option<f32> {
+        self.cell(p).map(|i| self.cost[i]).filter(|c| c.is_finite())
+    }
+
+    /// Clearance at `p` (m, to the nearest obstacle cell centre).
+    pub fn clearance_at(&self, p: Vec2) -> Option<f32> {
+        self.cell(p).map(|i| self.clearance[i])
+    }
+
+    /// The point reached by walking steepest descent from `p` for
+    /// `lookahead` metres (or to the goal). A `p` on a lethal or cut-off
+    /// cell starts from the cheapest reachable cell within 0.5 m. `None`
+    /// when nothing near `p` reaches the goal.
+    pub fn carrot(&self, p: Vec2, lookahead: f32) -> Option<Vec2> {
+        let mut i = self.entry(p)?;
+        let mut walked = 0.0;
+        while walked < lookahead {
+            let (x, y) = ((i % self.nx) as i64, (i / self.nx) as i64);
+            let next = NEIGHBOURS
+                .iter()
+                .filter_map(|&(dx, dy, len)| self.index(x + dx, y + dy).map(|j| (j, len)))
+                .filter(|&(j, _)| self.cost[j] < self.cost[i])
+                .min_by(|a, b| self.cost[a.0].total_cmp(&self.cost[b.0]));
+            let Some((j, len)) = next else { break };
+            walked += len * self.res;
+            i = j;
+        }
+        Some(self.centre(i))
+    }
+
+    /// True when every point of the segment `a`–`b` (sampled every half
+    /// cell) has a clearance of at least `clearance` (m) to the obstacle
+    /// surfaces (cell clearances are to occupied cell centres, so half a
+    /// cell is added).
+    pub fn segment_clear(&self, a: Vec2, b: Vec2, clearance: f32) -> bool {
+        let n = ((b - a).length() / (0.5 * self.res)).ceil().max(1.0) as usize;
+        (0..=n).all(|k| {
+            let p = a + (b - a) * (k as f32 / n as f32);
+            self.clearance_at(p).is_some_and(|c| c >= clearance + 0.5 * self.res)
+        })
+    }
+
+    /// The cell to start a descent from: `p`'s own if it reaches the goal,
+    /// else the cheapest such cell within 0.5 m that a straight line from
+    /// `p` reaches without crossing an obstacle (never the far side of a
+    /// thin wall).
+    fn entry(&self, p: Vec2) -> Option<usize> {
+        let i = self.cell(p)?;
+        if self.cost[i].is_finite() {
+            return Some(i);
+        }
+        let r = (0.5 / self.res).ceil() as i64;
+        let (x, y) = ((i % self.nx) as i64, (i / self.nx) as i64);
+        (-r..=r)
+            .flat_map(|dy| (-r..=r).map(move |dx| (dx, dy)))
+            .filter_map(|(dx, dy)| self.index(x + dx, y + dy))
+            .filter(|&j| self.cost[j].is_finite() && self.segment_clear(p, self.centre(j), 0.0))
+            .min_by(|&a, &b| self.cost[a].total_cmp(&self.cost[b]))
+    }
+
+    /// The path from `p` to the goal by steepest descent, one point per
+    /// cell (empty when `p` cannot reach the goal).
+    pub fn path(&self, p: Vec2) -> Vec<Vec2> {
+        let mut out = Vec::new();
+        let Some(mut i) = self.entry(p) else { return out };
+        out.push(self.centre(i));
+        while let Some(c) = self.carrot(self.centre(i), self.res * 1.01) {
+            let j = match self.cell(c) {
+                Some(j) if j != i => j,
+                _ => break,
+            };
+            out.push(c);
+            i = j;
+        }
+        out
+    }
+}
+
+/// An occupancy grid of what the lidar has seen: every hit marks its cell
+/// (and nothing is ever cleared: the static world does not change, and a
+/// mover leaves a mark it passed). The planner of [`CostField::from_grid`]
+/// treats every other cell as free.
+#[derive(Debug, Clone)]
+pub struct SeenMap {
+    origin: Vec2,
+    res: f32,
+    nx: usize,
+    ny: usize,
+    occupied: Vec<bool>,
+    /// Centres of the cells marked since the last [`SeenMap::take_fresh`].
+    fresh: Vec<Vec2>,
+}
+
+impl SeenMap {
+    /// An empty grid over the rectangle `lo`–`hi` with cells of `res` m.
+    pub fn new(lo: Vec2, hi: Vec2, res: f32) -> SeenMap {
+        let res = res.max(0.01);
+        let nx = (((hi.x - lo.x) / res).ceil().max(0.0) as usize + 1).max(1);
+        let ny = (((hi.y - lo.y) / res).ceil().max(0.0) as usize + 1).max(1);
+        SeenMap { origin: lo, res, nx, ny, occupied: vec![false; nx * ny], fresh: Vec::new() }
+    }
+
+    /// Marks the hits of one scan taken at `pose` (beams reading less
+    /// than `range`); `dirs` are the beams' `(cos, sin)` relative to the
+    /// heading.
+    pub fn mark_scan(&mut self, pose: crate::Pose, scan: &[f32], dirs: &[(f32, f32)], range: f32) {
+        let (s, c) = pose.theta.sin_cos();
+        for (&r, &(bc, bs)) in scan.iter().zip(dirs) {
+            if r >= range {
+                continue;
+            }
+            // The beam direction in the world frame.
+            let (dx, dy) = (c * bc - s * bs, s * bc + c * bs);
+            let q = (Vec2::new(pose.x + r * dx, pose.y + r * dy) - self.origin) / self.res;
+            let (x, y) = (q.x.round() as i64, q.y.round() as i64);
+            if x >= 0 && y >= 0 && (x as usize) < self.nx && (y as usize) < self.ny {
+                let i = y as usize * self.nx + x as usize;
+                if !self.occupied[i] {
+                    self.occupied[i] = true;
+                    self.fresh.push(self.origin + Vec2::new(x as f32, y as f32) * self.res);
+                }
+            }
+        }
+    }
+
+    /// The centres of the cells marked since the last call.
+    pub fn take_fresh(&mut self) -> Vec<Vec2> {
+        std::mem::take(&mut self.fresh)
+    }
+
+    /// Number of marked cells.
+    pub fn marked(&self) -> usize {
+        self.occupied.iter().filter(|&&o| o).count()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ftrnav_map::{Map, Shape};
+
+    fn wall_map() -> Map {
+        // A wall across the middle with a door near the top.
+        let mut map = Map::new("door", [0.0, 0.0], [10.0, 10.0]);
+        map.obstacles.push(Shape::Box { center: [5.0, 4.0], size: [0.2, 8.0], angle_deg: 0.0 });
+        map
+    }
+
+    #[test]
+    fn the_path_goes_through_the_door_and_keeps_clear_of_walls() {
+        let map = wall_map();
+        let scene = map.static_scene().unwrap();
+        let f = CostField::new(&scene, Vec2::new(8.0, 2.0), &FieldConfig::default());
+        let path = f.path(Vec2::new(2.0, 2.0));
+        assert!(path.len() > 10);
+        assert!(path.iter().any(|p| p.y > 8.0 && (p.x - 5.0).abs() < 0.3), "the path crosses at the door");
+        let last = *path.last().unwrap();
+        assert!((last - Vec2::new(8.0, 2.0)).length() < 0.15);
+        for p in &path {
+            assert!(scene.distance_to_point(*p) > 0.25, "{p:?} is inside the robot radius of a wall");
+        }
+        // Longer than the straight line (blocked), shorter than a detour
+        // around the whole map.
+        let c = f.cost_at(Vec2::new(2.0, 2.0)).unwrap();
+        assert!(c > 6.0 + 2.0 * 6.0 * 0.9 && c < 40.0, "{c}");
+    }
+
+    #[test]
+    fn a_seen_map_plans_through_unknown_space_and_around_what_it_saw() {
+        let mut seen = SeenMap::new(Vec2::new(0.0, 0.0), Vec2::new(10.0, 10.0), 0.1);
+        let config = FieldConfig::default();
+        let goal = Vec2::new(8.0, 5.0);
+        // Nothing seen: the straight line.
+        let f = CostField::from_grid(&seen, goal, &config);
+        assert!((f.cost_at(Vec2::new(2.0, 5.0)).unwrap() - 6.0).abs() < 0.3);
+        // A scan from (4, 5) facing +x sees a wall at x = 5 across y 3–7.
+        let dirs: Vec<(f32, f32)> = (0..37)
+            .map(|i| (-std::f32::consts::FRAC_PI_2 + i as f32 * 5f32.to_radians()).sin_cos())
+            .map(|(s, c)| (c, s))
+            .collect();
+        let scan: Vec<f32> =
+            dirs.iter().map(|&(c, s)| if c > 0.0 && (s / c).abs() <= 2.0 { 1.0 / c } else { 5.0 }).collect();
+        seen.mark_scan(crate::Pose::new(4.0, 5.0, 0.0), &scan, &dirs, 5.0);
+        let fresh = seen.take_fresh();
+        assert!(fresh.len() > 5 && fresh.iter().all(|p| (p.x - 5.0).abs() < 0.15), "{fresh:?}");
+        assert!(seen.take_fresh().is_empty());
+        assert_eq!(seen.marked(), fresh.len());
+        let g = CostField::from_grid(&seen, goal, &config);
+        let around = g.cost_at(Vec2::new(2.0, 5.0)).unwrap();
+        assert!(around > 7.0, "the path goes around the seen wall: {around}");
+    }
+
+    #[test]
+    fn a_sealed_goal_is_unreachable_and_lethal_cells_fall_back() {
+        let mut map = wall_map();
+        map.obstacles.push(Shape::Box { center: [5.0, 9.0], size: [0.2, 2.0], angle_deg: 0.0 });
+        let scene = map.static_scene().unwrap();
+        let f = CostField::new(&scene, Vec2::new(8.0, 2.0), &FieldConfig::default());
+        assert_eq!(f.cost_at(Vec2::new(2.0, 2.0)), None);
+        assert_eq!(f.carrot(Vec2::new(2.0, 2.0), 1.0), None);
+        assert!(f.path(Vec2::new(2.0, 2.0)).is_empty());
+        // Right next to the wall on the goal's side: lethal, but the
+        // carrot starts from a free cell close by.
+        let near = Vec2::new(5.2, 2.0);
+        assert_eq!(f.cost_at(near), None);
+        assert!(f.carrot(near, 1.0).is_some());
+        assert!(f.clearance_at(near).unwrap() < 0.25);
+    }
+}
