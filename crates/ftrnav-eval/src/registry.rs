@@ -574,7 +574,8 @@ mod tests {
     fn seen_and_shield_suffixes_stack_in_order() {
         let f = controller("dwa+seen+shield", None).unwrap();
         assert_eq!((f.name(), f.make().name().to_string()), ("dwa+seen+shield".into(), "dwa+seen+shield".into()));
-        let (fs, missing) = resolve_controllers(&strings(&["lstm-nav+seen", "fl+seen"]), &ModelDirs::default()).unwrap();
+        let (fs, missing) =
+            resolve_controllers(&strings(&["lstm-nav+seen", "fl+seen"]), &ModelDirs::default()).unwrap();
         assert!(missing.is_empty());
         assert_eq!(fs.iter().map(ControllerFactory::name).collect::<Vec<_>>(), ["lstm-nav+seen", "fl+seen"]);
         assert!(controller("warp+seen", None).is_err());
