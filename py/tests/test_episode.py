@@ -194,3 +194,12 @@ def test_the_shield_suffix_wraps_a_controller(home):
     assert bare.outcome == "collision"
     assert shielded.outcome == "reached"
     assert shielded.controller == "fl+shield"
+
+
+@pytest.mark.parametrize("name", ["lstm-nav", "astar-seen", "dwa+seen"])
+def test_ftrnav_own_planners_run_by_name(name):
+    """ftrnav's own planners (the imitation LSTM, the map-less A* with
+    memory, a controller behind it) run like the paper's."""
+    rec = ftrnav.run_episode(ftrnav.load_map("fig19a-near-target"), name, seed=0)
+    assert rec.outcome == "reached"
+    assert rec.controller == name
