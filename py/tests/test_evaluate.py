@@ -124,10 +124,10 @@ def test_pairs_limits_the_tasks_per_map():
     assert r.results[0]["episodes"] == 3
 
 
-def test_lstm_nav_runs_from_the_shipped_or_a_given_model(tmp_path):
+def test_lstm_nav_runs_from_the_shipped_or_a_given_model(tmp_path, data_dir):
     """lstm-nav (the imitation planner) runs like the paper's planners; an
     empty --model-nav folder lists it as missing."""
-    r = ftrnav.evaluate(["barn-val"], ["lstm-nav", "astar"], pairs=3)
+    r = ftrnav.evaluate(["barn-val"], ["lstm-nav", "astar"], pairs=3, barn_dir=data_dir / "barn" / "grid")
     assert [x["controller"] for x in r.results] == ["lstm-nav", "astar"]
     assert r.results[1]["success_rate"] == 1.0
     r = ftrnav.evaluate(["fig10"], ["fl", "lstm-nav"], pairs=2, model_nav=tmp_path)
