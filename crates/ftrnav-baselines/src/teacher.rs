@@ -60,7 +60,7 @@ impl TeacherParams {
 }
 
 /// The A* teacher; see the module docs.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct AStarTeacher {
     params: TeacherParams,
     field: Option<CostField>,
@@ -72,6 +72,13 @@ pub struct AStarTeacher {
     /// The clearance the straight segment to the steering point must keep.
     clearance: f32,
     replans: usize,
+}
+
+impl Default for AStarTeacher {
+    /// The `astar` oracle with the default settings.
+    fn default() -> Self {
+        AStarTeacher::new(TeacherParams::default())
+    }
 }
 
 impl AStarTeacher {
@@ -207,14 +214,17 @@ mod tests {
     use ftrnav_map::{Map, Shape, StartGoal};
     use ftrnav_world::{Outcome, World, run_episode};
 
-    #[test]
-    fn the_teacher_goes_through_the_door_a_local_planner_misses() {
-        // A wall with a door at the far end: the goal lies straight
-        // behind the wall.
+    /// A wall with a door at the far end; the goal lies straight behind
+    /// the wall.
+    fn door() -> (World, StartGoal) {
         let mut map = Map::new("door", [0.0, 0.0], [20.0, 20.0]);
         map.obstacles.push(Shape::Wall { from: [10.0, 0.0], to: [10.0, 17.0], thickness: 0.2 });
-        let task = StartGoal::facing_goal([5.0, 5.0], [15.0, 5.0]);
-        let mut world = World::new(&map).unwrap();
+        (World::new(&map).unwrap(), StartGoal::facing_goal([5.0, 5.0], [15.0, 5.0]))
+    }
+
+    #[test]
+    fn the_teacher_goes_through_the_door_a_local_planner_misses() {
+        let (mut world, task) = door();
         let mut teacher = AStarTeacher::default();
         let rec = run_episode(&mut world, &task, &mut teacher, 0).unwrap();
         assert_eq!(rec.outcome, Outcome::Reached);
@@ -225,10 +235,7 @@ mod tests {
 
     #[test]
     fn the_seen_map_planner_discovers_the_wall_and_replans() {
-        let mut map = Map::new("door", [0.0, 0.0], [20.0, 20.0]);
-        map.obstacles.push(Shape::Wall { from: [10.0, 0.0], to: [10.0, 17.0], thickness: 0.2 });
-        let task = StartGoal::facing_goal([5.0, 5.0], [15.0, 5.0]);
-        let mut world = World::new(&map).unwrap();
+        let (mut world, task) = door();
         let mut seen = AStarTeacher::new(TeacherParams::seen());
         assert_eq!(seen.name(), "astar-seen");
         let rec = run_episode(&mut world, &task, &mut seen, 0).unwrap();

@@ -30,7 +30,7 @@
 //!
 //! The library never prints: progress goes to the `progress` callback.
 
-use ftrnav_baselines::{AStarTeacher, TeacherParams};
+use ftrnav_baselines::{AStarTeacher, Knowledge, TeacherParams};
 use ftrnav_data::collect::mix_seed;
 use ftrnav_lstm::{
     Arch, EpochReport, FastPlanner, FineTuneConfig, InputKind, LstmError, Model, ModelConfig, Track, TrainConfig,
@@ -138,7 +138,7 @@ impl ImitateConfig {
         if self.first_epochs == 0 {
             return bad("round 0 needs at least one epoch");
         }
-        if !is_astar(&self.teacher_name) && other_teacher(&self.teacher_name).is_none() {
+        if Teacher::by_name(&self.teacher_name, self.teacher).is_none() {
             return Err(ImitateError::Config(format!(
                 "unknown teacher `{}` (astar, or a controller such as fl or dwa)",
                 self.teacher_name
@@ -225,25 +225,52 @@ pub struct ImitateOutcome {
     pub rounds: Vec<RoundReport>,
 }
 
-/// `astar` (the map) or `astar-seen` (what the lidar saw).
-fn is_astar(name: &str) -> bool {
-    name == "astar" || name == "astar-seen"
+/// Who labels the states.
+enum Teacher {
+    /// `astar` (the map) or `astar-seen` (what the lidar saw).
+    AStar(Box<AStarTeacher>),
+    /// Any other controller (`fl`, `dwa` …): its turn is the label.
+    Controller(Box<dyn Controller>),
 }
 
-/// A teacher other than the A* ones, by name.
-fn other_teacher(name: &str) -> Option<Box<dyn Controller>> {
-    if is_astar(name) {
-        return None;
+impl Teacher {
+    /// The teacher called `name`; `params` set the A* ones.
+    fn by_name(name: &str, params: TeacherParams) -> Option<Teacher> {
+        match name {
+            "astar" | "astar-seen" => {
+                let knowledge = if name == "astar" { Knowledge::Map } else { Knowledge::Seen };
+                Some(Teacher::AStar(Box::new(AStarTeacher::new(TeacherParams { knowledge, ..params }))))
+            }
+            _ => ftrnav_fuzzy::by_name(name)
+                .map(|f| Box::new(f) as Box<dyn Controller>)
+                .or_else(|| ftrnav_baselines::by_name(name))
+                .map(Teacher::Controller),
+        }
     }
-    ftrnav_fuzzy::by_name(name).map(|f| Box::new(f) as Box<dyn Controller>).or_else(|| ftrnav_baselines::by_name(name))
+
+    fn reset(&mut self, setup: &EpisodeSetup<'_>) {
+        match self {
+            Teacher::AStar(t) => t.reset(setup),
+            Teacher::Controller(c) => c.reset(setup),
+        }
+    }
+
+    /// The label of the state `obs` (`None`: the A* teacher sees no path).
+    fn label(&mut self, obs: &Observation<'_>) -> Result<Option<f32>, ControllerError> {
+        match self {
+            Teacher::AStar(t) => {
+                t.observe(obs);
+                Ok(t.label(obs.pose))
+            }
+            Teacher::Controller(c) => Ok(Some(c.decide(obs)?.omega)),
+        }
+    }
 }
 
 /// Drives an episode (teacher or student), labelling every state with the
 /// teacher's turn.
 struct Recorder {
-    teacher: AStarTeacher,
-    /// A controller teacher (`fl`, `dwa` …) instead of the A* one.
-    other: Option<Box<dyn Controller>>,
+    teacher: Teacher,
     student: Option<FastPlanner>,
     input: InputKind,
     noise: Option<Normal<f32>>,
@@ -262,9 +289,6 @@ impl Controller for Recorder {
 
     fn reset(&mut self, setup: &EpisodeSetup<'_>) {
         self.teacher.reset(setup);
-        if let Some(t) = &mut self.other {
-            t.reset(setup);
-        }
         if let Some(s) = &mut self.student {
             s.reset(setup);
         }
@@ -274,13 +298,7 @@ impl Controller for Recorder {
 
     fn decide(&mut self, obs: &Observation<'_>) -> Result<Action, ControllerError> {
         encode(self.input, obs, &mut self.row)?;
-        let label = match &mut self.other {
-            Some(t) => Some(t.decide(obs)?.omega),
-            None => {
-                self.teacher.observe(obs);
-                self.teacher.label(obs.pose)
-            }
-        };
+        let label = self.teacher.label(obs)?;
         if obs.step == 0 && label.is_none() {
             self.unreachable = true;
         }
@@ -312,17 +330,16 @@ fn rollouts(
     round: usize,
 ) -> Result<(Vec<Track>, Vec<Outcome>), ImitateError> {
     let sigma = if student.is_some() { config.student_noise } else { config.teacher_noise };
+    let teacher = || {
+        Teacher::by_name(&config.teacher_name, config.teacher)
+            .ok_or_else(|| ImitateError::Config(format!("unknown teacher `{}`", config.teacher_name)))
+    };
     let results: Vec<Result<(Track, Outcome), ImitateError>> = tasks
         .par_iter()
         .enumerate()
         .map(|(i, t)| {
             let mut rec = Recorder {
-                teacher: AStarTeacher::new(if config.teacher_name == "astar-seen" {
-                    TeacherParams { knowledge: ftrnav_baselines::Knowledge::Seen, ..config.teacher }
-                } else {
-                    config.teacher
-                }),
-                other: other_teacher(&config.teacher_name),
+                teacher: teacher()?,
                 student: student.map(|m| FastPlanner::new(m, "student")),
                 input: config.input,
                 noise: (sigma > 0.0).then(|| Normal::new(0.0, sigma)).and_then(Result::ok),
