@@ -61,16 +61,18 @@ pub struct EvaluateArgs {
     /// grids with the BARN score; barn-train, barn-val, barn-test: the BARN
     /// worlds of one split (index ≡ 1–3, 4, 5/0 mod 6); fig10: the
     /// validation scenario's 100 pairs; gen-val, gen-test: 30 and 50
-    /// procedural worlds (`ftrnav map generate`) of the validation and test
-    /// splits; movingai, rosmap: the --map files. Test suites:
-    /// paper-static, home, dynamic, barn-test, gen-test, movingai, rosmap
+    /// procedural worlds (`ftrnav map generate`, mixed kinds) of the
+    /// validation and test splits; grid-val, grid-test: the same with
+    /// random-grid and warehouse worlds; movingai, rosmap: the --map files.
+    /// Test suites: paper-static, home, dynamic, barn-test, gen-test,
+    /// grid-test, movingai, rosmap
     /// (maps/README.md#splits). Default: paper-static and home, or
     /// with --map the suites its files belong to.
     #[arg(
         long = "suite",
         value_name = "NAME",
         value_delimiter = ',',
-        value_parser = ["paper-static", "home", "dynamic", "barn", "barn-train", "barn-val", "barn-test", "fig10", "gen-val", "gen-test", "movingai", "rosmap"],
+        value_parser = ["paper-static", "home", "dynamic", "barn", "barn-train", "barn-val", "barn-test", "fig10", "gen-val", "gen-test", "grid-val", "grid-test", "movingai", "rosmap"],
     )]
     pub suites: Vec<String>,
     /// Controllers, comma-separated: fl, lstm-ft, lstm-ftr, lstm-nav, dwa,
@@ -331,10 +333,12 @@ pub enum MapCommand {
         pairs: Option<usize>,
     },
     /// Make seeded procedural worlds (rooms joined by doors, U traps,
-    /// clutter, corridors, BARN-like caves) as map files, and draw them.
+    /// clutter, corridors, BARN-like caves, random 1 m grids, warehouses)
+    /// as map files, and draw them.
     Generate {
-        /// Kind of world: rooms, traps, clutter, corridors, cave, mixed.
-        #[arg(long, default_value = "mixed", value_parser = ["rooms", "traps", "clutter", "corridors", "cave", "mixed"])]
+        /// Kind of world: rooms, traps, clutter, corridors, cave, grid,
+        /// warehouse, mixed (one of the first five).
+        #[arg(long, default_value = "mixed", value_parser = ["rooms", "traps", "clutter", "corridors", "cave", "grid", "warehouse", "mixed"])]
         kind: String,
         /// Seed of the first world; world k gets seed + k.
         #[arg(long, default_value_t = 0, value_name = "N")]
@@ -467,7 +471,7 @@ pub struct RefineArgs {
     /// best iteration (pooled with --test-map's pairs); repeat or
     /// comma-separate. barn-val adds the 50 BARN validation worlds (≡ 4 mod
     /// 6). Default: none (the paper's method).
-    #[arg(long = "validation-suite", value_name = "NAME", value_delimiter = ',', value_parser = ["barn-val", "gen-val"])]
+    #[arg(long = "validation-suite", value_name = "NAME", value_delimiter = ',', value_parser = ["barn-val", "gen-val", "grid-val"])]
     pub validation_suites: Vec<String>,
     /// Folder of BARN grid_N.txt files for --validation-suite barn-val
     /// (default ../shared/data/barn/grid).
@@ -497,10 +501,18 @@ pub struct ImitateArgs {
     /// Seeded start–goal pairs per training map.
     #[arg(long, default_value_t = 40, value_name = "N")]
     pub pairs: usize,
-    /// Procedural worlds (`ftrnav map generate --kind mixed`, train split,
-    /// seeds from --seed) whose pairs join the training tasks.
-    #[arg(long, default_value_t = 150, value_name = "N")]
-    pub generated: u64,
+    /// Procedural worlds of the train split (seeds from --seed) whose pairs
+    /// join the training tasks: `KIND=N` items, comma-separated, for the
+    /// kinds of `ftrnav map generate --kind` (a bare `N` means `mixed=N`;
+    /// `0` for none).
+    #[arg(
+        long,
+        default_value = "mixed=150,grid=50,warehouse=50",
+        value_name = "KIND=N[,…]",
+        value_delimiter = ',',
+        value_parser = parse_generated
+    )]
+    pub generated: Vec<(ftrnav_map::WorldKind, u64)>,
     /// Procedural worlds of the validation split (the first N of the
     /// gen-val suite's fixed set) whose pairs join the validation tasks.
     #[arg(long, default_value_t = 0, value_name = "N")]
@@ -514,13 +526,13 @@ pub struct ImitateArgs {
     #[arg(long = "train-suite", value_name = "NAME", value_delimiter = ',', default_value = "barn-train")]
     pub train_suites: Vec<String>,
     /// Suites that choose the best round (validation split only): fig10,
-    /// barn-val, gen-val; `none` for none (then --generated-validation
+    /// barn-val, gen-val, grid-val; `none` for none (then --generated-validation
     /// must give some).
     #[arg(
         long = "validation-suite",
         value_name = "NAME",
         value_delimiter = ',',
-        default_value = "fig10,barn-val,gen-val"
+        default_value = "fig10,barn-val,gen-val,grid-val"
     )]
     pub validation_suites: Vec<String>,
     /// Folder of BARN grid_N.txt files (default ../shared/data/barn/grid).
@@ -533,8 +545,9 @@ pub struct ImitateArgs {
     /// Hidden layers of the student.
     #[arg(long, default_value = "L64F32", value_name = "LAYERS")]
     pub hidden: String,
-    /// DAgger rounds after the teacher's round 0.
-    #[arg(long, default_value_t = 2, value_name = "N")]
+    /// DAgger rounds after the teacher's round 0 (each about 2 minutes on
+    /// 2 cores; a second round was never chosen on validation).
+    #[arg(long, default_value_t = 1, value_name = "N")]
     pub rounds: usize,
     /// Epochs of round 0 (fresh weights).
     #[arg(long, default_value_t = 60, value_name = "N")]
@@ -561,10 +574,38 @@ pub struct ImitateArgs {
     /// The A* teacher's look-ahead along its path (m).
     #[arg(long, default_value_t = 1.0, value_name = "M")]
     pub lookahead: f32,
+    /// Free travel (m) the A* teacher's turn must leave the clearance law;
+    /// where its pure-pursuit turn leaves less (a wall at the flank), it
+    /// labels the nearest turn that does. 0: off.
+    #[arg(long, default_value_t = ftrnav_baselines::UNBLOCK_TRAVEL, value_name = "M")]
+    pub unblock: f32,
+    /// What the goal input of the recorded states is: `both` (every state
+    /// twice: toward the real goal, and toward a carrot --carrot metres
+    /// along the A* teacher's path, so one network serves as `lstm-nav` and
+    /// behind the seen-map planner as `lstm-nav+seen`; validation averages
+    /// the two), `goal` (the real goal only) or `carrot` (carrots only; the
+    /// model then needs `+seen`).
+    #[arg(long, default_value = "both", value_parser = ["both", "goal", "carrot"], value_name = "VIEWS")]
+    pub views: String,
+    /// The carrot's distance along the teacher's path (m); the seen-map
+    /// planner hands carrots 3 m ahead.
+    #[arg(long, default_value_t = ftrnav_baselines::SEEN_LOOKAHEAD, value_name = "M")]
+    pub carrot: f32,
     /// Seeds the pairs, the noise, the weights and the shuffles.
     #[arg(long, default_value_t = 0, value_name = "N")]
     pub seed: u64,
     /// Allow test-split maps among the training or validation maps.
     #[arg(long)]
     pub allow_test_maps: bool,
+}
+
+/// One `--generated` item: `KIND=N`, or a bare `N` for `mixed=N`.
+fn parse_generated(item: &str) -> Result<(ftrnav_map::WorldKind, u64), String> {
+    let (kind, count) = item.split_once('=').unwrap_or(("mixed", item));
+    let kind = ftrnav_map::WorldKind::from_name(kind.trim()).ok_or_else(|| {
+        let known: Vec<&str> = ftrnav_map::WorldKind::ALL.iter().map(|k| k.as_str()).collect();
+        format!("unknown world kind `{kind}` (known: {})", known.join(", "))
+    })?;
+    let count = count.trim().parse().map_err(|_| format!("`{count}` is not a count of worlds"))?;
+    Ok((kind, count))
 }

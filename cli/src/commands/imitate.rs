@@ -37,8 +37,11 @@ pub fn run(args: ImitateArgs) -> Result<ExitCode> {
         student_noise: args.student_noise,
         teacher: ftrnav_baselines::TeacherParams {
             lookahead: args.lookahead,
+            unblock: args.unblock,
             ..ftrnav_baselines::TeacherParams::default()
         },
+        carrot: (args.views != "goal").then_some(args.carrot),
+        both_views: args.views == "both",
         seed: args.seed,
         teacher_name: args.teacher.clone(),
         ..ImitateConfig::default()
@@ -140,10 +143,12 @@ fn build_tasks(args: &ImitateArgs) -> Result<Tasks> {
     }
     // Procedural worlds: train seeds depend on --seed, validation ones are
     // the fixed set of the gen-val suite (ftrnav_map::world_seed).
-    for (count, split) in [(args.generated, Split::Train), (args.generated_validation, Split::Validation)] {
+    let validation = [(ftrnav_map::WorldKind::Mixed, args.generated_validation, Split::Validation)];
+    let train = args.generated.iter().map(|&(kind, count)| (kind, count, Split::Train));
+    for (kind, count, split) in train.chain(validation) {
         for k in 0..count {
             let world_seed = ftrnav_map::world_seed(split, k, args.seed);
-            let map = ftrnav_map::generate(ftrnav_map::WorldKind::Mixed, world_seed, args.generated_pairs, split);
+            let map = ftrnav_map::generate(kind, world_seed, args.generated_pairs, split);
             let pairs = map.pairs(&map.robot_profile()).with_context(|| format!("sampling pairs on {}", map.name))?;
             let w = tasks.worlds.len();
             tasks.worlds.push(World::new(&map)?);

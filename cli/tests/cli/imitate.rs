@@ -3,10 +3,11 @@
 use crate::{ftrnav, ftrnav_threads, stderr, stdout};
 
 /// A tiny imitation run: one shipped map, one generated training world and
-/// one validation world, one DAgger round, a 4-unit network.
-fn tiny(out: &std::path::Path, threads: &str) -> std::process::Output {
+/// one validation world, one DAgger round, a 4-unit network; `extra`
+/// flags after those.
+fn tiny(out: &std::path::Path, threads: &str, extra: &[&str]) -> std::process::Output {
     let out = out.to_str().unwrap();
-    let args = [
+    let base = [
         "imitate",
         "--out",
         out,
@@ -33,6 +34,7 @@ fn tiny(out: &std::path::Path, threads: &str) -> std::process::Output {
         "--hidden",
         "L4",
     ];
+    let args: Vec<&str> = base.iter().chain(extra).copied().collect();
     ftrnav_threads(&args, threads)
 }
 
@@ -40,9 +42,9 @@ fn tiny(out: &std::path::Path, threads: &str) -> std::process::Output {
 fn imitate_writes_a_scan_model_the_same_on_one_or_two_threads() {
     let dir = tempfile::tempdir().unwrap();
     let (a, b) = (dir.path().join("a"), dir.path().join("b"));
-    let one = tiny(&a, "1");
+    let one = tiny(&a, "1", &[]);
     assert!(one.status.success(), "{}", stderr(&one));
-    let two = tiny(&b, "2");
+    let two = tiny(&b, "2", &[]);
     assert!(two.status.success(), "{}", stderr(&two));
     let text = stdout(&one);
     assert!(text.contains("| round |") && text.contains("scan input"), "{text}");
@@ -70,6 +72,29 @@ fn imitate_writes_a_scan_model_the_same_on_one_or_two_threads() {
     ]);
     assert!(ev.status.success(), "{}", stderr(&ev));
     assert!(stdout(&ev).contains("lstm-nav"));
+}
+
+#[test]
+fn imitate_trains_a_carrot_follower_on_chosen_world_kinds() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("c");
+    let o = tiny(&out, "2", &["--generated", "grid=1,warehouse=1", "--views", "carrot", "--carrot", "2.5"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("imitate.json")).unwrap()).unwrap();
+    assert_eq!(report["config"]["carrot"], 2.5);
+    assert_eq!(report["config"]["both_views"], false);
+    // --generated adds up: 2 pairs on `empty` + 2 on each of the mixed,
+    // grid and warehouse worlds (a trap world would add escape tasks).
+    assert!(report["train_tasks"].as_u64().unwrap() >= 8, "{}", report["train_tasks"]);
+    // A bad kind and a carrot with a controller teacher are refused.
+    let o = tiny(&dir.path().join("d"), "2", &["--generated", "moon=3"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("unknown world kind `moon`"), "{}", stderr(&o));
+    let o = tiny(&dir.path().join("e"), "2", &["--teacher", "fl"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("carrots come from the A* teacher"), "{}", stderr(&o));
+    assert!(!dir.path().join("e").join("model.json").exists());
 }
 
 #[test]

@@ -65,8 +65,8 @@ mod teacher;
 pub use apf::{Apf, ApfParams};
 pub use dwa::{Dwa, DwaParams};
 pub use error::BaselineError;
-pub use seen::{SEEN_SUFFIX, SeenCarrot};
-pub use teacher::{AStarTeacher, Knowledge, TeacherParams};
+pub use seen::{SEEN_LOOKAHEAD, SEEN_SUFFIX, SeenCarrot};
+pub use teacher::{AStarTeacher, Knowledge, TeacherParams, UNBLOCK_TRAVEL};
 
 use ftrnav_world::Controller;
 

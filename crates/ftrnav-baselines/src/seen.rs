@@ -19,12 +19,16 @@ use crate::{AStarTeacher, TeacherParams};
 /// The suffix of a controller behind the seen-map planner (`dwa+seen`).
 pub const SEEN_SUFFIX: &str = "+seen";
 
+/// How far along the plan [`SeenCarrot`] puts the carrot by default (m).
+pub const SEEN_LOOKAHEAD: f32 = 3.0;
+
 /// A controller fed carrots by the seen-map planner (see the module docs).
 pub struct SeenCarrot {
     inner: Box<dyn Controller>,
     planner: AStarTeacher,
     name: String,
-    /// How far along the planned path the carrot lies (m). Default 3 m.
+    /// How far along the planned path the carrot lies (m). Default
+    /// [`SEEN_LOOKAHEAD`].
     pub lookahead: f32,
     last_pose: Option<Pose>,
 }
@@ -33,7 +37,13 @@ impl SeenCarrot {
     /// `inner` behind the planner, with the default look-ahead.
     pub fn new(inner: Box<dyn Controller>) -> SeenCarrot {
         let name = format!("{}{SEEN_SUFFIX}", inner.name());
-        SeenCarrot { inner, planner: AStarTeacher::new(TeacherParams::seen()), name, lookahead: 3.0, last_pose: None }
+        SeenCarrot {
+            inner,
+            planner: AStarTeacher::new(TeacherParams::seen()),
+            name,
+            lookahead: SEEN_LOOKAHEAD,
+            last_pose: None,
+        }
     }
 
     /// The same under another name (a registry's `NAME+seen#k`).

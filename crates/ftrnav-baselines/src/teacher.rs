@@ -44,11 +44,25 @@ pub struct TeacherParams {
     /// What the planner knows.
     #[serde(default)]
     pub knowledge: Knowledge,
+    /// Free travel (m) the clearance law must leave in the heading the
+    /// teacher turns to; where the pure-pursuit turn leaves less (a wall at
+    /// the flank, a corner the path cuts), it takes the nearest turn that
+    /// does ([`Observation::unblocked_turn`]). 0 turns this off.
+    #[serde(default)]
+    pub unblock: f32,
 }
+
+/// [`TeacherParams::unblock`]'s default (m).
+pub const UNBLOCK_TRAVEL: f32 = 0.15;
 
 impl Default for TeacherParams {
     fn default() -> Self {
-        TeacherParams { lookahead: 1.0, field: FieldConfig::default(), knowledge: Knowledge::Map }
+        TeacherParams {
+            lookahead: 1.0,
+            field: FieldConfig::default(),
+            knowledge: Knowledge::Map,
+            unblock: UNBLOCK_TRAVEL,
+        }
     }
 }
 
@@ -110,12 +124,15 @@ impl AStarTeacher {
             let near = self.clearance + 2.0 * self.config.resolution;
             field.path(obs.pose.position()).iter().any(|p| fresh.iter().any(|q| (*p - *q).length() < near))
         };
+        let here = obs.pose.position();
         let replan = match &self.field {
             None => true,
-            Some(f) => !fresh.is_empty() && (f.cost_at(obs.pose.position()).is_none() || blocked(f)),
+            // Drifted out of a partial field's settled cells.
+            Some(f) if !f.is_complete() && f.carrot(here, 0.0).is_none() => true,
+            Some(f) => !fresh.is_empty() && (f.cost_at(here).is_none() || blocked(f)),
         };
         if replan {
-            self.field = Some(CostField::from_grid(seen, self.goal, &self.config));
+            self.field = Some(CostField::from_grid_toward(seen, self.goal, here, &self.config));
             self.replans += 1;
         }
     }
@@ -155,6 +172,15 @@ impl AStarTeacher {
             return Some(0.0);
         }
         Some(wrap_angle(to.y.atan2(to.x) - pose.theta).clamp(-self.max_turn, self.max_turn))
+    }
+}
+
+impl AStarTeacher {
+    /// [`AStarTeacher::label`] at the observation's pose, turned away from
+    /// a freezing heading ([`TeacherParams::unblock`]).
+    pub fn label_obs(&self, obs: &Observation<'_>) -> Option<f32> {
+        let omega = self.label(obs.pose)?;
+        Some(if self.params.unblock > 0.0 { obs.unblocked_turn(omega, self.params.unblock) } else { omega })
     }
 }
 
@@ -203,7 +229,7 @@ impl Controller for AStarTeacher {
             return Err("astar needs the known map (the episode gave no scene)".into());
         }
         // Unreachable from here: head straight for the goal.
-        let omega = self.label(obs.pose).unwrap_or(obs.features.angle.clamp(-self.max_turn, self.max_turn));
+        let omega = self.label_obs(obs).unwrap_or(obs.features.angle.clamp(-self.max_turn, self.max_turn));
         Ok(Action { v: obs.speed_by(SpeedLaw::Clearance, omega), omega })
     }
 }

@@ -39,6 +39,11 @@ pub enum SuiteKind {
     GenVal,
     /// Procedural worlds of the test split ([`GENERATED_TEST_WORLDS`]).
     GenTest,
+    /// Procedural `grid` and `warehouse` worlds (alternating) of the
+    /// validation split: the structure of MovingAI grids and building maps.
+    GridVal,
+    /// The same kinds of the test split.
+    GridTest,
     /// MovingAI maps and scenarios.
     Movingai,
     /// ROS `map_server` maps.
@@ -47,7 +52,7 @@ pub enum SuiteKind {
 
 impl SuiteKind {
     /// Every kind, in the order reports list them.
-    pub const ALL: [SuiteKind; 12] = [
+    pub const ALL: [SuiteKind; 14] = [
         SuiteKind::PaperStatic,
         SuiteKind::Home,
         SuiteKind::Dynamic,
@@ -60,6 +65,8 @@ impl SuiteKind {
         SuiteKind::Fig10,
         SuiteKind::GenVal,
         SuiteKind::GenTest,
+        SuiteKind::GridVal,
+        SuiteKind::GridTest,
     ];
 
     /// The name on the command line and in reports.
@@ -77,6 +84,8 @@ impl SuiteKind {
             SuiteKind::Fig10 => "fig10",
             SuiteKind::GenVal => "gen-val",
             SuiteKind::GenTest => "gen-test",
+            SuiteKind::GridVal => "grid-val",
+            SuiteKind::GridTest => "grid-test",
         }
     }
 
@@ -85,13 +94,14 @@ impl SuiteKind {
     pub fn split(self) -> Option<Split> {
         match self {
             SuiteKind::BarnTrain => Some(Split::Train),
-            SuiteKind::BarnVal | SuiteKind::Fig10 | SuiteKind::GenVal => Some(Split::Validation),
+            SuiteKind::BarnVal | SuiteKind::Fig10 | SuiteKind::GenVal | SuiteKind::GridVal => Some(Split::Validation),
             SuiteKind::Barn => None,
             SuiteKind::PaperStatic
             | SuiteKind::Home
             | SuiteKind::Dynamic
             | SuiteKind::BarnTest
             | SuiteKind::GenTest
+            | SuiteKind::GridTest
             | SuiteKind::Movingai
             | SuiteKind::Rosmap => Some(Split::Test),
         }
@@ -602,24 +612,27 @@ impl Suite {
         })
     }
 
-    /// `gen-val` or `gen-test`: the fixed procedural worlds of the split
-    /// ([`ftrnav_map::world_seed`]), `mixed` kind, [`GENERATED_PAIRS`]
-    /// sampled pairs each plus a trap world's escape tasks, only pairs
-    /// joined by an A* path. `worlds` caps the number of worlds.
+    /// `gen-val`, `gen-test`, `grid-val` or `grid-test`: the fixed
+    /// procedural worlds of the split ([`ftrnav_map::world_seed`]), `mixed`
+    /// kind (`gen-*`) or `grid` and `warehouse` in turn (`grid-*`),
+    /// [`GENERATED_PAIRS`] sampled pairs each plus a trap world's escape
+    /// tasks, only pairs joined by an A* path. `worlds` caps the number of
+    /// worlds.
     pub fn generated(kind: SuiteKind, worlds: Option<usize>, seed: u64) -> Result<Suite, EvalError> {
+        use ftrnav_map::WorldKind;
         let (split, count) = match kind {
-            SuiteKind::GenVal => (Split::Validation, GENERATED_VAL_WORLDS),
+            SuiteKind::GenVal | SuiteKind::GridVal => (Split::Validation, GENERATED_VAL_WORLDS),
             _ => (Split::Test, GENERATED_TEST_WORLDS),
+        };
+        let kinds: &[WorldKind] = match kind {
+            SuiteKind::GridVal | SuiteKind::GridTest => &[WorldKind::Grid, WorldKind::Warehouse],
+            _ => &[WorldKind::Mixed],
         };
         let count = worlds.map_or(count, |w| (w as u64).min(count));
         let mut out = Vec::new();
         for k in 0..count {
-            let map = ftrnav_map::generate(
-                ftrnav_map::WorldKind::Mixed,
-                ftrnav_map::world_seed(split, k, 0),
-                GENERATED_PAIRS,
-                split,
-            );
+            let world_kind = kinds[k as usize % kinds.len()];
+            let map = ftrnav_map::generate(world_kind, ftrnav_map::world_seed(split, k, 0), GENERATED_PAIRS, split);
             let drawn = map.pairs(&map.robot_profile())?;
             let lengths = shortest_lengths(&map, &drawn)?;
             let (tasks, shortest): (Vec<StartGoal>, Vec<Option<f32>>) =
@@ -634,9 +647,10 @@ impl Suite {
         nonempty(Suite {
             kind,
             description: format!(
-                "{episodes} start–goal pairs on {} procedural worlds of the {} split (`ftrnav map generate --kind mixed`)",
+                "{episodes} start–goal pairs on {} procedural worlds of the {} split (`ftrnav map generate --kind {}`)",
                 out.len(),
-                split.as_str()
+                split.as_str(),
+                kinds.iter().map(|k| k.as_str()).collect::<Vec<_>>().join("|")
             ),
             maps: out,
             barn: None,

@@ -11,7 +11,7 @@ use ftrnav_eval::{
     Aggregator, BarnSettings, ControllerSpec, EpisodeRow, Report, Suite, SuiteInfo, SuiteKind, barn_score, evaluate,
     percentile,
 };
-use ftrnav_map::{Map, Mover, Sampler, Shape};
+use ftrnav_map::{Map, Mover, Sampler, Shape, Split};
 use ftrnav_world::{Outcome, Seek};
 
 fn row(outcome: Outcome, path: f32, shortest: Option<f32>, steps: usize, decision_us: f64) -> EpisodeRow {
@@ -381,4 +381,22 @@ fn seed_groups_pool_their_members_seed_by_seed() {
     let g = report.seeds.iter().find(|g| g.controller == "ftr").unwrap();
     assert_eq!(g.members, ["ftr#1", "ftr#2"]);
     assert!((g.success_rate[0] - 5.0 / 6.0).abs() < 1e-9);
+}
+
+#[test]
+fn generated_suites_hold_their_split_and_kinds() {
+    for (kind, split, kinds) in [
+        (SuiteKind::GridVal, Split::Validation, ["gen-grid-500000", "gen-warehouse-500001"]),
+        (SuiteKind::GridTest, Split::Test, ["gen-grid-900000", "gen-warehouse-900001"]),
+    ] {
+        let suite = Suite::generated(kind, Some(2), 0).unwrap();
+        assert_eq!(kind.split(), Some(split));
+        let names: Vec<&str> = suite.maps.iter().map(|m| m.map.name.as_str()).collect();
+        assert_eq!(names, kinds);
+        assert!(suite.maps.iter().all(|m| m.map.split == Some(split) && !m.tasks.is_empty()));
+        assert!(suite.description.contains("grid|warehouse"), "{}", suite.description);
+    }
+    // gen-val keeps drawing the first five kinds (`mixed`).
+    let mixed = Suite::generated(SuiteKind::GenVal, Some(3), 0).unwrap();
+    assert!(mixed.maps.iter().all(|m| m.map.name.starts_with("gen-mixed-")));
 }

@@ -2,8 +2,16 @@
 //! 2011): how ftrnav trains `lstm-nav`.
 //!
 //! - **Teacher.** [`AStarTeacher`] sees the known static map: it follows a
-//!   clearance-weighted A* cost field to the goal. It labels any pose with
-//!   the turn it would command there ([`AStarTeacher::label`]).
+//!   clearance-weighted A* cost field to the goal. It labels any state with
+//!   the turn it would command there ([`AStarTeacher::label_obs`]: pure
+//!   pursuit along the field, turned away from a heading where the
+//!   clearance law would freeze the robot).
+//! - **Two views of every state** (the default): the same state and label
+//!   are recorded once toward the real goal and once toward a *carrot*
+//!   3 m along the teacher's path, the goal the seen-map planner hands a
+//!   controller behind it (`NAME+seen`). One network so learns to seek a
+//!   goal alone and to follow carrots ([`ImitateConfig::carrot`],
+//!   [`ImitateConfig::both_views`]).
 //! - **Student.** An LSTM on the lidar and the goal only (by default the
 //!   37-beam [`InputKind::Scan`] input: the paper's seven features, every
 //!   beam and the goal distance). It never sees the map. It learns ω; both
@@ -19,8 +27,10 @@
 //!   teacher labels every state the student visits, the new tracks join
 //!   the aggregate, and the student is fine-tuned on all of it.
 //! - **Selection on validation only.** After every round the student runs
-//!   the validation tasks; the round with the best success rate (then
-//!   fewer collisions) is the result. Test maps are never touched.
+//!   the validation tasks (alone, and with two views behind the seen-map
+//!   planner too, the two rates averaged); the round with the best
+//!   success rate (then fewer collisions) is the result. Test maps are
+//!   never touched.
 //! - **Mirroring** (on by default) adds the left–right mirror image of
 //!   every track, as the paper does for its FL data (§4.3).
 //! - **Deterministic.** Every random choice flows from
@@ -30,15 +40,16 @@
 //!
 //! The library never prints: progress goes to the `progress` callback.
 
-use ftrnav_baselines::{AStarTeacher, Knowledge, TeacherParams};
+use ftrnav_baselines::{AStarTeacher, Knowledge, SEEN_LOOKAHEAD, SeenCarrot, TeacherParams};
 use ftrnav_data::collect::mix_seed;
+use ftrnav_geom::Vec2;
 use ftrnav_lstm::{
     Arch, EpochReport, FastPlanner, FineTuneConfig, InputKind, LstmError, Model, ModelConfig, Track, TrainConfig,
     encode, fine_tune_tracks, train_tracks,
 };
 use ftrnav_map::StartGoal;
 use ftrnav_world::{
-    Action, Controller, ControllerError, EngineError, EpisodeSetup, Observation, Outcome, SpeedLaw, World,
+    Action, Controller, ControllerError, EngineError, EpisodeSetup, Features, Observation, Outcome, SpeedLaw, World,
 };
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -98,6 +109,23 @@ pub struct ImitateConfig {
     pub teacher_name: String,
     /// The A* teacher's settings.
     pub teacher: TeacherParams,
+    /// Train the student to follow carrots instead of seeking the goal:
+    /// with `Some(d)` its goal input is the point `d` metres along the A*
+    /// teacher's path (the goal once nearer), the seven features recomputed
+    /// toward it, and validation runs it behind the seen-map planner
+    /// ([`SeenCarrot`] with the same look-ahead), as it is deployed
+    /// (`NAME+seen`). Needs an A* teacher. `None`: the goal. Default 3 m
+    /// (the seen-map planner's own look-ahead), with
+    /// [`ImitateConfig::both_views`].
+    #[serde(default)]
+    pub carrot: Option<f32>,
+    /// With [`ImitateConfig::carrot`]: keep the goal-seeking view of every
+    /// state too (two tracks per rollout, the same labels), so one network
+    /// serves alone and behind the seen-map planner; the student drives
+    /// its DAgger rollouts on the goal view, and validation averages its
+    /// success alone and behind the planner.
+    #[serde(default)]
+    pub both_views: bool,
     /// Seeds everything.
     pub seed: u64,
 }
@@ -107,7 +135,7 @@ impl Default for ImitateConfig {
         ImitateConfig {
             input: InputKind::Scan { beams: 37 },
             arch: Arch::new(vec![64], vec![32]).unwrap_or_default(),
-            rounds: 2,
+            rounds: 1,
             first_epochs: 60,
             round_epochs: 8,
             learning_rate: 0.003,
@@ -118,6 +146,8 @@ impl Default for ImitateConfig {
             mirror: true,
             teacher_name: "astar".into(),
             teacher: TeacherParams::default(),
+            carrot: Some(SEEN_LOOKAHEAD),
+            both_views: true,
             seed: 0,
         }
     }
@@ -137,6 +167,16 @@ impl ImitateConfig {
         }
         if self.first_epochs == 0 {
             return bad("round 0 needs at least one epoch");
+        }
+        if let Some(d) = self.carrot {
+            if !(d.is_finite() && d > 0.0) {
+                return bad("the carrot look-ahead must be > 0");
+            }
+            if !matches!(self.teacher_name.as_str(), "astar" | "astar-seen") {
+                return bad(
+                    "carrots come from the A* teacher's path: use --teacher astar or astar-seen, or --views goal",
+                );
+            }
         }
         if Teacher::by_name(&self.teacher_name, self.teacher).is_none() {
             return Err(ImitateError::Config(format!(
@@ -260,9 +300,20 @@ impl Teacher {
         match self {
             Teacher::AStar(t) => {
                 t.observe(obs);
-                Ok(t.label(obs.pose))
+                Ok(t.label_obs(obs))
             }
             Teacher::Controller(c) => Ok(Some(c.decide(obs)?.omega)),
+        }
+    }
+
+    /// The point `lookahead` metres along the A* teacher's path from
+    /// `here` (the goal once nearer; the goal where there is no path).
+    fn carrot(&self, here: Vec2, goal: Vec2, lookahead: f32) -> Vec2 {
+        match self {
+            Teacher::AStar(t) if (goal - here).length() > lookahead => {
+                t.field().and_then(|f| f.carrot(here, lookahead)).unwrap_or(goal)
+            }
+            _ => goal,
         }
     }
 }
@@ -280,6 +331,14 @@ struct Recorder {
     max_turn: f32,
     /// The teacher could not label the first state (no path to the goal).
     unreachable: bool,
+    /// [`ImitateConfig::carrot`].
+    carrot: Option<f32>,
+    /// The last position (for the carrot view's `r_GR`).
+    last_position: Option<Vec2>,
+    /// The carrot view's track when the goal view drives
+    /// ([`ImitateConfig::both_views`]).
+    carrot_track: Option<Track>,
+    carrot_row: Vec<f32>,
 }
 
 impl Controller for Recorder {
@@ -294,16 +353,37 @@ impl Controller for Recorder {
         }
         self.max_turn = setup.profile.max_turn;
         self.track = Track::new(self.input.width());
+        if let Some(t) = &mut self.carrot_track {
+            *t = Track::new(self.input.width());
+        }
+        self.last_position = None;
     }
 
     fn decide(&mut self, obs: &Observation<'_>) -> Result<Action, ControllerError> {
-        encode(self.input, obs, &mut self.row)?;
         let label = self.teacher.label(obs)?;
+        if let Some(d) = self.carrot {
+            // The carrot view: the goal replaced by the carrot, as
+            // SeenCarrot hands it at run time.
+            let here = obs.pose.position();
+            let carrot = self.teacher.carrot(here, obs.goal, d);
+            let last = self.last_position.map(|p| (carrot - p).length());
+            self.last_position = Some(here);
+            let features = Features::compute(obs.lidar.sectors(obs.scan), obs.pose, carrot, last);
+            let local = Observation { goal: carrot, features, ..obs.clone() };
+            let row = if self.carrot_track.is_some() { &mut self.carrot_row } else { &mut self.row };
+            encode(self.input, &local, row)?;
+        }
+        if self.carrot.is_none() || self.carrot_track.is_some() {
+            encode(self.input, obs, &mut self.row)?;
+        }
         if obs.step == 0 && label.is_none() {
             self.unreachable = true;
         }
         let label = label.unwrap_or(obs.features.angle.clamp(-self.max_turn, self.max_turn));
         self.track.push(&self.row, label);
+        if let Some(t) = &mut self.carrot_track {
+            t.push(&self.carrot_row, label);
+        }
         let mut omega = match &mut self.student {
             Some(s) => s.predict(&self.row),
             None => label,
@@ -320,8 +400,10 @@ impl Controller for Recorder {
 }
 
 /// Runs every task with the teacher (no `student`) or the student, and
-/// returns the labelled tracks and the outcomes, in task order. The track
-/// of a task whose goal the teacher cannot reach is empty.
+/// returns the labelled tracks (one per task, two with
+/// [`ImitateConfig::both_views`]: the goal view, then the carrot view) and
+/// the outcomes, in task order. The tracks of a task whose goal the
+/// teacher cannot reach are empty.
 fn rollouts(
     config: &ImitateConfig,
     worlds: &[World],
@@ -334,7 +416,7 @@ fn rollouts(
         Teacher::by_name(&config.teacher_name, config.teacher)
             .ok_or_else(|| ImitateError::Config(format!("unknown teacher `{}`", config.teacher_name)))
     };
-    let results: Vec<Result<(Track, Outcome), ImitateError>> = tasks
+    let results: Vec<Result<(Vec<Track>, Outcome), ImitateError>> = tasks
         .par_iter()
         .enumerate()
         .map(|(i, t)| {
@@ -348,33 +430,53 @@ fn rollouts(
                 track: Track::new(config.input.width()),
                 max_turn: std::f32::consts::FRAC_PI_2,
                 unreachable: false,
+                carrot: config.carrot,
+                last_position: None,
+                carrot_track: (config.carrot.is_some() && config.both_views).then(|| Track::new(config.input.width())),
+                carrot_row: vec![0.0; config.input.width()],
             };
             let mut world = worlds[t.world].clone();
             let record = ftrnav_world::run_episode(&mut world, &t.task, &mut rec, t.seed)
                 .map_err(|source| ImitateError::Rollout { task: i, source })?;
-            let track = if rec.unreachable { Track::new(config.input.width()) } else { rec.track };
-            Ok((track, record.outcome))
+            let empty = || Track::new(config.input.width());
+            let mut tracks = vec![if rec.unreachable { empty() } else { rec.track }];
+            tracks.extend(rec.carrot_track.map(|t| if rec.unreachable { empty() } else { t }));
+            Ok((tracks, record.outcome))
         })
         .collect();
     let mut tracks = Vec::with_capacity(results.len());
     let mut outcomes = Vec::with_capacity(results.len());
     for r in results {
         let (t, o) = r?;
-        tracks.push(t);
+        tracks.extend(t);
         outcomes.push(o);
     }
     Ok((tracks, outcomes))
 }
 
-/// The student's (success, collision) rates on `tasks`.
-pub fn validate(model: &Model, worlds: &[World], tasks: &[Task]) -> Result<(f64, f64), ImitateError> {
+/// The student's (success, collision) rates on `tasks`; with `carrot`,
+/// behind the seen-map planner at that look-ahead.
+pub fn validate(
+    model: &Model,
+    carrot: Option<f32>,
+    worlds: &[World],
+    tasks: &[Task],
+) -> Result<(f64, f64), ImitateError> {
     let outcomes: Vec<Result<Outcome, ImitateError>> = tasks
         .par_iter()
         .enumerate()
         .map(|(i, t)| {
             let mut world = worlds[t.world].clone();
-            let mut planner = FastPlanner::new(model, "student");
-            ftrnav_world::run_episode(&mut world, &t.task, &mut planner, t.seed)
+            let planner = Box::new(FastPlanner::new(model, "student"));
+            let mut planner: Box<dyn Controller> = match carrot {
+                None => planner,
+                Some(d) => {
+                    let mut stacked = SeenCarrot::new(planner);
+                    stacked.lookahead = d;
+                    Box::new(stacked)
+                }
+            };
+            ftrnav_world::run_episode(&mut world, &t.task, planner.as_mut(), t.seed)
                 .map(|r| r.outcome)
                 .map_err(|source| ImitateError::Rollout { task: i, source })
         })
@@ -461,7 +563,13 @@ pub fn run(
             }
         };
         let student = outcome.model.with_speed_law(SpeedLaw::Clearance);
-        let (success, collisions) = validate(&student, &tasks.worlds, &tasks.validation)?;
+        let (success, collisions) = if config.both_views && config.carrot.is_some() {
+            let (s0, c0) = validate(&student, None, &tasks.worlds, &tasks.validation)?;
+            let (s1, c1) = validate(&student, config.carrot, &tasks.worlds, &tasks.validation)?;
+            ((s0 + s1) / 2.0, (c0 + c1) / 2.0)
+        } else {
+            validate(&student, config.carrot, &tasks.worlds, &tasks.validation)?
+        };
         let report = RoundReport {
             round,
             rollout_success: rate(&outcomes),
@@ -532,15 +640,44 @@ mod tests {
         );
         let (r0, r1) = (a.rounds[0], a.rounds[1]);
         // The teacher reaches the three reachable goals (not the sealed one);
-        // that task's track is dropped; mirror images double the rest.
+        // that task's tracks are dropped; each of the others gives a goal
+        // view and a carrot view, and mirror images double them.
         assert_eq!(r0.rollout_success, 0.75);
-        assert_eq!(r0.tracks, 6);
+        assert_eq!(r0.tracks, 12);
         assert!(r1.tracks > r0.tracks && r1.steps > r0.steps);
         assert!(a.best_round <= 1);
         assert_eq!(a.best.input(), InputKind::Scan { beams: 37 });
         assert_eq!(a.best.speed_law(), SpeedLaw::Clearance);
         let other = run(&ImitateConfig { seed: 9, ..small() }, &tasks, &mut |_| {}).unwrap();
         assert_ne!(other.best.digest(), a.best.digest());
+    }
+
+    #[test]
+    fn a_carrot_student_sees_the_carrot_not_the_goal() {
+        let tasks = tasks();
+        let only = |carrot| ImitateConfig { rounds: 0, carrot, both_views: false, ..small() };
+        let plain = run(&only(None), &tasks, &mut |_| {}).unwrap();
+        let carrot = run(&only(Some(2.0)), &tasks, &mut |_| {}).unwrap();
+        // The same teacher, the same states, other inputs: other weights.
+        assert_eq!(plain.rounds[0].steps, carrot.rounds[0].steps);
+        assert_ne!(plain.best.digest(), carrot.best.digest());
+        // The recorded goal angle points at a carrot at most 2 m away: the
+        // goal-distance input (last) never exceeds it by more than a cell.
+        let (tracks, _) = rollouts(&only(Some(2.0)), &tasks.worlds, &tasks.train, None, 0).unwrap();
+        let width = tracks[0].width();
+        let far = tracks.iter().flat_map(|t| t.inputs().chunks(width).map(|r| r[width - 1])).fold(0.0f32, f32::max);
+        assert!(far <= 2.2, "goal distance input up to {far} m");
+        let bad = ImitateConfig { carrot: Some(2.0), teacher_name: "fl".into(), ..small() };
+        assert!(run(&bad, &tasks, &mut |_| {}).unwrap_err().to_string().contains("carrots"));
+        // Both views: the goal track and the carrot track of a rollout hold
+        // the same states and labels, and differ in the goal inputs only.
+        let both = ImitateConfig { carrot: Some(2.0), both_views: true, ..small() };
+        let (pair, _) = rollouts(&both, &tasks.worlds, &tasks.train[..1], None, 0).unwrap();
+        assert_eq!(pair.len(), 2);
+        assert_eq!(pair[0].omega, pair[1].omega);
+        let beams = |t: &Track| t.inputs().chunks(width).map(|r| r[7..width - 1].to_vec()).collect::<Vec<_>>();
+        assert_eq!(beams(&pair[0]), beams(&pair[1]));
+        assert_ne!(pair[0].inputs(), pair[1].inputs());
     }
 
     #[test]

@@ -12,7 +12,15 @@
 //! - `corridors`: long walls leaving corridors 1.2–3 m wide with gaps.
 //! - `cave`: a BARN-like cellular-automaton field (fill 35–45 %, four
 //!   smoothing passes of the 4-5 rule) on a 1 m grid.
-//! - `mixed`: one of the above, drawn from the seed.
+//! - `grid`: a MovingAI-style random grid: every 1 m cell blocked with
+//!   probability 8–25 % (drawn per world), so gaps are whole cells and
+//!   blocks touching at a corner leave none.
+//! - `warehouse`: rows of storage racks (0.8–2 m deep, 4–12 m long) with
+//!   aisles of 1.4–3 m, cross-aisles of 2–3 m, pallets left in some
+//!   aisles and an office walled off in one corner.
+//! - `mixed`: one of rooms, traps, clutter, corridors, cave (the first
+//!   five kinds; `grid` and `warehouse` came later and are drawn only by
+//!   name, so `mixed` worlds stay the same), drawn from the seed.
 //!
 //! Every map gets a seeded pair sampler (`pairs` pairs at least 8 m
 //! apart; a `traps` world adds one escape task per trap: start inside,
@@ -68,20 +76,30 @@ pub enum WorldKind {
     Corridors,
     /// A BARN-like cellular-automaton field.
     Cave,
-    /// One of the others, drawn from the seed.
+    /// One of the first five kinds, drawn from the seed.
     Mixed,
+    /// A random grid of blocked 1 m cells (MovingAI's `random-*` maps).
+    Grid,
+    /// Storage racks and aisles.
+    Warehouse,
 }
 
 impl WorldKind {
     /// Every kind, `mixed` last.
-    pub const ALL: [WorldKind; 6] = [
+    pub const ALL: [WorldKind; 8] = [
         WorldKind::Rooms,
         WorldKind::Traps,
         WorldKind::Clutter,
         WorldKind::Corridors,
         WorldKind::Cave,
+        WorldKind::Grid,
+        WorldKind::Warehouse,
         WorldKind::Mixed,
     ];
+
+    /// The kinds `mixed` draws from.
+    pub const MIXED_FROM: [WorldKind; 5] =
+        [WorldKind::Rooms, WorldKind::Traps, WorldKind::Clutter, WorldKind::Corridors, WorldKind::Cave];
 
     /// The kind's name (`rooms`, `traps` …).
     pub fn as_str(self) -> &'static str {
@@ -92,6 +110,8 @@ impl WorldKind {
             WorldKind::Corridors => "corridors",
             WorldKind::Cave => "cave",
             WorldKind::Mixed => "mixed",
+            WorldKind::Grid => "grid",
+            WorldKind::Warehouse => "warehouse",
         }
     }
 
@@ -284,13 +304,69 @@ fn cave(rng: &mut ChaCha8Rng) -> Vec<Shape> {
         .collect()
 }
 
+fn grid(rng: &mut ChaCha8Rng) -> Vec<Shape> {
+    let n = SIZE as usize;
+    let density = rng.random_range(0.08..0.25);
+    (0..n * n)
+        .filter(|_| rng.random_bool(density))
+        .map(|i| Shape::Box { center: [(i % n) as f32 + 0.5, (i / n) as f32 + 0.5], size: [1.0, 1.0], angle_deg: 0.0 })
+        .collect()
+}
+
+fn warehouse(rng: &mut ChaCha8Rng) -> Vec<Shape> {
+    let mut out = Vec::new();
+    let rack = |c: [f32; 2], size: [f32; 2]| Shape::Box { center: c, size, angle_deg: 0.0 };
+    // An office in a bottom corner: two walls, a door in the top one.
+    let office = [rng.random_range(5.0f32..8.0), rng.random_range(4.0f32..7.0)];
+    let (ox0, ox1, inner_x) =
+        if rng.random_bool(0.5) { (0.0, office[0], office[0]) } else { (SIZE - office[0], SIZE, SIZE - office[0]) };
+    let oy1 = office[1];
+    wall_with_door(&mut out, [ox0, oy1], [ox1, oy1], rng.random_range(0.5f32..(office[0] - 1.6)), 1.0);
+    out.push(wall([inner_x, 0.0], [inner_x, oy1]));
+    // Rows of racks along x above the office.
+    let mut y = oy1 + rng.random_range(1.5f32..3.0);
+    while y < SIZE - 2.0 {
+        let depth = rng.random_range(0.8f32..2.0).min(SIZE - 1.5 - y);
+        if depth < 0.6 {
+            break;
+        }
+        let mut x = rng.random_range(1.0f32..2.5);
+        while x < SIZE - 2.0 {
+            let len = rng.random_range(4.0f32..12.0).min(SIZE - 1.0 - x);
+            if len > 1.0 {
+                out.push(rack([x + len / 2.0, y + depth / 2.0], [len, depth]));
+            }
+            x += len + rng.random_range(2.0f32..3.0);
+        }
+        let aisle = rng.random_range(1.4f32..3.0);
+        // A pallet left in some aisles.
+        if rng.random_bool(0.3) && y + depth + aisle < SIZE - 1.0 {
+            let px = rng.random_range(2.0..SIZE - 2.0);
+            out.push(rack([px, y + depth + aisle / 2.0], [rng.random_range(0.8f32..1.2), 0.4f32.min(aisle / 3.0)]));
+        }
+        y += depth + aisle;
+    }
+    // Half the warehouses run their racks along y.
+    if rng.random_bool(0.5) {
+        let swap = |p: [f32; 2]| [p[1], p[0]];
+        for shape in &mut out {
+            match shape {
+                Shape::Box { center, size, .. } => (*center, *size) = (swap(*center), swap(*size)),
+                Shape::Wall { from, to, .. } => (*from, *to) = (swap(*from), swap(*to)),
+                _ => {}
+            }
+        }
+    }
+    out
+}
+
 /// One seeded world of `kind` (see the module docs) with a sampler of
 /// `pairs` start–goal pairs, in `split`.
 pub fn generate(kind: WorldKind, seed: u64, pairs: usize, split: Split) -> Map {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(u64::from(kind as u8) + 1);
     let concrete = match kind {
-        WorldKind::Mixed => WorldKind::ALL[rng.random_range(0..WorldKind::ALL.len() - 1)],
+        WorldKind::Mixed => WorldKind::MIXED_FROM[rng.random_range(0..WorldKind::MIXED_FROM.len())],
         k => k,
     };
     let mut pairs_fixed = Vec::new();
@@ -300,6 +376,8 @@ pub fn generate(kind: WorldKind, seed: u64, pairs: usize, split: Split) -> Map {
         WorldKind::Clutter => clutter(&mut rng),
         WorldKind::Corridors => corridors(&mut rng),
         WorldKind::Cave | WorldKind::Mixed => cave(&mut rng),
+        WorldKind::Grid => grid(&mut rng),
+        WorldKind::Warehouse => warehouse(&mut rng),
     };
     let mut map = Map::new(format!("gen-{}-{seed}", kind.as_str()), [0.0, 0.0], [SIZE, SIZE]);
     map.description = format!("generated {} world, seed {seed} (ftrnav map generate)", concrete.as_str());
@@ -353,6 +431,27 @@ mod tests {
             let hit = scene.cast_ray(a, (b - a).normalize(), (b - a).length());
             assert!(hit.is_some(), "{p:?}");
         }
+    }
+
+    #[test]
+    fn mixed_draws_only_the_first_five_kinds_and_grids_are_whole_cells() {
+        for seed in 0..40 {
+            let m = generate(WorldKind::Mixed, seed, 1, Split::Train);
+            let drawn = m.description.split_whitespace().nth(1).unwrap().to_string();
+            assert!(WorldKind::MIXED_FROM.iter().any(|k| k.as_str() == drawn), "{drawn}");
+        }
+        let g = generate(WorldKind::Grid, 5, 1, Split::Train);
+        for o in &g.obstacles {
+            let Shape::Box { center, size, angle_deg } = o else { panic!("{o:?}") };
+            assert_eq!((*size, *angle_deg), ([1.0, 1.0], 0.0));
+            assert_eq!(center.map(|c| c.fract()), [0.5, 0.5]);
+        }
+        let share = g.obstacles.len() as f32 / (SIZE * SIZE);
+        assert!((0.05..0.3).contains(&share), "{share}");
+        // A warehouse: racks (boxes) and the office's walls.
+        let w = generate(WorldKind::Warehouse, 5, 1, Split::Train);
+        assert!(w.obstacles.iter().filter(|o| matches!(o, Shape::Box { .. })).count() >= 10);
+        assert!(w.obstacles.iter().any(|o| matches!(o, Shape::Wall { .. })));
     }
 
     #[test]

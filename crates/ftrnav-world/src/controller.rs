@@ -2,7 +2,7 @@ use ftrnav_geom::{Lidar, Pose, StaticScene, Vec2};
 use ftrnav_map::RobotProfile;
 use serde::{Deserialize, Serialize};
 
-use crate::kinematics::{CLEARANCE_MARGIN, SpeedLaw, clearance_speed, free_travel};
+use crate::kinematics::{CLEARANCE_FLANK_MARGIN, CLEARANCE_MARGIN, SpeedLaw, clearance_speed, free_travel};
 use crate::{Features, speed_law};
 
 /// The error a controller may return; the runner stops the episode with
@@ -72,12 +72,49 @@ impl Observation<'_> {
     pub fn speed_by(&self, law: SpeedLaw, omega: f32) -> f32 {
         match law {
             SpeedLaw::Paper => self.speed_for(omega),
-            SpeedLaw::Clearance => {
-                let clearance = self.profile.radius + CLEARANCE_MARGIN;
-                let free = free_travel(self.scan, self.lidar.beam_dirs(), self.lidar.config().range, clearance);
-                clearance_speed(free, omega, self.profile)
+            SpeedLaw::Clearance => clearance_speed(self.free_travel_after(0.0), omega, self.profile),
+        }
+    }
+
+    /// The clearance law's free straight travel ([`free_travel`]) along the
+    /// heading the robot will have after turning by `omega`, judged from
+    /// the current scan (m).
+    pub fn free_travel_after(&self, omega: f32) -> f32 {
+        let clearance = self.profile.radius + CLEARANCE_MARGIN;
+        let flank = self.profile.radius + CLEARANCE_FLANK_MARGIN;
+        let range = self.lidar.config().range;
+        if omega == 0.0 {
+            return free_travel(self.scan, self.lidar.beam_dirs(), range, clearance, flank);
+        }
+        let (s, c) = omega.sin_cos();
+        let dirs: Vec<(f32, f32)> =
+            self.lidar.beam_dirs().iter().map(|&(bc, bs)| (bc * c + bs * s, bs * c - bc * s)).collect();
+        free_travel(self.scan, &dirs, range, clearance, flank)
+    }
+
+    /// `omega`, or — when the clearance law would leave the robot less
+    /// than `min_travel` metres of free travel in the heading it turns to
+    /// (it would freeze there) — the turn nearest to `omega` (within
+    /// ±`max_turn`, in steps of 0.05 rad) whose heading leaves at least
+    /// that much; the freest turn when none does. A path follower uses it
+    /// to turn away from a wall at its flank instead of pressing on.
+    pub fn unblocked_turn(&self, omega: f32, min_travel: f32) -> f32 {
+        if self.free_travel_after(omega) >= min_travel {
+            return omega;
+        }
+        let max = self.profile.max_turn;
+        let steps = (max / 0.05).round() as i32;
+        let mut best = (f32::NEG_INFINITY, omega);
+        for k in -steps..=steps {
+            let w = k as f32 * 0.05;
+            let free = self.free_travel_after(w).min(min_travel);
+            // Enough travel first, then the turn nearest to `omega`.
+            let score = free - 1e-3 * (w - omega).abs();
+            if score > best.0 {
+                best = (score, w);
             }
         }
+        best.1
     }
 }
 
@@ -123,5 +160,36 @@ impl Controller for Seek {
         let max = obs.profile.max_turn;
         let omega = (self.gain * obs.features.angle).clamp(-max, max);
         Ok(Action { v: obs.speed_for(omega), omega })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ftrnav_geom::LidarConfig;
+
+    #[test]
+    fn unblocked_turn_leaves_a_wall_ahead_by_the_nearest_free_heading() {
+        let (profile, lidar) = (RobotProfile::default(), Lidar::new(LidarConfig::default()).unwrap());
+        // A wall 0.4 m ahead across the whole front (x = 0.4), open to the
+        // left and right beyond 60°.
+        let scan: Vec<f32> =
+            lidar.beam_angles().iter().map(|a| if a.abs() < 1.05 { (0.4 / a.cos()).min(5.0) } else { 5.0 }).collect();
+        let pose = Pose::new(0.0, 0.0, 0.0);
+        let goal = Vec2::new(5.0, 0.2);
+        let features = Features::compute(lidar.sectors(&scan), pose, goal, None);
+        let obs = Observation { step: 0, pose, goal, scan: &scan, features, profile: &profile, lidar: &lidar };
+        assert!(obs.free_travel_after(0.0) < 0.1);
+        let w = obs.unblocked_turn(0.1, 0.15);
+        assert!(w.abs() > 0.5, "{w}");
+        assert!(obs.free_travel_after(w) >= 0.15);
+        // Nearest to the asked turn: a small left turn asked, a left turn given.
+        assert!(w > 0.0, "{w}");
+        assert!(obs.unblocked_turn(-0.1, 0.15) < 0.0);
+        // Free ahead: the turn is kept.
+        let open = vec![5.0; scan.len()];
+        let features = Features::compute(lidar.sectors(&open), pose, goal, None);
+        let free = Observation { scan: &open, features, ..obs.clone() };
+        assert_eq!(free.unblocked_turn(0.1, 0.15), 0.1);
     }
 }

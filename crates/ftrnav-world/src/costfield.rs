@@ -64,9 +64,16 @@ pub struct CostField {
     ny: usize,
     /// Distance to the nearest occupied cell centre (m).
     clearance: Vec<f32>,
-    /// Cost to the goal (m, weighted); infinite where unreachable.
+    /// Cost to the goal (m, weighted); infinite where unreachable (or, in
+    /// a field planned toward a start, not settled).
     cost: Vec<f32>,
+    /// Dijkstra ran until every reachable cell was settled.
+    complete: bool,
 }
+
+/// How far uphill of the start a field planned toward it is settled
+/// ([`CostField::from_grid_toward`]; weighted metres).
+pub const TOWARD_SLACK: f32 = 5.0;
 
 /// A heap entry ordered by smallest cost first.
 #[derive(PartialEq)]
@@ -117,10 +124,11 @@ impl CostField {
             ny,
             clearance: vec![f32::INFINITY; nx * ny],
             cost: vec![f32::INFINITY; nx * ny],
+            complete: true,
         };
         field.rasterise(scene);
-        field.brushfire();
-        field.dijkstra(goal, config);
+        field.brushfire(CostField::clearance_cap(config));
+        field.dijkstra(goal, config, None);
         field
     }
 
@@ -129,13 +137,34 @@ impl CostField {
     /// unknown cells count as free. What a robot can plan on with only the
     /// obstacles its lidar has seen ([`SeenMap`]).
     pub fn from_grid(grid: &SeenMap, goal: Vec2, config: &FieldConfig) -> CostField {
+        CostField::grid_field(grid, goal, config, None)
+    }
+
+    /// [`CostField::from_grid`] for one robot at `start`: Dijkstra stops
+    /// once every cell up to [`TOWARD_SLACK`] costlier than the cells
+    /// within 0.6 m of `start` is settled, and the rest read unreachable.
+    /// Every cell on the path from `start` (and from wherever the robot
+    /// drifts up to that slack) has its exact cost, so [`CostField::carrot`]
+    /// and [`CostField::path`] give what the full field gives, at a
+    /// fraction of the work when the goal is near; `is_complete` is false.
+    pub fn from_grid_toward(grid: &SeenMap, goal: Vec2, start: Vec2, config: &FieldConfig) -> CostField {
+        CostField::grid_field(grid, goal, config, Some(start))
+    }
+
+    fn grid_field(grid: &SeenMap, goal: Vec2, config: &FieldConfig, toward: Option<Vec2>) -> CostField {
         let (nx, ny) = (grid.nx, grid.ny);
         let clearance = grid.occupied.iter().map(|&o| if o { 0.0 } else { f32::INFINITY }).collect();
-        let mut field =
-            CostField { origin: grid.origin, res: grid.res, nx, ny, clearance, cost: vec![f32::INFINITY; nx * ny] };
-        field.brushfire();
-        field.dijkstra(goal, config);
+        let cost = vec![f32::INFINITY; nx * ny];
+        let mut field = CostField { origin: grid.origin, res: grid.res, nx, ny, clearance, cost, complete: true };
+        field.brushfire(CostField::clearance_cap(config));
+        field.dijkstra(goal, config, toward);
         field
+    }
+
+    /// False for a field planned toward one start whose search stopped
+    /// early ([`CostField::from_grid_toward`]).
+    pub fn is_complete(&self) -> bool {
+        self.complete
     }
 
     fn centre(&self, i: usize) -> Vec2 {
@@ -175,9 +204,19 @@ impl CostField {
         }
     }
 
-    /// Clearance of every cell: Dijkstra from the occupied cells over the
-    /// 8-connected grid (a chamfer distance, within ~8 % of Euclidean).
-    fn brushfire(&mut self) {
+    /// The clearance beyond which no cost or query depends on it: the
+    /// preferred clearance plus a cell (the cost weight reads clearance
+    /// minus half a cell).
+    fn clearance_cap(config: &FieldConfig) -> f32 {
+        config.preferred_clearance.max(config.radius) + config.resolution.max(0.01)
+    }
+
+    /// Clearance of every cell up to `cap`: Dijkstra from the occupied
+    /// cells over the 8-connected grid (a chamfer distance, within ~8 % of
+    /// Euclidean); cells farther than `cap` keep infinity. Stopping there
+    /// changes no value below it (a shortest chamfer path only passes
+    /// cells nearer than its end) and spares most of an open map.
+    fn brushfire(&mut self, cap: f32) {
         let mut heap: BinaryHeap<Open> =
             (0..self.clearance.len()).filter(|&i| self.clearance[i] == 0.0).map(|i| Open(0.0, i)).collect();
         while let Some(Open(d, i)) = heap.pop() {
@@ -188,7 +227,7 @@ impl CostField {
             for (dx, dy, len) in NEIGHBOURS {
                 if let Some(j) = self.index(x + dx, y + dy) {
                     let nd = d + len * self.res;
-                    if nd < self.clearance[j] {
+                    if nd < self.clearance[j] && nd <= cap {
                         self.clearance[j] = nd;
                         heap.push(Open(nd, j));
                     }
@@ -203,16 +242,30 @@ impl CostField {
         1.0 + config.clearance_weight * ((config.preferred_clearance - c) / span).clamp(0.0, 1.0)
     }
 
-    fn dijkstra(&mut self, goal: Vec2, config: &FieldConfig) {
+    fn dijkstra(&mut self, goal: Vec2, config: &FieldConfig, toward: Option<Vec2>) {
         // Clearance is measured to occupied cell centres, which lie up to
         // half a cell inside the obstacle surface.
         let lethal = config.radius + 0.5 * self.res;
         let Some(g) = self.cell(goal) else { return };
         self.cost[g] = 0.0;
         let mut heap = BinaryHeap::from([Open(0.0, g)]);
+        // The key at which a cell near `toward` was first settled.
+        let mut near_start: Option<f32> = None;
         while let Some(Open(d, i)) = heap.pop() {
             if d > self.cost[i] {
                 continue;
+            }
+            if let Some(start) = toward {
+                match near_start {
+                    None if (self.centre(i) - start).length() <= 0.6 => near_start = Some(d),
+                    Some(k) if d > k + TOWARD_SLACK => {
+                        // Everything still tentative is beyond the slack.
+                        self.cost.iter_mut().filter(|c| **c > d).for_each(|c| *c = f32::INFINITY);
+                        self.complete = false;
+                        return;
+                    }
+                    _ => {}
+                }
             }
             let (x, y) = ((i % self.nx) as i64, (i / self.nx) as i64);
             for (dx, dy, len) in NEIGHBOURS {
@@ -236,7 +289,9 @@ impl CostField {
         self.cell(p).map(|i| self.cost[i]).filter(|c| c.is_finite())
     }
 
-    /// Clearance at `p` (m, to the nearest obstacle cell centre).
+    /// Clearance at `p` (m, to the nearest obstacle cell centre; infinite
+    /// beyond the preferred clearance plus a cell, where nothing depends
+    /// on it).
     pub fn clearance_at(&self, p: Vec2) -> Option<f32> {
         self.cell(p).map(|i| self.clearance[i])
     }
@@ -397,6 +452,25 @@ mod tests {
         // around the whole map.
         let c = f.cost_at(Vec2::new(2.0, 2.0)).unwrap();
         assert!(c > 6.0 + 2.0 * 6.0 * 0.9 && c < 40.0, "{c}");
+    }
+
+    #[test]
+    fn the_capped_brushfire_changes_no_cost() {
+        let map = wall_map();
+        let scene = map.static_scene().unwrap();
+        let config = FieldConfig::default();
+        let capped = CostField::new(&scene, Vec2::new(8.0, 2.0), &config);
+        let mut full = capped.clone();
+        full.clearance.iter_mut().for_each(|c| *c = if *c == 0.0 { 0.0 } else { f32::INFINITY });
+        full.cost.iter_mut().for_each(|c| *c = f32::INFINITY);
+        full.brushfire(f32::INFINITY);
+        full.dijkstra(Vec2::new(8.0, 2.0), &config, None);
+        assert_eq!(capped.cost, full.cost);
+        let cap = CostField::clearance_cap(&config);
+        for (a, b) in capped.clearance.iter().zip(&full.clearance) {
+            assert!(if *b <= cap { a == b } else { a.is_infinite() }, "{a} vs {b}");
+        }
+        assert!(capped.clearance.iter().any(|c| c.is_infinite()), "the open cells were spared");
     }
 
     #[test]

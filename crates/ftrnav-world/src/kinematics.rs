@@ -6,6 +6,12 @@ use serde::{Deserialize, Serialize};
 /// keeps from every lidar hit (m), as the shield does.
 pub const CLEARANCE_MARGIN: f32 = 0.1;
 
+/// The smaller margin (m beyond the radius) [`SpeedLaw::Clearance`] keeps
+/// from a hit that is already inside the [`CLEARANCE_MARGIN`] ring and lies
+/// beside the robot rather than ahead (bearing ≥ 45°): the robot may drive
+/// on past it instead of freezing with a wall at its flank.
+pub const CLEARANCE_FLANK_MARGIN: f32 = 0.02;
+
 /// How a controller that decides only ω picks its linear speed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -24,20 +30,25 @@ pub enum SpeedLaw {
 
 /// How far the robot's disc of radius `clearance` can move straight ahead
 /// before it touches a lidar hit (m): `min over hits in front of x −
-/// √(clearance² − y²)` over the hits `(x, y)` in the robot frame whose
-/// lateral offset `|y|` is below `clearance`; infinite when none is.
-/// `dirs` are the beams' directions relative to the heading as `(cos,
-/// sin)` ([`ftrnav_geom::Lidar::beam_dirs`]); readings at or beyond
-/// `range` are misses.
-pub fn free_travel(scan: &[f32], dirs: &[(f32, f32)], range: f32, clearance: f32) -> f32 {
+/// √(c² − y²)` over the hits `(x, y)` in the robot frame whose lateral
+/// offset `|y|` is below `c`; infinite when none is. `c` is `clearance`,
+/// except for a hit already closer than `clearance` that lies beside the
+/// robot (`|y| ≥ x`): there it is `flank`, so a robot whose flank is
+/// within the margin of a wall may still drive on along it (with
+/// `clearance` alone every forward move would bring that hit closer, and
+/// the robot would freeze). `dirs` are the beams' directions relative to
+/// the heading as `(cos, sin)` ([`ftrnav_geom::Lidar::beam_dirs`]);
+/// readings at or beyond `range` are misses.
+pub fn free_travel(scan: &[f32], dirs: &[(f32, f32)], range: f32, clearance: f32, flank: f32) -> f32 {
     let mut free = f32::INFINITY;
     for (&r, &(c, s)) in scan.iter().zip(dirs) {
         if r >= range {
             continue;
         }
         let (x, y) = (r * c, r * s);
-        if x > 0.0 && y.abs() < clearance {
-            free = free.min(x - (clearance * clearance - y * y).sqrt());
+        let disc = if r < clearance && y.abs() >= x { flank } else { clearance };
+        if x > 0.0 && y.abs() < disc {
+            free = free.min(x - (disc * disc - y * y).sqrt());
         }
     }
     free.max(0.0)
@@ -72,18 +83,29 @@ pub fn speed_law(d_fo: f32, omega: f32, profile: &RobotProfile) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::f32::consts::{FRAC_PI_2, FRAC_PI_4};
+    use std::f32::consts::{FRAC_PI_2, FRAC_PI_3, FRAC_PI_4};
 
     #[test]
     fn free_travel_sweeps_the_disc_straight_ahead() {
         let dirs: Vec<(f32, f32)> = [-0.5f32, 0.0, 0.5].iter().map(|a| (a.cos(), a.sin())).collect();
         // A hit 2 m dead ahead: the 0.35 m disc stops 0.35 m short.
-        assert!((free_travel(&[5.0, 2.0, 5.0], &dirs, 5.0, 0.35) - 1.65).abs() < 1e-5);
+        assert!((free_travel(&[5.0, 2.0, 5.0], &dirs, 5.0, 0.35, 0.27) - 1.65).abs() < 1e-5);
         // A hit beside the path does not limit it; nothing seen: infinite.
-        assert_eq!(free_travel(&[1.0, 5.0, 5.0], &dirs, 5.0, 0.35), f32::INFINITY);
-        assert_eq!(free_travel(&[5.0, 5.0, 5.0], &dirs, 5.0, 0.35), f32::INFINITY);
+        assert_eq!(free_travel(&[1.0, 5.0, 5.0], &dirs, 5.0, 0.35, 0.27), f32::INFINITY);
+        assert_eq!(free_travel(&[5.0, 5.0, 5.0], &dirs, 5.0, 0.35, 0.27), f32::INFINITY);
         let p = RobotProfile::default();
         assert_eq!(clearance_speed(f32::INFINITY, 0.0, &p), p.speed_cap);
+        // A hit inside the 0.35 m ring at the robot's flank (60° right,
+        // 0.3 m): the wide disc would freeze the robot, the flank disc of
+        // 0.27 m lets it drive on until that disc touches.
+        let flank: Vec<(f32, f32)> = [-FRAC_PI_3].iter().map(|a| (a.cos(), a.sin())).collect();
+        assert_eq!(free_travel(&[0.3], &flank, 5.0, 0.35, 0.35), 0.0);
+        let (x, y) = (0.3 * FRAC_PI_3.cos(), 0.3 * FRAC_PI_3.sin());
+        let on = free_travel(&[0.3], &flank, 5.0, 0.35, 0.27);
+        assert!((on - (x - (0.27f32 * 0.27 - y * y).sqrt())).abs() < 1e-5 && on > 0.0, "{on}");
+        // The same distance dead ahead keeps the wide disc: no creeping
+        // toward a wall in front.
+        assert_eq!(free_travel(&[5.0, 0.3, 5.0], &dirs, 5.0, 0.35, 0.27), 0.0);
         assert!((clearance_speed(0.3, 0.0, &p) - 0.3).abs() < 1e-6);
         assert_eq!(clearance_speed(0.3, FRAC_PI_2, &p), 0.0);
     }

@@ -44,7 +44,9 @@ pub use costfield::{CostField, FieldConfig, SeenMap};
 pub use episode::{Episode, EpisodeRecord, Outcome, StepRecord, Summary, run_episode};
 pub use error::EngineError;
 pub use features::{FEATURE_NAMES, Features, GOAL_DISTANCE_CLIP, InputKind};
-pub use kinematics::{CLEARANCE_MARGIN, SpeedLaw, clearance_speed, free_travel, integrate, speed_law};
+pub use kinematics::{
+    CLEARANCE_FLANK_MARGIN, CLEARANCE_MARGIN, SpeedLaw, clearance_speed, free_travel, integrate, speed_law,
+};
 pub use shield::{SHIELD_SUFFIX, Shield};
 pub use world::{StepResult, World};
 
