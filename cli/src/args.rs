@@ -75,11 +75,12 @@ pub struct EvaluateArgs {
         value_parser = ["paper-static", "home", "dynamic", "barn", "barn-train", "barn-val", "barn-test", "fig10", "gen-val", "gen-test", "grid-val", "grid-test", "movingai", "rosmap"],
     )]
     pub suites: Vec<String>,
-    /// Controllers, comma-separated: fl, lstm-ft, lstm-ftr, lstm-nav, dwa,
-    /// apf, astar (the privileged oracle), or any
-    /// other name `ftrnav run --controller` knows. An LSTM whose model is
-    /// missing is reported and skipped; the others still run.
-    #[arg(long, default_value = "fl,lstm-ft,lstm-ftr,lstm-nav,dwa,apf", value_name = "LIST")]
+    /// Controllers, comma-separated: fl, lstm-ft, lstm-ftr, lstm-nav,
+    /// lstm-nav+seen (the same network behind the map-less seen-map
+    /// planner), dwa, apf, astar (the privileged oracle), or any other name
+    /// `ftrnav run --controller` knows. An LSTM whose model is missing is
+    /// reported and skipped; the others still run.
+    #[arg(long, default_value = "fl,lstm-ft,lstm-ftr,lstm-nav,lstm-nav+seen,dwa,apf", value_name = "LIST")]
     pub controllers: String,
     /// Model folder of lstm-ft (default: models/lstm-ft in the current
     /// folder, else in the repository this binary was built from).
@@ -567,8 +568,9 @@ pub struct ImitateArgs {
     /// Noise on the student's executed turn in the DAgger rounds.
     #[arg(long, default_value_t = 0.05, value_name = "RAD")]
     pub student_noise: f32,
-    /// Who labels the states: astar (the privileged A* teacher), or a
-    /// controller such as fl or dwa (its turn is the label).
+    /// Who labels the states: astar (the privileged A* teacher),
+    /// astar-seen (the same A* on what the lidar has seen), or a controller
+    /// such as fl or dwa (its turn is the label; needs --views goal).
     #[arg(long, default_value = "astar", value_name = "NAME")]
     pub teacher: String,
     /// The A* teacher's look-ahead along its path (m).

@@ -162,6 +162,9 @@ impl ImitateConfig {
         if !(self.student_noise.is_finite() && self.student_noise >= 0.0) {
             return bad("student noise must be ≥ 0");
         }
+        if !(self.teacher.unblock.is_finite() && self.teacher.unblock >= 0.0) {
+            return bad("the teacher's unblocking travel must be ≥ 0");
+        }
         if !(self.teacher.lookahead.is_finite() && self.teacher.lookahead > 0.0) {
             return bad("the teacher's look-ahead must be > 0");
         }
@@ -689,6 +692,8 @@ mod tests {
         assert!(run(&small(), &no_train, &mut |_| {}).unwrap_err().to_string().contains("no training tasks"));
         let noisy = ImitateConfig { teacher_noise: f32::NAN, ..small() };
         assert!(run(&noisy, &tasks, &mut |_| {}).unwrap_err().to_string().contains("noise"));
+        let stuck = ImitateConfig { teacher: TeacherParams { unblock: -1.0, ..TeacherParams::default() }, ..small() };
+        assert!(run(&stuck, &tasks, &mut |_| {}).unwrap_err().to_string().contains("unblocking"));
         let blocked = Tasks {
             train: vec![Task { world: 0, task: StartGoal::facing_goal([7.0, 5.0], [2.0, 2.0]), seed: 0 }],
             ..tasks

@@ -18,7 +18,7 @@ MapLike = Union[Map, PathLike]
 Controller = Union[str, Callable[[np.ndarray, np.ndarray], Tuple[float, float]]]
 
 #: The controllers `evaluate` runs when none are named (as the CLI).
-DEFAULT_CONTROLLERS = ("fl", "lstm-ft", "lstm-ftr", "lstm-nav", "dwa", "apf")
+DEFAULT_CONTROLLERS = ("fl", "lstm-ft", "lstm-ftr", "lstm-nav", "lstm-nav+seen", "dwa", "apf")
 
 
 def _map(m: MapLike) -> Map:
