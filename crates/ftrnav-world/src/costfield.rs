@@ -474,6 +474,31 @@ mod tests {
     }
 
     #[test]
+    fn a_field_planned_toward_the_robot_gives_the_full_fields_path() {
+        // A 30 m seen map with a wall between robot and goal.
+        let mut seen = SeenMap::new(Vec2::new(0.0, 0.0), Vec2::new(30.0, 30.0), 0.1);
+        // A scan from (12, 8) facing +x sees the wall x = 15 across y 5–11.
+        let dirs: Vec<(f32, f32)> = (0..37)
+            .map(|i| (-std::f32::consts::FRAC_PI_2 + i as f32 * 5f32.to_radians()).sin_cos())
+            .map(|(s, c)| (c, s))
+            .collect();
+        let scan: Vec<f32> =
+            dirs.iter().map(|&(c, s)| if c > 0.0 && (s / c).abs() <= 1.0 { 3.0 / c } else { 5.0 }).collect();
+        seen.mark_scan(crate::Pose::new(12.0, 8.0, 0.0), &scan, &dirs, 5.0);
+        assert!(seen.marked() > 10);
+        let (goal, start) = (Vec2::new(20.0, 8.0), Vec2::new(10.0, 8.0));
+        let config = FieldConfig::default();
+        let full = CostField::from_grid(&seen, goal, &config);
+        let near = CostField::from_grid_toward(&seen, goal, start, &config);
+        assert!(full.is_complete() && !near.is_complete());
+        assert_eq!(near.path(start), full.path(start));
+        assert_eq!(near.cost_at(start), full.cost_at(start));
+        // Far uphill of the robot the partial field knows nothing.
+        assert!(full.cost_at(Vec2::new(2.0, 28.0)).is_some());
+        assert!(near.cost_at(Vec2::new(2.0, 28.0)).is_none());
+    }
+
+    #[test]
     fn a_seen_map_plans_through_unknown_space_and_around_what_it_saw() {
         let mut seen = SeenMap::new(Vec2::new(0.0, 0.0), Vec2::new(10.0, 10.0), 0.1);
         let config = FieldConfig::default();
