@@ -342,6 +342,8 @@ struct Recorder {
     /// ([`ImitateConfig::both_views`]).
     carrot_track: Option<Track>,
     carrot_row: Vec<f32>,
+    /// The student's unblocking travel ([`TeacherParams::unblock`]).
+    unblock: f32,
 }
 
 impl Controller for Recorder {
@@ -394,7 +396,11 @@ impl Controller for Recorder {
         if let Some(n) = &self.noise {
             omega += n.sample(&mut self.rng);
         }
-        let omega = omega.clamp(-self.max_turn, self.max_turn);
+        let mut omega = omega.clamp(-self.max_turn, self.max_turn);
+        if self.student.is_some() && self.unblock > 0.0 && omega.is_finite() {
+            // As the deployed planner does (`Model::unblock`).
+            omega = obs.unblocked_turn(omega, self.unblock);
+        }
         if !omega.is_finite() {
             return Err("the student's output is not finite".into());
         }
@@ -437,6 +443,7 @@ fn rollouts(
                 last_position: None,
                 carrot_track: (config.carrot.is_some() && config.both_views).then(|| Track::new(config.input.width())),
                 carrot_row: vec![0.0; config.input.width()],
+                unblock: config.teacher.unblock,
             };
             let mut world = worlds[t.world].clone();
             let record = ftrnav_world::run_episode(&mut world, &t.task, &mut rec, t.seed)
@@ -565,7 +572,9 @@ pub fn run(
                 fine_tune_tracks(m, &tune, &all, &[], &mut on_epoch)?
             }
         };
-        let student = outcome.model.with_speed_law(SpeedLaw::Clearance);
+        // The student as it is deployed: clearance law, and its turn
+        // unblocked by the teacher's own rule.
+        let student = outcome.model.with_speed_law(SpeedLaw::Clearance).with_unblock(config.teacher.unblock);
         let (success, collisions) = if config.both_views && config.carrot.is_some() {
             let (s0, c0) = validate(&student, None, &tasks.worlds, &tasks.validation)?;
             let (s1, c1) = validate(&student, config.carrot, &tasks.worlds, &tasks.validation)?;
@@ -651,6 +660,7 @@ mod tests {
         assert!(a.best_round <= 1);
         assert_eq!(a.best.input(), InputKind::Scan { beams: 37 });
         assert_eq!(a.best.speed_law(), SpeedLaw::Clearance);
+        assert_eq!(a.best.unblock(), ftrnav_baselines::UNBLOCK_TRAVEL);
         let other = run(&ImitateConfig { seed: 9, ..small() }, &tasks, &mut |_| {}).unwrap();
         assert_ne!(other.best.digest(), a.best.digest());
     }

@@ -33,6 +33,10 @@ struct ModelJson {
     /// Absent in files of the paper's models (eq. 9).
     #[serde(default, skip_serializing_if = "is_paper")]
     speed_law: SpeedLaw,
+    /// The free travel a planner's turn must leave the clearance law
+    /// (m; absent or 0: the network's turn unchanged).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    unblock: f32,
     normalization: Normalization,
     seed: u64,
     dataset_digest: String,
@@ -44,6 +48,10 @@ struct ModelJson {
 
 fn is_paper(s: &SpeedLaw) -> bool {
     *s == SpeedLaw::Paper
+}
+
+fn is_zero(v: &f32) -> bool {
+    *v == 0.0
 }
 
 fn io_err(path: &Path) -> impl FnOnce(std::io::Error) -> LstmError + '_ {
@@ -84,6 +92,7 @@ impl Model {
             activation: ACTIVATION.into(),
             inputs: self.input.names(),
             speed_law: self.speed,
+            unblock: self.unblock,
             normalization: self.norm.clone(),
             seed: self.seed,
             dataset_digest: self.dataset_digest().to_string(),
@@ -159,6 +168,7 @@ impl Model {
         Ok(Model {
             input,
             speed: json.speed_law,
+            unblock: json.unblock,
             arch: json.arch,
             norm: json.normalization,
             weights,

@@ -333,6 +333,7 @@ pub enum StageKind {
 pub struct Model {
     pub(crate) input: InputKind,
     pub(crate) speed: SpeedLaw,
+    pub(crate) unblock: f32,
     pub(crate) arch: Arch,
     pub(crate) norm: Normalization,
     pub(crate) weights: Weights,
@@ -353,7 +354,7 @@ impl Model {
     pub fn with_input(input: InputKind, arch: Arch, norm: Normalization, seed: u64) -> Model {
         let norm = if norm.width() == input.width() { norm } else { Normalization::identity(input.width()) };
         let weights = Weights::init(&arch, input.width(), seed);
-        Model { input, speed: SpeedLaw::Paper, arch, norm, weights, seed, stages: Vec::new() }
+        Model { input, speed: SpeedLaw::Paper, unblock: 0.0, arch, norm, weights, seed, stages: Vec::new() }
     }
 
     /// A paper-input model from explicit weights (checked against `arch`).
@@ -362,7 +363,7 @@ impl Model {
         check_shapes(&arch, input.width(), &weights)
             .map_err(|r| LstmError::BadConfig(format!("weights do not fit {arch}: {r}")))?;
         check_norm(&norm, input).map_err(LstmError::BadConfig)?;
-        Ok(Model { input, speed: SpeedLaw::Paper, arch, norm, weights, seed: 0, stages: Vec::new() })
+        Ok(Model { input, speed: SpeedLaw::Paper, unblock: 0.0, arch, norm, weights, seed: 0, stages: Vec::new() })
     }
 
     /// What the network reads at each step.
@@ -379,6 +380,23 @@ impl Model {
     /// The same model with another speed law (recorded in the file).
     pub fn with_speed_law(mut self, speed: SpeedLaw) -> Model {
         self.speed = speed;
+        self
+    }
+
+    /// The free travel (m) a planner on this model makes its turn leave the
+    /// clearance law: where the network's turn would head the robot where
+    /// the law leaves less, the planner takes the nearest turn that leaves
+    /// that much ([`ftrnav_world::Observation::unblocked_turn`], the rule
+    /// the A* teacher labels with). 0 (the paper's models): the network's
+    /// turn as it is.
+    pub fn unblock(&self) -> f32 {
+        self.unblock
+    }
+
+    /// The same model with another [`Model::unblock`] (recorded in the
+    /// file; used only with [`SpeedLaw::Clearance`]).
+    pub fn with_unblock(mut self, travel: f32) -> Model {
+        self.unblock = travel;
         self
     }
 

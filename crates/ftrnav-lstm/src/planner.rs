@@ -28,6 +28,7 @@ pub struct FastPlanner {
     kernel: Kernel,
     input: InputKind,
     speed: SpeedLaw,
+    unblock: f32,
     /// The encoded input row of the current step.
     row: Vec<f32>,
 }
@@ -42,6 +43,7 @@ impl FastPlanner {
             kernel: Kernel::new(model),
             input,
             speed: model.speed_law(),
+            unblock: model.unblock(),
             row: vec![0.0; input.width()],
         }
     }
@@ -88,7 +90,18 @@ impl Controller for FastPlanner {
         if !omega.is_finite() {
             return Err(format!("{}: the network output is not finite (features {:?})", self.name, obs.features).into());
         }
+        let omega = unblocked(self.speed, self.unblock, obs, omega);
         Ok(Action { v: obs.speed_by(self.speed, omega), omega })
+    }
+}
+
+/// The network's turn, or with [`Model::unblock`] under the clearance law
+/// the nearest turn that leaves that much free travel.
+fn unblocked(speed: SpeedLaw, unblock: f32, obs: &Observation<'_>, omega: f32) -> f32 {
+    if speed == SpeedLaw::Clearance && unblock > 0.0 {
+        obs.unblocked_turn(omega.clamp(-obs.profile.max_turn, obs.profile.max_turn), unblock)
+    } else {
+        omega
     }
 }
 
@@ -105,6 +118,7 @@ pub struct CandlePlanner {
     name: String,
     input: InputKind,
     speed: SpeedLaw,
+    unblock: f32,
     row: Vec<f32>,
     net: Net,
     norm: Normalization,
@@ -130,6 +144,7 @@ impl CandlePlanner {
             name: name.into(),
             input,
             speed: model.speed_law(),
+            unblock: model.unblock(),
             row: vec![0.0; input.width()],
             net,
             norm: model.norm.clone(),
@@ -180,6 +195,7 @@ impl Controller for CandlePlanner {
         if !omega.is_finite() {
             return Err(format!("{}: the network output is not finite (features {:?})", self.name, obs.features).into());
         }
+        let omega = unblocked(self.speed, self.unblock, obs, omega);
         Ok(Action { v: obs.speed_by(self.speed, omega), omega })
     }
 }

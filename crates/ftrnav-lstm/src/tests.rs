@@ -370,7 +370,7 @@ fn scan_input_kernel_equals_candle_and_survives_save_load() {
         }
     }
     assert_eq!(model.weights.lstm[0].input, 45);
-    let model = model.with_speed_law(ftrnav_world::SpeedLaw::Clearance);
+    let model = model.with_speed_law(ftrnav_world::SpeedLaw::Clearance).with_unblock(0.15);
     let mut fast = FastPlanner::new(&model, "fast");
     let mut candle = CandlePlanner::new(&model, "candle").unwrap();
     let batch = batch_forward(&model, &[&s]);
@@ -388,9 +388,11 @@ fn scan_input_kernel_equals_candle_and_survives_save_load() {
     model.save(dir.path()).unwrap();
     let back = Model::load(dir.path()).unwrap();
     assert_eq!((back.input(), back.speed_law()), (kind, ftrnav_world::SpeedLaw::Clearance));
+    assert_eq!(back.unblock(), 0.15);
     assert_eq!(back.digest(), model.digest());
     let text = std::fs::read_to_string(dir.path().join(crate::CONFIG_FILE)).unwrap();
     assert!(text.contains("\"beam_36\"") && text.contains("\"speed_law\": \"clearance\""));
+    assert!(text.contains("\"unblock\": 0.15"), "{text}");
     // An inputs list this build does not know is refused, naming the file.
     let broken = text.replace("\"goal_distance\"", "\"wind\"");
     std::fs::write(dir.path().join(crate::CONFIG_FILE), broken).unwrap();
@@ -417,4 +419,28 @@ fn tracks_of_the_wrong_width_are_refused_and_training_is_seeded() {
     // Dataset sequences only train a paper-input network.
     let e = crate::train(&config, &[], &[], &mut |_| {}).unwrap_err().to_string();
     assert!(e.contains("needs tracks"), "{e}");
+}
+
+#[test]
+fn an_unblocking_planner_turns_away_from_a_freezing_heading() {
+    use ftrnav_world::{Controller, Features, Lidar, LidarConfig, Observation, Pose, RobotProfile};
+    let kind = crate::InputKind::Scan { beams: 37 };
+    let model = Model::with_input(kind, "L4".parse().unwrap(), Normalization::identity(kind.width()), 3)
+        .with_speed_law(ftrnav_world::SpeedLaw::Clearance);
+    let (profile, lidar) = (RobotProfile::default(), Lidar::new(LidarConfig::default()).unwrap());
+    // A wall 0.4 m ahead across ±60°: straight on, the law freezes.
+    let scan: Vec<f32> =
+        lidar.beam_angles().iter().map(|a| if a.abs() < 1.05 { (0.4 / a.cos()).min(5.0) } else { 5.0 }).collect();
+    let pose = Pose::new(0.0, 0.0, 0.0);
+    let goal = Pose::new(5.0, 0.0, 0.0).position();
+    let features = Features::compute(lidar.sectors(&scan), pose, goal, None);
+    let obs = Observation { step: 0, pose, goal, scan: &scan, features, profile: &profile, lidar: &lidar };
+    let plain = FastPlanner::new(&model, "plain").decide(&obs).unwrap();
+    let turned = FastPlanner::new(&model.clone().with_unblock(0.15), "unblocked").decide(&obs).unwrap();
+    assert!(obs.free_travel_after(turned.omega) >= 0.15, "{turned:?}");
+    if obs.free_travel_after(plain.omega) >= 0.15 {
+        assert_eq!(turned, plain, "a turn that leaves room is kept");
+    } else {
+        assert_ne!(turned.omega, plain.omega);
+    }
 }
