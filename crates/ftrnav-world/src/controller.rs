@@ -2,7 +2,9 @@ use ftrnav_geom::{Lidar, Pose, StaticScene, Vec2};
 use ftrnav_map::RobotProfile;
 use serde::{Deserialize, Serialize};
 
-use crate::kinematics::{CLEARANCE_FLANK_MARGIN, CLEARANCE_MARGIN, SpeedLaw, clearance_speed, free_travel};
+use crate::kinematics::{
+    CLEARANCE_FLANK_MARGIN, CLEARANCE_MARGIN, SpeedLaw, clearance_speed, free_travel, free_travel_along,
+};
 use crate::{Features, speed_law};
 
 /// The error a controller may return; the runner stops the episode with
@@ -87,9 +89,8 @@ impl Observation<'_> {
             return free_travel(self.scan, self.lidar.beam_dirs(), range, clearance, flank);
         }
         let (s, c) = omega.sin_cos();
-        let dirs: Vec<(f32, f32)> =
-            self.lidar.beam_dirs().iter().map(|&(bc, bs)| (bc * c + bs * s, bs * c - bc * s)).collect();
-        free_travel(self.scan, &dirs, range, clearance, flank)
+        let dirs = self.lidar.beam_dirs().iter().map(|&(bc, bs)| (bc * c + bs * s, bs * c - bc * s));
+        free_travel_along(self.scan, dirs, range, clearance, flank)
     }
 
     /// `omega`, or — when the clearance law would leave the robot less

@@ -435,6 +435,17 @@ mod tests {
         map
     }
 
+    /// The 37 beam directions of the default lidar (robot frame) and the
+    /// scan of a wall `d` metres ahead, `half` metres either side.
+    fn wall_scan(d: f32, half: f32) -> (Vec<(f32, f32)>, Vec<f32>) {
+        let dirs: Vec<(f32, f32)> = (0..37)
+            .map(|i| (-std::f32::consts::FRAC_PI_2 + i as f32 * 5f32.to_radians()).sin_cos())
+            .map(|(s, c)| (c, s))
+            .collect();
+        let scan = dirs.iter().map(|&(c, s)| if c > 0.0 && (d * s / c).abs() <= half { d / c } else { 5.0 }).collect();
+        (dirs, scan)
+    }
+
     #[test]
     fn the_path_goes_through_the_door_and_keeps_clear_of_walls() {
         let map = wall_map();
@@ -478,12 +489,7 @@ mod tests {
         // A 30 m seen map with a wall between robot and goal.
         let mut seen = SeenMap::new(Vec2::new(0.0, 0.0), Vec2::new(30.0, 30.0), 0.1);
         // A scan from (12, 8) facing +x sees the wall x = 15 across y 5–11.
-        let dirs: Vec<(f32, f32)> = (0..37)
-            .map(|i| (-std::f32::consts::FRAC_PI_2 + i as f32 * 5f32.to_radians()).sin_cos())
-            .map(|(s, c)| (c, s))
-            .collect();
-        let scan: Vec<f32> =
-            dirs.iter().map(|&(c, s)| if c > 0.0 && (s / c).abs() <= 1.0 { 3.0 / c } else { 5.0 }).collect();
+        let (dirs, scan) = wall_scan(3.0, 3.0);
         seen.mark_scan(crate::Pose::new(12.0, 8.0, 0.0), &scan, &dirs, 5.0);
         assert!(seen.marked() > 10);
         let (goal, start) = (Vec2::new(20.0, 8.0), Vec2::new(10.0, 8.0));
@@ -507,12 +513,7 @@ mod tests {
         let f = CostField::from_grid(&seen, goal, &config);
         assert!((f.cost_at(Vec2::new(2.0, 5.0)).unwrap() - 6.0).abs() < 0.3);
         // A scan from (4, 5) facing +x sees a wall at x = 5 across y 3–7.
-        let dirs: Vec<(f32, f32)> = (0..37)
-            .map(|i| (-std::f32::consts::FRAC_PI_2 + i as f32 * 5f32.to_radians()).sin_cos())
-            .map(|(s, c)| (c, s))
-            .collect();
-        let scan: Vec<f32> =
-            dirs.iter().map(|&(c, s)| if c > 0.0 && (s / c).abs() <= 2.0 { 1.0 / c } else { 5.0 }).collect();
+        let (dirs, scan) = wall_scan(1.0, 2.0);
         seen.mark_scan(crate::Pose::new(4.0, 5.0, 0.0), &scan, &dirs, 5.0);
         let fresh = seen.take_fresh();
         assert!(fresh.len() > 5 && fresh.iter().all(|p| (p.x - 5.0).abs() < 0.15), "{fresh:?}");

@@ -40,8 +40,20 @@ pub enum SpeedLaw {
 /// the heading as `(cos, sin)` ([`ftrnav_geom::Lidar::beam_dirs`]);
 /// readings at or beyond `range` are misses.
 pub fn free_travel(scan: &[f32], dirs: &[(f32, f32)], range: f32, clearance: f32, flank: f32) -> f32 {
+    free_travel_along(scan, dirs.iter().copied(), range, clearance, flank)
+}
+
+/// [`free_travel`] with the beam directions given one by one (rotated on
+/// the fly by a caller, without a buffer).
+pub(crate) fn free_travel_along(
+    scan: &[f32],
+    dirs: impl Iterator<Item = (f32, f32)>,
+    range: f32,
+    clearance: f32,
+    flank: f32,
+) -> f32 {
     let mut free = f32::INFINITY;
-    for (&r, &(c, s)) in scan.iter().zip(dirs) {
+    for (&r, (c, s)) in scan.iter().zip(dirs) {
         if r >= range {
             continue;
         }
