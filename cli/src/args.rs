@@ -63,16 +63,17 @@ pub struct EvaluateArgs {
     /// validation scenario's 100 pairs; gen-val, gen-test: 30 and 50
     /// procedural worlds (`ftrnav map generate`, mixed kinds) of the
     /// validation and test splits; grid-val, grid-test: the same with
-    /// random-grid and warehouse worlds; movingai, rosmap: the --map files.
-    /// Test suites: paper-static, home, dynamic, barn-test, gen-test,
-    /// grid-test, movingai, rosmap
-    /// (maps/README.md#splits). Default: paper-static and home, or
+    /// random-grid and warehouse worlds; dyn-val, dyn-test: 20 and 30
+    /// clutter and room worlds with 3 moving boxes each, at the dynamic
+    /// speeds; movingai, rosmap: the --map files. Test suites:
+    /// paper-static, home, dynamic, barn-test, gen-test, grid-test,
+    /// dyn-test, movingai, rosmap (maps/README.md#splits). Default: paper-static and home, or
     /// with --map the suites its files belong to.
     #[arg(
         long = "suite",
         value_name = "NAME",
         value_delimiter = ',',
-        value_parser = ["paper-static", "home", "dynamic", "barn", "barn-train", "barn-val", "barn-test", "fig10", "gen-val", "gen-test", "grid-val", "grid-test", "movingai", "rosmap"],
+        value_parser = ["paper-static", "home", "dynamic", "barn", "barn-train", "barn-val", "barn-test", "fig10", "gen-val", "gen-test", "grid-val", "grid-test", "dyn-val", "dyn-test", "movingai", "rosmap"],
     )]
     pub suites: Vec<String>,
     /// Controllers, comma-separated: fl, lstm-ft, lstm-ftr, lstm-nav,
@@ -353,6 +354,11 @@ pub enum MapCommand {
         /// Protocol split recorded in the files (train, validation, test).
         #[arg(long, default_value = "train", value_parser = ["train", "validation", "test"])]
         split: String,
+        /// Also add this many 1 m boxes moving back and forth on straight
+        /// tracks through the free space, at 0.15–0.35 m/step (the worlds
+        /// of the dyn-val / dyn-test suites use 3).
+        #[arg(long, default_value_t = 0, value_name = "N")]
+        movers: usize,
         /// Folder to write gen-KIND-SEED.toml into (created if needed).
         #[arg(long, value_name = "DIR")]
         out: PathBuf,

@@ -97,7 +97,43 @@ def test_foxglove_messages_validate_against_their_schemas(logged):
             validators[schema.name] = cls(spec)
         validators[schema.name].validate(json.loads(message.data))
         checked.add(schema.name)
-    assert {"foxglove.LaserScan", "foxglove.FrameTransform", "foxglove.SceneUpdate"} <= checked
+    assert checked == {
+        "foxglove.FrameTransform",
+        "foxglove.LaserScan",
+        "foxglove.PoseInFrame",
+        "foxglove.PosesInFrame",
+        "foxglove.SceneUpdate",
+    }
+
+
+def test_the_schemas_refuse_broken_messages(logged):
+    """The validation above bites: a scan without ranges, a step without its
+    features, an entity without its primitive lists are refused."""
+    jsonschema = pytest.importorskip("jsonschema")
+    path, _ = logged
+    schemas = {s.name: json.loads(s.data) for s, _, _ in mcap_messages(path)}
+    stamp = {"sec": 0, "nsec": 0}
+    pose = {"position": {"x": 0, "y": 0, "z": 0}, "orientation": {"x": 0, "y": 0, "z": 0, "w": 1}}
+    broken = {
+        "foxglove.LaserScan": {
+            "timestamp": stamp, "frame_id": "robot", "start_angle": 0, "end_angle": 1,
+            "intensities": [], "pose": pose,
+        },
+        "ftrnav.StepFeatures": {
+            "episode": 0, "step": 0, "pose": {"x": 0, "y": 0, "theta": 0},
+            "action": {"v": 0, "omega": 0}, "decision_ns": 5,
+        },
+        "foxglove.SceneUpdate": {
+            "deletions": [],
+            "entities": [{
+                "timestamp": stamp, "frame_id": "world", "id": "x", "lifetime": stamp,
+                "frame_locked": False, "metadata": [], "cubes": [],
+            }],
+        },
+    }
+    for name, message in broken.items():
+        with pytest.raises(jsonschema.ValidationError):
+            jsonschema.validate(message, schemas[name])
 
 
 def test_feature_messages_validate_against_their_schema(logged):

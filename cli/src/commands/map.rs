@@ -82,7 +82,7 @@ pub fn run(cmd: MapCommand) -> Result<ExitCode> {
             ftrnav_plot::render_map(&fig, &output)?;
             Ok(ExitCode::SUCCESS)
         }
-        MapCommand::Generate { kind, seed, count, pairs, split, out, render } => {
+        MapCommand::Generate { kind, seed, count, pairs, split, movers, out, render } => {
             let kind = ftrnav_map::WorldKind::from_name(&kind).ok_or_else(|| anyhow::anyhow!("--kind {kind}"))?;
             let split = match split.as_str() {
                 "validation" => ftrnav_map::Split::Validation,
@@ -91,7 +91,11 @@ pub fn run(cmd: MapCommand) -> Result<ExitCode> {
             };
             std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
             for k in 0..count {
-                let map = ftrnav_map::generate(kind, seed + k, pairs, split);
+                let mut map = ftrnav_map::generate(kind, seed + k, pairs, split);
+                let placed = ftrnav_map::add_movers(&mut map, movers, seed + k);
+                if placed < movers {
+                    anyhow::bail!("{}: room for only {placed} of the {movers} movers asked for", map.name);
+                }
                 let path = out.join(format!("{}.toml", map.name));
                 map.save(&path)?;
                 if render {

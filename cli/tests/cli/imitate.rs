@@ -142,4 +142,12 @@ fn map_generate_writes_seeded_worlds_that_load() {
     let info = ftrnav(&["map", "info", &format!("{d}/x/gen-rooms-4.toml")]);
     assert!(info.status.success(), "{}", stderr(&info));
     assert!(stdout(&info).contains("gen-rooms-4") && stdout(&info).contains("10 sampled"));
+    // Movers on request; a world with no room for them is refused by name.
+    let o = ftrnav(&["map", "generate", "--kind", "clutter", "--movers", "3", "--out", &format!("{d}/m")]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(format!("{d}/m/gen-clutter-0.toml")).unwrap();
+    assert_eq!(text.matches("[[mover]]").count(), 3, "{text}");
+    let o = ftrnav(&["map", "generate", "--kind", "grid", "--movers", "500", "--out", &format!("{d}/n")]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("gen-grid-0") && stderr(&o).contains("of the 500 movers"), "{}", stderr(&o));
 }

@@ -172,9 +172,12 @@ fn uncompressed_logs_read_the_same() {
 }
 
 /// Every message, through the `mcap` crate itself: the schema record each
-/// channel carries, its encodings, and the message against that schema.
+/// channel carries is the embedded one, the encodings are `jsonschema` and
+/// `json`, and every message parses as JSON. (Validating each message
+/// against its schema is `py/tests/test_log.py`'s job, with Python's
+/// `jsonschema`; a Rust validator crate would double the test build.)
 #[test]
-fn every_message_validates_against_its_channels_schema() {
+fn every_channel_carries_its_schema_and_json_messages() {
     let map = map();
     let recs = episodes(&map);
     let dir = tempfile::tempdir().unwrap();
@@ -184,7 +187,6 @@ fn every_message_validates_against_its_channels_schema() {
 
     let embedded: BTreeMap<&str, &str> =
         ftrnav_data::foxglove::SCHEMAS.into_iter().chain([(STEP_FEATURES, STEP_FEATURES_SCHEMA)]).collect();
-    let mut validators: BTreeMap<String, jsonschema::Validator> = BTreeMap::new();
     let mut checked: BTreeMap<String, usize> = BTreeMap::new();
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
@@ -192,13 +194,9 @@ fn every_message_validates_against_its_channels_schema() {
         assert_eq!(schema.encoding, "jsonschema");
         assert_eq!(m.channel.message_encoding, "json");
         assert_eq!(std::str::from_utf8(&schema.data).unwrap(), embedded[schema.name.as_str()], "{}", schema.name);
-        let v = validators.entry(schema.name.clone()).or_insert_with(|| {
-            let s: serde_json::Value = serde_json::from_slice(&schema.data).unwrap();
-            jsonschema::validator_for(&s).unwrap()
-        });
-        let msg: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
-        let errors: Vec<String> = v.iter_errors(&msg).map(|e| format!("{e} at {}", e.instance_path())).collect();
-        assert!(errors.is_empty(), "{} message at {} ns: {errors:?}", m.channel.topic, m.log_time);
+        let _: serde_json::Value = serde_json::from_slice(&schema.data).expect("the schema is JSON");
+        let msg: serde_json::Value = serde_json::from_slice(&m.data).expect("the message is JSON");
+        assert!(msg.is_object(), "{} message at {} ns", m.channel.topic, m.log_time);
         *checked.entry(schema.name.clone()).or_insert(0) += 1;
     }
     let names: Vec<&str> = checked.keys().map(String::as_str).collect();
@@ -213,18 +211,6 @@ fn every_message_validates_against_its_channels_schema() {
             STEP_FEATURES
         ]
     );
-
-    // The validators do bite: a scan without ranges, a step without its
-    // features, an entity missing a primitive list are all refused.
-    let scan: serde_json::Value = serde_json::json!({"timestamp": {"sec": 0, "nsec": 0}, "frame_id": "robot", "start_angle": 0, "end_angle": 1, "intensities": [],
-            "pose": {"position": {"x": 0, "y": 0, "z": 0}, "orientation": {"x": 0, "y": 0, "z": 0, "w": 1}}});
-    assert!(!validators["foxglove.LaserScan"].is_valid(&scan));
-    let step = serde_json::json!({"episode": 0, "step": 0, "pose": {"x": 0, "y": 0, "theta": 0},
-        "action": {"v": 0, "omega": 0}, "decision_ns": 5});
-    assert!(!validators[STEP_FEATURES].is_valid(&step));
-    let scene = serde_json::json!({"deletions": [], "entities": [{"timestamp": {"sec": 0, "nsec": 0}, "frame_id": "world", "id": "x",
-        "lifetime": {"sec": 0, "nsec": 0}, "frame_locked": false, "metadata": [], "cubes": []}]});
-    assert!(!validators["foxglove.SceneUpdate"].is_valid(&scene));
 }
 
 #[test]

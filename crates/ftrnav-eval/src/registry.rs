@@ -441,9 +441,12 @@ pub fn build_suites(suites: &[String], options: &SuiteOptions) -> Result<Vec<Sui
                 Suite::dynamic(load("fig22-dynamic")?, &crate::DYNAMIC_FACTORS, crate::ROBOT_MEAN_SPEED, pairs, seed)?
             }
             SuiteKind::Fig10 => Suite::fig10(load("fig10-success-test")?, pairs, seed)?,
-            SuiteKind::GenVal | SuiteKind::GenTest | SuiteKind::GridVal | SuiteKind::GridTest => {
-                Suite::generated(kind, pairs, seed)?
-            }
+            SuiteKind::GenVal
+            | SuiteKind::GenTest
+            | SuiteKind::GridVal
+            | SuiteKind::GridTest
+            | SuiteKind::DynVal
+            | SuiteKind::DynTest => Suite::generated(kind, pairs, seed)?,
             SuiteKind::Barn | SuiteKind::BarnTrain | SuiteKind::BarnVal | SuiteKind::BarnTest => {
                 let dir = match &options.barn_dir {
                     Some(d) => d.clone(),
@@ -631,7 +634,7 @@ mod tests {
         assert!(matches!(&e, EvalError::UnknownSuite { name } if name == "nope"), "{e}");
         assert_eq!(
             e.to_string(),
-            "unknown suite `nope` (known: paper-static, home, dynamic, barn, movingai, rosmap, barn-train, barn-val, barn-test, fig10, gen-val, gen-test, grid-val, grid-test)"
+            "unknown suite `nope` (known: paper-static, home, dynamic, barn, movingai, rosmap, barn-train, barn-val, barn-test, fig10, gen-val, gen-test, grid-val, grid-test, dyn-val, dyn-test)"
         );
         let options = SuiteOptions { maps: vec![PathBuf::from("maps/home.toml")], ..SuiteOptions::default() };
         let e = build_suites(&[], &options).unwrap_err().to_string();

@@ -48,11 +48,17 @@ pub enum SuiteKind {
     Movingai,
     /// ROS `map_server` maps.
     Rosmap,
+    /// Procedural `clutter` and `rooms` worlds of the validation split with
+    /// [`DYNAMIC_MOVERS`] moving boxes ([`ftrnav_map::add_movers`]) at the
+    /// [`DYNAMIC_FACTORS`] speeds: where mover handling is chosen.
+    DynVal,
+    /// The same of the test split.
+    DynTest,
 }
 
 impl SuiteKind {
     /// Every kind, in the order reports list them.
-    pub const ALL: [SuiteKind; 14] = [
+    pub const ALL: [SuiteKind; 16] = [
         SuiteKind::PaperStatic,
         SuiteKind::Home,
         SuiteKind::Dynamic,
@@ -67,6 +73,8 @@ impl SuiteKind {
         SuiteKind::GenTest,
         SuiteKind::GridVal,
         SuiteKind::GridTest,
+        SuiteKind::DynVal,
+        SuiteKind::DynTest,
     ];
 
     /// The name on the command line and in reports.
@@ -86,6 +94,8 @@ impl SuiteKind {
             SuiteKind::GenTest => "gen-test",
             SuiteKind::GridVal => "grid-val",
             SuiteKind::GridTest => "grid-test",
+            SuiteKind::DynVal => "dyn-val",
+            SuiteKind::DynTest => "dyn-test",
         }
     }
 
@@ -94,7 +104,9 @@ impl SuiteKind {
     pub fn split(self) -> Option<Split> {
         match self {
             SuiteKind::BarnTrain => Some(Split::Train),
-            SuiteKind::BarnVal | SuiteKind::Fig10 | SuiteKind::GenVal | SuiteKind::GridVal => Some(Split::Validation),
+            SuiteKind::BarnVal | SuiteKind::Fig10 | SuiteKind::GenVal | SuiteKind::GridVal | SuiteKind::DynVal => {
+                Some(Split::Validation)
+            }
             SuiteKind::Barn => None,
             SuiteKind::PaperStatic
             | SuiteKind::Home
@@ -102,6 +114,7 @@ impl SuiteKind {
             | SuiteKind::BarnTest
             | SuiteKind::GenTest
             | SuiteKind::GridTest
+            | SuiteKind::DynTest
             | SuiteKind::Movingai
             | SuiteKind::Rosmap => Some(Split::Test),
         }
@@ -208,6 +221,16 @@ pub const ROBOT_MEAN_SPEED: f32 = 0.6;
 /// The mover speed factors of the `dynamic` sweep (× [`ROBOT_MEAN_SPEED`]).
 pub const DYNAMIC_FACTORS: [f32; 3] = [0.5, 1.0, 1.5];
 
+/// Moving boxes in every world of `dyn-val` and `dyn-test` (Fig. 22 has
+/// three).
+pub const DYNAMIC_MOVERS: usize = 3;
+
+/// Worlds of `dyn-val` (each run at every [`DYNAMIC_FACTORS`] speed).
+pub const DYNAMIC_VAL_WORLDS: u64 = 20;
+
+/// Worlds of `dyn-test`.
+pub const DYNAMIC_TEST_WORLDS: u64 = 30;
+
 /// Tasks per map of `movingai` and `rosmap` when `--pairs` is not given.
 pub const DEFAULT_SAMPLED_PAIRS: usize = 100;
 
@@ -298,6 +321,19 @@ fn suite_map(
         })
         .collect();
     SuiteMap { map, speed_factor: None, tasks }
+}
+
+/// A copy of `map` (named `NAME@Fx`) whose fastest mover runs at
+/// `factor · mean_speed` m/step, the others keeping their speeds relative
+/// to it. `map` must have a mover with a speed above 0.
+fn at_speed(map: &Map, factor: f32, mean_speed: f32) -> Map {
+    let fastest = map.movers.iter().map(|m| m.speed).fold(0.0f32, f32::max);
+    let mut copy = map.clone();
+    copy.name = format!("{}@{}x", map.name, factor);
+    for m in &mut copy.movers {
+        m.speed = m.speed / fastest * factor * mean_speed;
+    }
+    copy
 }
 
 fn nonempty(suite: Suite) -> Result<Suite, EvalError> {
@@ -415,12 +451,7 @@ impl Suite {
         let n = tasks.len();
         let mut maps = Vec::with_capacity(factors.len());
         for (i, &f) in factors.iter().enumerate() {
-            let mut copy = map.clone();
-            copy.name = format!("{}@{}x", map.name, f);
-            for m in &mut copy.movers {
-                m.speed = m.speed / fastest * f * mean_speed;
-            }
-            let mut sm = suite_map(kind, seed, i, copy, tasks.clone(), shortest.clone());
+            let mut sm = suite_map(kind, seed, i, at_speed(&map, f, mean_speed), tasks.clone(), shortest.clone());
             sm.speed_factor = Some(f);
             maps.push(sm);
         }
@@ -612,9 +643,12 @@ impl Suite {
         })
     }
 
-    /// `gen-val`, `gen-test`, `grid-val` or `grid-test`: the fixed
-    /// procedural worlds of the split ([`ftrnav_map::world_seed`]), `mixed`
-    /// kind (`gen-*`) or `grid` and `warehouse` in turn (`grid-*`),
+    /// `gen-val`, `gen-test`, `grid-val`, `grid-test`, `dyn-val` or
+    /// `dyn-test`: the fixed procedural worlds of the split
+    /// ([`ftrnav_map::world_seed`]), `mixed` kind (`gen-*`), `grid` and
+    /// `warehouse` in turn (`grid-*`) or `clutter` and `rooms` in turn with
+    /// [`DYNAMIC_MOVERS`] movers, each world once per [`DYNAMIC_FACTORS`]
+    /// speed as in `dynamic` (`dyn-*`),
     /// [`GENERATED_PAIRS`] sampled pairs each plus a trap world's escape
     /// tasks, only pairs joined by an A* path. `worlds` caps the number of
     /// worlds.
@@ -622,17 +656,25 @@ impl Suite {
         use ftrnav_map::WorldKind;
         let (split, count) = match kind {
             SuiteKind::GenVal | SuiteKind::GridVal => (Split::Validation, GENERATED_VAL_WORLDS),
+            SuiteKind::DynVal => (Split::Validation, DYNAMIC_VAL_WORLDS),
+            SuiteKind::DynTest => (Split::Test, DYNAMIC_TEST_WORLDS),
             _ => (Split::Test, GENERATED_TEST_WORLDS),
         };
         let kinds: &[WorldKind] = match kind {
             SuiteKind::GridVal | SuiteKind::GridTest => &[WorldKind::Grid, WorldKind::Warehouse],
+            SuiteKind::DynVal | SuiteKind::DynTest => &[WorldKind::Clutter, WorldKind::Rooms],
             _ => &[WorldKind::Mixed],
         };
+        let dynamic = matches!(kind, SuiteKind::DynVal | SuiteKind::DynTest);
         let count = worlds.map_or(count, |w| (w as u64).min(count));
         let mut out = Vec::new();
         for k in 0..count {
             let world_kind = kinds[k as usize % kinds.len()];
-            let map = ftrnav_map::generate(world_kind, ftrnav_map::world_seed(split, k, 0), GENERATED_PAIRS, split);
+            let world_seed = ftrnav_map::world_seed(split, k, 0);
+            let mut map = ftrnav_map::generate(world_kind, world_seed, GENERATED_PAIRS, split);
+            if dynamic && ftrnav_map::add_movers(&mut map, DYNAMIC_MOVERS, world_seed) == 0 {
+                continue;
+            }
             let drawn = map.pairs(&map.robot_profile())?;
             let lengths = shortest_lengths(&map, &drawn)?;
             let (tasks, shortest): (Vec<StartGoal>, Vec<Option<f32>>) =
@@ -640,15 +682,33 @@ impl Suite {
             if tasks.is_empty() {
                 continue;
             }
-            let index = out.len();
-            out.push(suite_map(kind, seed, index, map, tasks, shortest));
+            if dynamic {
+                for &f in &crate::DYNAMIC_FACTORS {
+                    let index = out.len();
+                    let copy = at_speed(&map, f, ROBOT_MEAN_SPEED);
+                    let mut sm = suite_map(kind, seed, index, copy, tasks.clone(), shortest.clone());
+                    sm.speed_factor = Some(f);
+                    out.push(sm);
+                }
+            } else {
+                let index = out.len();
+                out.push(suite_map(kind, seed, index, map, tasks, shortest));
+            }
         }
         let episodes: usize = out.iter().map(|m| m.tasks.len()).sum();
+        let (worlds, speeds) = if dynamic {
+            let f = crate::DYNAMIC_FACTORS.map(|f| format!("{f}")).join(" / ");
+            (
+                out.len() / crate::DYNAMIC_FACTORS.len(),
+                format!(", {DYNAMIC_MOVERS} movers each at {f} × {ROBOT_MEAN_SPEED} m/step"),
+            )
+        } else {
+            (out.len(), String::new())
+        };
         nonempty(Suite {
             kind,
             description: format!(
-                "{episodes} start–goal pairs on {} procedural worlds of the {} split (`ftrnav map generate --kind {}`)",
-                out.len(),
+                "{episodes} start–goal pairs on {worlds} procedural worlds of the {} split (`ftrnav map generate --kind {}`){speeds}",
                 split.as_str(),
                 kinds.iter().map(|k| k.as_str()).collect::<Vec<_>>().join("|")
             ),

@@ -400,3 +400,30 @@ fn generated_suites_hold_their_split_and_kinds() {
     let mixed = Suite::generated(SuiteKind::GenVal, Some(3), 0).unwrap();
     assert!(mixed.maps.iter().all(|m| m.map.name.starts_with("gen-mixed-")));
 }
+
+#[test]
+fn dynamic_generated_suites_run_each_world_at_every_speed() {
+    use ftrnav_eval::{DYNAMIC_FACTORS, DYNAMIC_MOVERS, ROBOT_MEAN_SPEED};
+    for (kind, split, first) in [
+        (SuiteKind::DynVal, Split::Validation, "gen-clutter-500000"),
+        (SuiteKind::DynTest, Split::Test, "gen-clutter-900000"),
+    ] {
+        let suite = Suite::generated(kind, Some(2), 0).unwrap();
+        assert_eq!(kind.split(), Some(split));
+        assert_eq!(suite.maps.len(), 2 * DYNAMIC_FACTORS.len());
+        let names: Vec<&str> = suite.maps.iter().map(|m| m.map.name.as_str()).collect();
+        assert_eq!(names[0], format!("{first}@0.5x"));
+        assert!(names[3].starts_with("gen-rooms-"), "{names:?}");
+        for (m, f) in suite.maps.iter().zip(DYNAMIC_FACTORS.iter().cycle()) {
+            assert_eq!(m.speed_factor, Some(*f));
+            assert_eq!(m.map.movers.len(), DYNAMIC_MOVERS);
+            let fastest = m.map.movers.iter().map(|m| m.speed).fold(0.0f32, f32::max);
+            assert!((fastest - f * ROBOT_MEAN_SPEED).abs() < 1e-5, "{} {fastest}", m.map.name);
+        }
+        // The same tasks at every speed, with their own noise seeds.
+        assert_eq!(suite.maps[0].tasks.len(), suite.maps[1].tasks.len());
+        assert_eq!(suite.maps[0].tasks[0].task, suite.maps[2].tasks[0].task);
+        assert_ne!(suite.maps[0].tasks[0].seed, suite.maps[1].tasks[0].seed);
+        assert!(suite.description.contains("3 movers"), "{}", suite.description);
+    }
+}

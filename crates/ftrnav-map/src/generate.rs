@@ -398,6 +398,57 @@ pub fn generate(kind: WorldKind, seed: u64, pairs: usize, split: Split) -> Map {
     map
 }
 
+/// Side of every mover [`add_movers`] places (m): a 1 m box like Fig. 22's.
+pub const MOVER_SIZE: f32 = 1.0;
+
+/// Adds `count` moving boxes to `map` (seeded by `seed`): each a
+/// [`MOVER_SIZE`] box going back and forth (ping-pong) on a straight track
+/// of 6–14 m whose whole sweep keeps 0.1 m from every static obstacle and
+/// from the bounds, at 0.15–0.35 m/step (Fig. 22's range), starting at a
+/// random point of its cycle. Tracks may cross each other and the pairs'
+/// lines; the map's sampler already keeps starts and goals off the movers
+/// at step 0. Returns how many were placed (fewer than `count` when the
+/// free space has no room for a track after 400 tries).
+pub fn add_movers(map: &mut Map, count: usize, seed: u64) -> usize {
+    let Ok(scene) = map.static_scene() else {
+        return 0;
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(0x6d6f766572); // "mover": apart from the world's own draws
+    let half_diag = MOVER_SIZE * std::f32::consts::FRAC_1_SQRT_2;
+    let keep = half_diag + 0.1;
+    let (lo, hi) = (map.bounds.min, map.bounds.max);
+    let inside = |p: Vec2| p.x >= lo[0] + keep && p.x <= hi[0] - keep && p.y >= lo[1] + keep && p.y <= hi[1] - keep;
+    let mut placed = 0;
+    for _ in 0..400 {
+        if placed == count {
+            break;
+        }
+        let a = Vec2::new(rng.random_range(lo[0]..hi[0]), rng.random_range(lo[1]..hi[1]));
+        let heading = rng.random_range(0.0..std::f32::consts::TAU);
+        let length = rng.random_range(6.0f32..14.0);
+        let b = a + Vec2::new(heading.cos(), heading.sin()) * length;
+        let samples = (length / 0.2).ceil() as usize;
+        let clear = (0..=samples).all(|i| {
+            let p = a + (b - a) * (i as f32 / samples as f32);
+            inside(p) && scene.distance_to_point(p) > keep
+        });
+        if !clear {
+            continue;
+        }
+        map.movers.push(crate::Mover {
+            name: format!("mover-{placed}"),
+            shape: Shape::Box { center: [0.0, 0.0], size: [MOVER_SIZE, MOVER_SIZE], angle_deg: 0.0 },
+            waypoints: vec![[a.x, a.y], [b.x, b.y]],
+            speed: rng.random_range(0.15f32..0.35),
+            mode: crate::MoveMode::PingPong,
+            phase: rng.random_range(0.0..2.0 * length),
+        });
+        placed += 1;
+    }
+    placed
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -460,5 +511,32 @@ mod tests {
         let back = Map::from_toml_str(&m.to_toml_string(), "gen.toml").unwrap();
         assert_eq!(back.obstacles, m.obstacles);
         assert_eq!(back.split, m.split);
+    }
+
+    #[test]
+    fn movers_keep_off_the_static_obstacles_and_are_seeded() {
+        let mut m = generate(WorldKind::Clutter, 4, 3, Split::Validation);
+        let mut again = m.clone();
+        assert_eq!(add_movers(&mut m, 3, 9), 3);
+        add_movers(&mut again, 3, 9);
+        assert_eq!(m, again);
+        m.validate().unwrap();
+        let scene = m.static_scene().unwrap();
+        for mover in &m.movers {
+            for t in 0..200 {
+                let p = mover.position_at(t as f32 * 0.5);
+                assert!(scene.distance_to_point(p) > MOVER_SIZE * 0.7, "{} at {p:?}", mover.name);
+            }
+            assert!((0.15..0.35).contains(&mover.speed));
+        }
+        // The sampled pairs keep clear of the movers at step 0.
+        let profile = m.robot_profile();
+        for sg in m.pairs(&profile).unwrap() {
+            m.check_point(&scene, &profile, [sg.start.x, sg.start.y], 0.0).unwrap();
+            m.check_point(&scene, &profile, sg.goal, 0.0).unwrap();
+        }
+        let mut other = generate(WorldKind::Clutter, 4, 3, Split::Validation);
+        add_movers(&mut other, 3, 10);
+        assert_ne!(other.movers, m.movers);
     }
 }

@@ -17,10 +17,39 @@
 //!    the nearest `ω` (in steps of 0.1 rad, within ±`max_turn`) whose
 //!    rollout is safe at some speed is taken with that speed. A disc
 //!    turning in place sweeps nothing, so `v = 0` always keeps the first
-//!    step collision-free.
+//!    step clear of static points.
 //!
-//! Moving obstacles are seen where they are now; the shield does not
-//! predict them.
+//! # Movers
+//!
+//! With [`Shield::predict`] on (the default) the shield also tracks moving
+//! obstacles from consecutive scans, using the robot's known pose:
+//!
+//! - The hits are cut into *blobs*: runs of neighbouring beams whose hits
+//!   lie within 0.3 m plus 1.5 beam spacings of each other. Blobs wider
+//!   than [`MOVER_MAX_EXTENT`] (walls), single hits, and blobs that wrap
+//!   round the robot ([`COMPACT`]: a corner seen from inside) are static.
+//! - A small blob is matched to the nearest small blob of the previous
+//!   scan (within [`MOVER_MAX_SPEED`] m of it, or within [`TRACK_GATE`] m
+//!   of where a tracked one was predicted to be); its velocity is its
+//!   centre's displacement. It starts to move when one of its hits lies
+//!   where the previous scan saw free space (a beam passed within
+//!   [`FREE_LATERAL`] m of the spot and read more than [`FREE_MARGIN`] m
+//!   beyond it): a static obstacle never does that, however its visible
+//!   faces change as the robot drives past (a centre-only test mistook
+//!   boxes beside the path for movers). A tracked mover stays moving
+//!   while it keeps at least [`MOVER_MIN_SPEED`] m/step.
+//! - A moving blob that leaves the field of view (the lidar sees only the
+//!   front half-plane) is kept as a *ghost* for [`GHOST_STEPS`] steps,
+//!   carried on at its velocity.
+//! - The rollout checks the disc against each moving point where it will
+//!   be at that step (relative motion over the step, exact for straight
+//!   motion), for [`Shield::mover_horizon`] steps. Standing still is then
+//!   no longer safe when a mover drives at the robot: when no command is
+//!   clear, the one whose first conflict comes latest (then the one that
+//!   keeps farthest from the movers) is taken, among every ω at the
+//!   robot's top speed, eq. (9)'s speed, half of it or standing, and only
+//!   those whose rollout stays clear of every static point (and of where
+//!   the moving points are now, for the first step) compete.
 //!
 //! ```
 //! use ftrnav_world::{Controller, Shield, Seek};
@@ -28,10 +57,77 @@
 //! assert_eq!(shielded.name(), "seek+shield");
 //! ```
 
+use ftrnav_geom::{Lidar, Pose};
+
 use crate::{Action, Controller, ControllerError, EpisodeSetup, Observation};
 
 /// The suffix of a shielded controller's name (`fl+shield`).
 pub const SHIELD_SUFFIX: &str = "+shield";
+
+/// Widest blob of scan hits (m, first to last hit) that may be a mover:
+/// the 1 m boxes of the dynamic suites read at most 1.41 m.
+pub const MOVER_MAX_EXTENT: f32 = 1.6;
+
+/// A blob whose centre is nearer the robot than this share of its hits'
+/// mean range wraps round the robot (a corner or a dead end seen from
+/// inside) and is static: a box in front gives 0.88 or more even at
+/// 0.5 m.
+pub const COMPACT: f32 = 0.8;
+
+/// Farthest an untracked blob may move in one step and still be matched
+/// (m): above the fastest mover of the dynamic suites (0.9 m/step).
+pub const MOVER_MAX_SPEED: f32 = 1.2;
+
+/// How far from its predicted centre a tracked blob is matched (m).
+pub const TRACK_GATE: f32 = 0.5;
+
+/// How close to a point (m, sideways) a beam of the previous scan must
+/// have passed to have seen its place.
+pub const FREE_LATERAL: f32 = 0.05;
+
+/// How far beyond a point (m) that beam must have read for the place to
+/// have been free.
+pub const FREE_MARGIN: f32 = 0.2;
+
+/// Slowest velocity (m/step) a blob is predicted at; slower blobs are
+/// treated as static.
+pub const MOVER_MIN_SPEED: f32 = 0.1;
+
+/// Steps a moving blob is remembered after it left the field of view.
+pub const GHOST_STEPS: usize = 3;
+
+/// A blob of the previous scan (or a ghost), in the world frame.
+#[derive(Debug, Clone)]
+struct Track {
+    centre: [f32; 2],
+    /// Velocity (m/step) when the blob was found moving; its raw estimate
+    /// from the last match otherwise.
+    velocity: Option<[f32; 2]>,
+    moving: bool,
+    /// The blob's hits (world frame), for a ghost.
+    points: Vec<[f32; 2]>,
+    /// Steps since it was last seen (0: in the last scan).
+    unseen: usize,
+}
+
+/// What a rollout met: the first step of a conflict with a static point
+/// and with a moving one (`None`: none within the horizon), and the
+/// nearest approach to a moving point (m).
+#[derive(Debug, Clone, Copy)]
+struct Rollout {
+    fixed: Option<usize>,
+    moving: Option<usize>,
+    nearest: f32,
+}
+
+impl Rollout {
+    /// True when this rollout's mover conflict comes later than `other`'s
+    /// (never beats sooner), or as late but keeping farther away.
+    fn later_than(&self, other: &Rollout) -> bool {
+        let key = |r: &Rollout| r.moving.unwrap_or(usize::MAX);
+        key(self) > key(other) || key(self) == key(other) && self.nearest > other.nearest
+    }
+}
 
 /// A controller wrapped in the safety shield (see the module docs).
 pub struct Shield {
@@ -40,18 +136,43 @@ pub struct Shield {
     /// Extra clearance beyond the robot's radius (m). Default 0.1 m: more
     /// than the gap a 5° beam spacing leaves at 1 m.
     pub margin: f32,
-    /// Steps of the rollout (default 3).
+    /// Steps of the rollout against static points (default 3).
     pub horizon: usize,
+    /// Steps of the rollout against moving points (default 5).
+    pub mover_horizon: usize,
+    /// Track and predict movers (default on; off: every hit is static).
+    pub predict: bool,
     /// Commands changed so far in this episode.
     pub interventions: usize,
-    points: Vec<[f32; 2]>,
+    /// Current hits (and ghosts) in the robot's frame, each with its
+    /// predicted velocity (robot frame, m/step; zero for static ones).
+    points: Vec<([f32; 2], [f32; 2])>,
+    /// The previous scan and the pose it was taken from.
+    previous: Option<(Pose, Vec<f32>)>,
+    /// The previous scan's small blobs and the ghosts.
+    tracks: Vec<Track>,
+}
+
+fn dist(a: [f32; 2], b: [f32; 2]) -> f32 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
 }
 
 impl Shield {
-    /// `inner` behind the shield, with the default margin and horizon.
+    /// `inner` behind the shield, with the default margin and horizons.
     pub fn new(inner: Box<dyn Controller>) -> Shield {
         let name = format!("{}{SHIELD_SUFFIX}", inner.name());
-        Shield { inner, name, margin: 0.1, horizon: 3, interventions: 0, points: Vec::new() }
+        Shield {
+            inner,
+            name,
+            margin: 0.1,
+            horizon: 3,
+            mover_horizon: 5,
+            predict: true,
+            interventions: 0,
+            points: Vec::new(),
+            previous: None,
+            tracks: Vec::new(),
+        }
     }
 
     /// The same shield under another name (a registry's `NAME+shield#k`).
@@ -60,26 +181,205 @@ impl Shield {
         self
     }
 
-    /// True when the disc of `radius + margin` swept by `steps` of
-    /// `(v, omega)` from the origin (heading +x) stays clear of every
-    /// point.
-    fn safe(&self, v: f32, omega: f32, clearance: f32) -> bool {
+    /// Rolls `(v, omega)` out from the origin (heading +x) and reports
+    /// when the disc first comes closer than `clearance` to a static point
+    /// (within [`Shield::horizon`] steps) and to a moving point where that
+    /// point will be (within [`Shield::mover_horizon`]), and the nearest it
+    /// comes to a moving point. A first step that would touch a static
+    /// point (closer than the radius + 0.02 m) conflicts at once.
+    fn rollout(&self, v: f32, omega: f32, clearance: f32) -> Rollout {
+        let mut out = Rollout { fixed: None, moving: None, nearest: f32::INFINITY };
+        let touch = clearance - self.margin + 0.02;
+        // The first step is also checked against every point where it is
+        // now, moving or not (a static blob taken for a mover stays put).
+        let first = |p: &[f32; 2]| segment_distance(*p, [0.0, 0.0], [v, 0.0]);
+        if v > 0.0 && self.points.iter().any(|(p, _)| first(p) < touch) {
+            out.fixed = Some(0);
+            return out;
+        }
+        if self.points.iter().any(|(p, u)| *u != [0.0, 0.0] && first(p) < clearance) {
+            out.fixed = Some(0);
+        }
         let (mut x, mut y, mut th) = (0.0f32, 0.0f32, 0.0f32);
-        for _ in 0..self.horizon {
+        for k in 0..self.steps() {
             let (s, c) = th.sin_cos();
             let (nx, ny) = (x + v * c, y + v * s);
-            if self.points.iter().any(|p| segment_distance(*p, [x, y], [nx, ny]) < clearance) {
-                return false;
+            let (k0, k1) = (k as f32, k as f32 + 1.0);
+            for (p, u) in &self.points {
+                let moving = *u != [0.0, 0.0];
+                if !moving && (k >= self.horizon || out.fixed.is_some())
+                    || moving && (k >= self.mover_horizon || out.moving.is_some())
+                {
+                    continue;
+                }
+                // Relative to a point moving at `u`, the robot goes from
+                // (x, y) − k·u to (nx, ny) − (k + 1)·u during this step.
+                let a = [x - k0 * u[0], y - k0 * u[1]];
+                let b = [nx - k1 * u[0], ny - k1 * u[1]];
+                let d = segment_distance(*p, a, b);
+                if moving {
+                    out.nearest = out.nearest.min(d);
+                }
+                if d < clearance {
+                    *(if moving { &mut out.moving } else { &mut out.fixed }) = Some(k);
+                }
+            }
+            if out.fixed.is_some() && (out.moving.is_some() || k >= self.mover_horizon) {
+                break;
             }
             (x, y, th) = (nx, ny, th + omega);
         }
-        true
+        out
+    }
+
+    /// Steps the rollout looks ahead.
+    fn steps(&self) -> usize {
+        if self.points.iter().any(|(_, u)| *u != [0.0, 0.0]) {
+            self.horizon.max(self.mover_horizon)
+        } else {
+            self.horizon
+        }
+    }
+
+    /// True when the rollout of `(v, omega)` is clear.
+    fn safe(&self, v: f32, omega: f32, clearance: f32) -> bool {
+        let r = self.rollout(v, omega, clearance);
+        r.fixed.is_none() && r.moving.is_none()
     }
 
     /// The fastest of `v`'s fractions that is safe with `omega`, if any
     /// is above 0.
     fn fastest_safe(&self, v: f32, omega: f32, clearance: f32) -> Option<f32> {
         [1.0, 0.75, 0.5, 0.25].into_iter().map(|f| f * v).find(|&v| v > 0.0 && self.safe(v, omega, clearance))
+    }
+
+    /// Fills `points` from the scan and, when predicting, tracks the small
+    /// blobs and gives the moving ones (and the ghosts) their velocity.
+    fn sense(&mut self, obs: &Observation<'_>) {
+        let config = obs.lidar.config();
+        let (range, half_fov) = (config.range, config.fov_deg.to_radians() / 2.0);
+        let angles = obs.lidar.beam_angles();
+        let spacing = if angles.len() > 1 { (angles[1] - angles[0]).abs() } else { 0.0 };
+        let pose = obs.pose;
+        let (s, c) = pose.theta.sin_cos();
+        let to_world = |p: [f32; 2]| [pose.x + c * p[0] - s * p[1], pose.y + s * p[0] + c * p[1]];
+        let to_robot = |w: [f32; 2]| {
+            let (dx, dy) = (w[0] - pose.x, w[1] - pose.y);
+            [c * dx + s * dy, -s * dx + c * dy]
+        };
+        let rotate_in = |u: [f32; 2]| [c * u[0] + s * u[1], -s * u[0] + c * u[1]];
+        self.points.clear();
+        let mut runs: Vec<(usize, usize)> = Vec::new();
+        let mut last: Option<(usize, [f32; 2], f32)> = None;
+        for (i, (&r, &a)) in obs.scan.iter().zip(angles).enumerate() {
+            if r >= range {
+                last = None;
+                continue;
+            }
+            let p = [r * a.cos(), r * a.sin()];
+            let joined = last.is_some_and(|(j, q, rq)| j + 1 == i && dist(p, q) <= 0.3 + 1.5 * spacing * r.max(rq));
+            match runs.last_mut() {
+                Some(run) if joined => run.1 += 1,
+                _ => runs.push((self.points.len(), self.points.len() + 1)),
+            }
+            self.points.push((p, [0.0, 0.0]));
+            last = Some((i, p, r));
+        }
+        if !self.predict {
+            return;
+        }
+        let world: Vec<[f32; 2]> = self.points.iter().map(|(p, _)| to_world(*p)).collect();
+        let previous = std::mem::take(&mut self.tracks);
+        let mut claimed = vec![false; previous.len()];
+        let mut tracks = Vec::new();
+        for &(from, to) in &runs {
+            let n = (to - from) as f32;
+            let blob = &self.points[from..to];
+            let local = blob.iter().fold([0.0, 0.0], |m, (p, _)| [m[0] + p[0] / n, m[1] + p[1] / n]);
+            let mean_range = blob.iter().map(|(p, _)| dist(*p, [0.0, 0.0])).sum::<f32>() / n;
+            // A wall curving round the robot is no mover, however short:
+            // its centre lies well inside its hits' ranges.
+            if to - from < 2
+                || dist(blob[0].0, blob[to - from - 1].0) > MOVER_MAX_EXTENT
+                || dist(local, [0.0, 0.0]) < COMPACT * mean_range
+            {
+                continue;
+            }
+            let centre = world[from..to].iter().fold([0.0, 0.0], |m, p| [m[0] + p[0] / n, m[1] + p[1] / n]);
+            // The nearest track: by where a moving one should be now.
+            let matched = previous
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| !claimed[*k])
+                .filter_map(|(k, t)| {
+                    let (expect, gate) = match (t.moving, t.velocity) {
+                        (true, Some(u)) => ([t.centre[0] + u[0], t.centre[1] + u[1]], TRACK_GATE),
+                        _ => (t.centre, MOVER_MAX_SPEED),
+                    };
+                    let d = dist(expect, centre);
+                    (d <= gate).then_some((k, d))
+                })
+                .min_by(|a, b| a.1.total_cmp(&b.1));
+            let mut track =
+                Track { centre, velocity: None, moving: false, points: world[from..to].to_vec(), unseen: 0 };
+            if let Some((k, _)) = matched {
+                claimed[k] = true;
+                let before = &previous[k];
+                let u = [(centre[0] - before.centre[0]), (centre[1] - before.centre[1])];
+                let speed = (u[0] * u[0] + u[1] * u[1]).sqrt();
+                // Only a mover can stand where the last scan saw free space.
+                let intruded = world[from..to].iter().any(|p| self.was_free(obs.lidar, *p));
+                track.velocity = Some(u);
+                track.moving = speed >= MOVER_MIN_SPEED && (intruded || before.moving);
+            }
+            if track.moving
+                && let Some(u) = track.velocity
+            {
+                let u = rotate_in(u);
+                for point in &mut self.points[from..to] {
+                    point.1 = u;
+                }
+            }
+            tracks.push(track);
+        }
+        // Moving tracks not seen now and out of view become (or stay) ghosts.
+        for (k, t) in previous.into_iter().enumerate() {
+            let (true, Some(u), false) = (t.moving, t.velocity, claimed[k]) else {
+                continue;
+            };
+            let centre = [t.centre[0] + u[0], t.centre[1] + u[1]];
+            let local = to_robot(centre);
+            let in_view = local[0] > 0.0 && local[1].atan2(local[0]).abs() < half_fov - spacing;
+            if in_view || t.unseen + 1 > GHOST_STEPS {
+                continue;
+            }
+            let points: Vec<[f32; 2]> = t.points.iter().map(|p| [p[0] + u[0], p[1] + u[1]]).collect();
+            let ur = rotate_in(u);
+            self.points.extend(points.iter().map(|p| (to_robot(*p), ur)));
+            tracks.push(Track { centre, points, unseen: t.unseen + 1, ..t });
+        }
+        self.tracks = tracks;
+        self.previous = Some((pose, obs.scan.to_vec()));
+    }
+
+    /// True when the previous scan saw `p` (world frame) as free: a beam
+    /// of it passed within [`FREE_LATERAL`] m of `p` and read more than
+    /// [`FREE_MARGIN`] m beyond it.
+    fn was_free(&self, lidar: &Lidar, p: [f32; 2]) -> bool {
+        let Some((pose, ranges)) = &self.previous else {
+            return false;
+        };
+        let angles = lidar.beam_angles();
+        let (s, c) = pose.theta.sin_cos();
+        let (dx, dy) = (p[0] - pose.x, p[1] - pose.y);
+        let (x, y) = (c * dx + s * dy, -s * dx + c * dy);
+        let (rho, alpha) = (x.hypot(y), y.atan2(x));
+        let nearest = angles.iter().enumerate().min_by(|a, b| (a.1 - alpha).abs().total_cmp(&(b.1 - alpha).abs()));
+        nearest.is_some_and(|(k, &a)| {
+            (alpha - a).abs() < std::f32::consts::FRAC_PI_2
+                && rho * (alpha - a).sin().abs() <= FREE_LATERAL
+                && rho + FREE_MARGIN < ranges[k]
+        })
     }
 }
 
@@ -99,21 +399,18 @@ impl Controller for Shield {
 
     fn reset(&mut self, setup: &EpisodeSetup<'_>) {
         self.interventions = 0;
+        self.tracks.clear();
+        self.previous = None;
         self.inner.reset(setup);
     }
 
     fn decide(&mut self, obs: &Observation<'_>) -> Result<Action, ControllerError> {
         let want = self.inner.decide(obs)?;
-        let range = obs.lidar.config().range;
-        self.points.clear();
-        for (&r, &a) in obs.scan.iter().zip(obs.lidar.beam_angles()) {
-            if r < range {
-                self.points.push([r * a.cos(), r * a.sin()]);
-            }
-        }
+        self.sense(obs);
         let clearance = obs.profile.radius + self.margin;
         let v = want.v.max(0.0);
-        if v == 0.0 || self.safe(v, want.omega, clearance) {
+        let movers = self.points.iter().any(|(_, u)| *u != [0.0, 0.0]);
+        if (v == 0.0 && !movers) || self.safe(v, want.omega, clearance) {
             return Ok(want);
         }
         self.interventions += 1;
@@ -123,19 +420,36 @@ impl Controller for Shield {
         // Nothing forward is safe with this ω: the nearest ω that is, at
         // the speed eq. (9) allows there, else turn in place.
         let max_turn = obs.profile.max_turn;
-        for k in 1..=((2.0 * max_turn / 0.1).ceil() as i32) {
-            for sign in [1.0f32, -1.0] {
-                let omega = want.omega + sign * 0.1 * k as f32;
-                if omega.abs() > max_turn {
-                    continue;
-                }
-                let speed = obs.speed_for(omega).min(v.max(obs.profile.speed_cap * 0.25));
-                if let Some(v) = self.fastest_safe(speed, omega, clearance) {
-                    return Ok(Action { v, omega });
+        let turns = (2.0 * max_turn / 0.1).ceil() as i32;
+        let nearest_first = (1..=turns).flat_map(|k| [1.0f32, -1.0].map(|sign| want.omega + sign * 0.1 * k as f32));
+        let candidates: Vec<f32> = nearest_first.filter(|w| w.abs() <= max_turn).collect();
+        for &omega in &candidates {
+            let speed = obs.speed_for(omega).min(v.max(obs.profile.speed_cap * 0.25));
+            if let Some(v) = self.fastest_safe(speed, omega, clearance) {
+                return Ok(Action { v, omega });
+            }
+        }
+        let stand = Action { v: 0.0, omega: want.omega };
+        if !movers || self.safe(0.0, want.omega, clearance) {
+            return Ok(stand);
+        }
+        // A mover is coming and nothing is clear, standing still included:
+        // the command whose first conflict comes latest, then the one
+        // that keeps farthest from the movers (escaping, at top speed if
+        // need be, beats waiting to be hit).
+        // Only commands clear of static points compete (a static conflict
+        // is certain, a mover's only predicted); standing always does.
+        let mut best = (self.rollout(0.0, want.omega, clearance), stand);
+        for &omega in std::iter::once(&want.omega).chain(&candidates) {
+            let speed = obs.speed_for(omega);
+            for v in [obs.profile.max_speed, speed, 0.5 * speed] {
+                let r = self.rollout(v, omega, clearance);
+                if r.fixed.is_none() && r.later_than(&best.0) {
+                    best = (r, Action { v, omega });
                 }
             }
         }
-        Ok(Action { v: 0.0, omega: want.omega })
+        Ok(best.1)
     }
 }
 
@@ -145,17 +459,27 @@ mod tests {
     use crate::{Outcome, World, run_episode};
     use ftrnav_map::Map;
 
-    /// Full speed straight ahead, whatever is there.
-    struct Reckless;
+    /// The same command every step, whatever is there.
+    struct Fixed(&'static str, Action);
 
-    impl Controller for Reckless {
+    impl Controller for Fixed {
         fn name(&self) -> &str {
-            "reckless"
+            self.0
         }
         fn reset(&mut self, _: &EpisodeSetup<'_>) {}
         fn decide(&mut self, _: &Observation<'_>) -> Result<Action, ControllerError> {
-            Ok(Action { v: 0.6, omega: 0.0 })
+            Ok(self.1)
         }
+    }
+
+    /// Full speed straight ahead.
+    fn reckless() -> Fixed {
+        Fixed("reckless", Action { v: 0.6, omega: 0.0 })
+    }
+
+    /// Standing still.
+    fn stand() -> Fixed {
+        Fixed("stand", Action { v: 0.0, omega: 0.0 })
     }
 
     fn wall_map() -> Map {
@@ -179,9 +503,9 @@ goal = [17.0, 10.0]
         let map = wall_map();
         let task = map.pairs(&map.robot_profile()).unwrap().remove(0);
         let mut world = World::new(&map).unwrap();
-        let bare = run_episode(&mut world, &task, &mut Reckless, 0).unwrap();
+        let bare = run_episode(&mut world, &task, &mut reckless(), 0).unwrap();
         assert_eq!(bare.outcome, Outcome::Collision);
-        let mut shielded = Shield::new(Box::new(Reckless));
+        let mut shielded = Shield::new(Box::new(reckless()));
         let rec = run_episode(&mut world, &task, &mut shielded, 0).unwrap();
         assert_ne!(rec.outcome, Outcome::Collision, "the shield must not let it hit anything");
         assert!(shielded.interventions > 0);
@@ -201,6 +525,70 @@ goal = [17.0, 10.0]
         assert_eq!(shielded.interventions, 0);
         assert_eq!(rec.path(), bare.path());
         assert_eq!(rec.outcome, Outcome::Reached);
+    }
+
+    /// An open field where a 1 m box comes from the robot's front left,
+    /// straight through where it stands, at 0.4 m/step.
+    fn crossing_map() -> Map {
+        let text = r#"
+format = 1
+name = "crossing"
+bounds = { min = [0.0, 0.0], max = [20.0, 20.0] }
+[[mover]]
+shape = { type = "box", center = [0.0, 0.0], size = [1.0, 1.0] }
+waypoints = [[10.0, 15.0], [2.0, 7.0]]
+speed = 0.4
+[[pair]]
+start = [5.0, 10.0]
+heading_deg = 0.0
+goal = [18.0, 18.0]
+"#;
+        Map::from_toml_str(text, "crossing.toml").unwrap()
+    }
+
+    #[test]
+    fn a_predicting_shield_gets_a_standing_robot_out_of_a_movers_way() {
+        let map = crossing_map();
+        let task = map.pairs(&map.robot_profile()).unwrap().remove(0);
+        let mut world = World::new(&map).unwrap();
+        let bare = run_episode(&mut world, &task, &mut stand(), 0).unwrap();
+        assert_eq!(bare.outcome, Outcome::Collision, "the mover runs the robot down");
+        let mut blind = Shield::new(Box::new(stand()));
+        blind.predict = false;
+        let rec = run_episode(&mut world, &task, &mut blind, 0).unwrap();
+        assert_eq!(rec.outcome, Outcome::Collision, "seen where it is, the mover leaves standing safe");
+        let mut shielded = Shield::new(Box::new(stand()));
+        let rec = run_episode(&mut world, &task, &mut shielded, 0).unwrap();
+        assert_ne!(rec.outcome, Outcome::Collision);
+        assert!(shielded.interventions > 0);
+        let moved = rec.path().iter().map(|p| (p[0] - 5.0).hypot(p[1] - 10.0)).fold(0.0f32, f32::max);
+        assert!(moved > 0.5, "it stepped aside: {moved} m");
+    }
+
+    #[test]
+    fn static_boxes_passed_close_by_are_never_taken_for_movers() {
+        // A corridor of small boxes on both sides of Seek's straight line.
+        let mut map = wall_map();
+        map.obstacles.clear();
+        for i in 0..6 {
+            let x = 5.0 + 2.0 * i as f32;
+            for y in [8.9, 11.1] {
+                map.obstacles.push(ftrnav_map::Shape::Box {
+                    center: [x, y],
+                    size: [0.8, 0.8],
+                    angle_deg: 15.0 * i as f32,
+                });
+            }
+        }
+        let task = map.pairs(&map.robot_profile()).unwrap().remove(0);
+        let mut world = World::new(&map).unwrap();
+        let mut blind = Shield::new(Box::new(crate::Seek::default()));
+        blind.predict = false;
+        let without = run_episode(&mut world, &task, &mut blind, 0).unwrap();
+        let mut shielded = Shield::new(Box::new(crate::Seek::default()));
+        let with = run_episode(&mut world, &task, &mut shielded, 0).unwrap();
+        assert_eq!(with.outcome, Outcome::Reached);
+        assert_eq!(with.path(), without.path(), "no blob was predicted to move");
     }
 
     #[test]
