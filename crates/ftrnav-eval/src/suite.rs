@@ -221,8 +221,10 @@ pub const ROBOT_MEAN_SPEED: f32 = 0.6;
 /// The mover speed factors of the `dynamic` sweep (× [`ROBOT_MEAN_SPEED`]).
 pub const DYNAMIC_FACTORS: [f32; 3] = [0.5, 1.0, 1.5];
 
-/// Moving boxes in every world of `dyn-val` and `dyn-test` (Fig. 22 has
-/// three).
+/// Moving boxes asked for in every world of `dyn-val` and `dyn-test`
+/// (Fig. 22 has three); a world whose free space has room for fewer keeps
+/// those it got (`gen-rooms-900015` of `dyn-test` has one), and the
+/// suite's description names it.
 pub const DYNAMIC_MOVERS: usize = 3;
 
 /// Worlds of `dyn-val` (each run at every [`DYNAMIC_FACTORS`] speed).
@@ -323,17 +325,33 @@ fn suite_map(
     SuiteMap { map, speed_factor: None, tasks }
 }
 
-/// A copy of `map` (named `NAME@Fx`) whose fastest mover runs at
-/// `factor · mean_speed` m/step, the others keeping their speeds relative
-/// to it. `map` must have a mover with a speed above 0.
-fn at_speed(map: &Map, factor: f32, mean_speed: f32) -> Map {
+/// One suite map per speed factor `f` (indices `first`, `first + 1` …):
+/// a copy of `map` named `NAME@Fx` whose fastest mover runs at
+/// `f · mean_speed` m/step, the others keeping their speeds relative to
+/// it, with the same tasks. `map` must have a mover with a speed above 0.
+#[allow(clippy::too_many_arguments)]
+fn at_speeds(
+    kind: SuiteKind,
+    seed: u64,
+    first: usize,
+    map: &Map,
+    tasks: &[StartGoal],
+    shortest: &[Option<f32>],
+    factors: &[f32],
+    mean_speed: f32,
+) -> Vec<SuiteMap> {
     let fastest = map.movers.iter().map(|m| m.speed).fold(0.0f32, f32::max);
-    let mut copy = map.clone();
-    copy.name = format!("{}@{}x", map.name, factor);
-    for m in &mut copy.movers {
-        m.speed = m.speed / fastest * factor * mean_speed;
-    }
-    copy
+    let at = |(i, &factor): (usize, &f32)| {
+        let mut copy = map.clone();
+        copy.name = format!("{}@{}x", map.name, factor);
+        for m in &mut copy.movers {
+            m.speed = m.speed / fastest * factor * mean_speed;
+        }
+        let mut sm = suite_map(kind, seed, first + i, copy, tasks.to_vec(), shortest.to_vec());
+        sm.speed_factor = Some(factor);
+        sm
+    };
+    factors.iter().enumerate().map(at).collect()
 }
 
 fn nonempty(suite: Suite) -> Result<Suite, EvalError> {
@@ -449,12 +467,7 @@ impl Suite {
         // The movers do not change the static map: one A* per task.
         let shortest = shortest_lengths(&map, &tasks)?;
         let n = tasks.len();
-        let mut maps = Vec::with_capacity(factors.len());
-        for (i, &f) in factors.iter().enumerate() {
-            let mut sm = suite_map(kind, seed, i, at_speed(&map, f, mean_speed), tasks.clone(), shortest.clone());
-            sm.speed_factor = Some(f);
-            maps.push(sm);
-        }
+        let maps = at_speeds(kind, seed, 0, &map, &tasks, &shortest, factors, mean_speed);
         nonempty(Suite {
             kind,
             description: format!(
@@ -683,13 +696,17 @@ impl Suite {
                 continue;
             }
             if dynamic {
-                for &f in &crate::DYNAMIC_FACTORS {
-                    let index = out.len();
-                    let copy = at_speed(&map, f, ROBOT_MEAN_SPEED);
-                    let mut sm = suite_map(kind, seed, index, copy, tasks.clone(), shortest.clone());
-                    sm.speed_factor = Some(f);
-                    out.push(sm);
-                }
+                let first = out.len();
+                out.extend(at_speeds(
+                    kind,
+                    seed,
+                    first,
+                    &map,
+                    &tasks,
+                    &shortest,
+                    &crate::DYNAMIC_FACTORS,
+                    ROBOT_MEAN_SPEED,
+                ));
             } else {
                 let index = out.len();
                 out.push(suite_map(kind, seed, index, map, tasks, shortest));
@@ -698,10 +715,15 @@ impl Suite {
         let episodes: usize = out.iter().map(|m| m.tasks.len()).sum();
         let (worlds, speeds) = if dynamic {
             let f = crate::DYNAMIC_FACTORS.map(|f| format!("{f}")).join(" / ");
-            (
-                out.len() / crate::DYNAMIC_FACTORS.len(),
-                format!(", {DYNAMIC_MOVERS} movers each at {f} × {ROBOT_MEAN_SPEED} m/step"),
-            )
+            let step = crate::DYNAMIC_FACTORS.len();
+            let short: Vec<&str> = out
+                .iter()
+                .step_by(step)
+                .filter(|m| m.map.movers.len() < DYNAMIC_MOVERS)
+                .map(|m| m.map.name.split('@').next().unwrap_or_default())
+                .collect();
+            let fewer = if short.is_empty() { String::new() } else { format!(" (fewer in {})", short.join(", ")) };
+            (out.len() / step, format!(", {DYNAMIC_MOVERS} movers each{fewer} at {f} × {ROBOT_MEAN_SPEED} m/step"))
         } else {
             (out.len(), String::new())
         };

@@ -100,10 +100,8 @@ pub const GHOST_STEPS: usize = 3;
 #[derive(Debug, Clone)]
 struct Track {
     centre: [f32; 2],
-    /// Velocity (m/step) when the blob was found moving; its raw estimate
-    /// from the last match otherwise.
+    /// Velocity (m/step) of a blob found moving; `None`: static.
     velocity: Option<[f32; 2]>,
-    moving: bool,
     /// The blob's hits (world frame), for a ghost.
     points: Vec<[f32; 2]>,
     /// Steps since it was last seen (0: in the last scan).
@@ -147,8 +145,13 @@ pub struct Shield {
     /// Current hits (and ghosts) in the robot's frame, each with its
     /// predicted velocity (robot frame, m/step; zero for static ones).
     points: Vec<([f32; 2], [f32; 2])>,
-    /// The previous scan and the pose it was taken from.
-    previous: Option<(Pose, Vec<f32>)>,
+    /// The pose of the previous scan (`None`: first step) and its ranges.
+    previous_pose: Option<Pose>,
+    previous_scan: Vec<f32>,
+    /// This scan's runs of neighbouring hits (`points` index ranges) and
+    /// their world positions; kept to reuse their buffers.
+    runs: Vec<(usize, usize)>,
+    world: Vec<[f32; 2]>,
     /// The previous scan's small blobs and the ghosts.
     tracks: Vec<Track>,
 }
@@ -170,7 +173,10 @@ impl Shield {
             predict: true,
             interventions: 0,
             points: Vec::new(),
-            previous: None,
+            previous_pose: None,
+            previous_scan: Vec::new(),
+            runs: Vec::new(),
+            world: Vec::new(),
             tracks: Vec::new(),
         }
     }
@@ -269,7 +275,8 @@ impl Shield {
         };
         let rotate_in = |u: [f32; 2]| [c * u[0] + s * u[1], -s * u[0] + c * u[1]];
         self.points.clear();
-        let mut runs: Vec<(usize, usize)> = Vec::new();
+        let mut runs = std::mem::take(&mut self.runs);
+        runs.clear();
         let mut last: Option<(usize, [f32; 2], f32)> = None;
         for (i, (&r, &a)) in obs.scan.iter().zip(angles).enumerate() {
             if r >= range {
@@ -286,9 +293,12 @@ impl Shield {
             last = Some((i, p, r));
         }
         if !self.predict {
+            self.runs = runs;
             return;
         }
-        let world: Vec<[f32; 2]> = self.points.iter().map(|(p, _)| to_world(*p)).collect();
+        let mut world = std::mem::take(&mut self.world);
+        world.clear();
+        world.extend(self.points.iter().map(|(p, _)| to_world(*p)));
         let previous = std::mem::take(&mut self.tracks);
         let mut claimed = vec![false; previous.len()];
         let mut tracks = Vec::new();
@@ -312,16 +322,15 @@ impl Shield {
                 .enumerate()
                 .filter(|(k, _)| !claimed[*k])
                 .filter_map(|(k, t)| {
-                    let (expect, gate) = match (t.moving, t.velocity) {
-                        (true, Some(u)) => ([t.centre[0] + u[0], t.centre[1] + u[1]], TRACK_GATE),
-                        _ => (t.centre, MOVER_MAX_SPEED),
+                    let (expect, gate) = match t.velocity {
+                        Some(u) => ([t.centre[0] + u[0], t.centre[1] + u[1]], TRACK_GATE),
+                        None => (t.centre, MOVER_MAX_SPEED),
                     };
                     let d = dist(expect, centre);
                     (d <= gate).then_some((k, d))
                 })
                 .min_by(|a, b| a.1.total_cmp(&b.1));
-            let mut track =
-                Track { centre, velocity: None, moving: false, points: world[from..to].to_vec(), unseen: 0 };
+            let mut track = Track { centre, velocity: None, points: world[from..to].to_vec(), unseen: 0 };
             if let Some((k, _)) = matched {
                 claimed[k] = true;
                 let before = &previous[k];
@@ -329,12 +338,9 @@ impl Shield {
                 let speed = (u[0] * u[0] + u[1] * u[1]).sqrt();
                 // Only a mover can stand where the last scan saw free space.
                 let intruded = world[from..to].iter().any(|p| self.was_free(obs.lidar, *p));
-                track.velocity = Some(u);
-                track.moving = speed >= MOVER_MIN_SPEED && (intruded || before.moving);
+                track.velocity = (speed >= MOVER_MIN_SPEED && (intruded || before.velocity.is_some())).then_some(u);
             }
-            if track.moving
-                && let Some(u) = track.velocity
-            {
+            if let Some(u) = track.velocity {
                 let u = rotate_in(u);
                 for point in &mut self.points[from..to] {
                     point.1 = u;
@@ -344,7 +350,7 @@ impl Shield {
         }
         // Moving tracks not seen now and out of view become (or stay) ghosts.
         for (k, t) in previous.into_iter().enumerate() {
-            let (true, Some(u), false) = (t.moving, t.velocity, claimed[k]) else {
+            let (Some(u), false) = (t.velocity, claimed[k]) else {
                 continue;
             };
             let centre = [t.centre[0] + u[0], t.centre[1] + u[1]];
@@ -359,27 +365,30 @@ impl Shield {
             tracks.push(Track { centre, points, unseen: t.unseen + 1, ..t });
         }
         self.tracks = tracks;
-        self.previous = Some((pose, obs.scan.to_vec()));
+        self.runs = runs;
+        self.world = world;
+        self.previous_pose = Some(pose);
+        self.previous_scan.clear();
+        self.previous_scan.extend_from_slice(obs.scan);
     }
 
     /// True when the previous scan saw `p` (world frame) as free: a beam
     /// of it passed within [`FREE_LATERAL`] m of `p` and read more than
     /// [`FREE_MARGIN`] m beyond it.
     fn was_free(&self, lidar: &Lidar, p: [f32; 2]) -> bool {
-        let Some((pose, ranges)) = &self.previous else {
+        let Some(pose) = self.previous_pose else {
             return false;
         };
-        let angles = lidar.beam_angles();
+        let ranges = &self.previous_scan;
         let (s, c) = pose.theta.sin_cos();
         let (dx, dy) = (p[0] - pose.x, p[1] - pose.y);
         let (x, y) = (c * dx + s * dy, -s * dx + c * dy);
         let (rho, alpha) = (x.hypot(y), y.atan2(x));
-        let nearest = angles.iter().enumerate().min_by(|a, b| (a.1 - alpha).abs().total_cmp(&(b.1 - alpha).abs()));
-        nearest.is_some_and(|(k, &a)| {
-            (alpha - a).abs() < std::f32::consts::FRAC_PI_2
-                && rho * (alpha - a).sin().abs() <= FREE_LATERAL
-                && rho + FREE_MARGIN < ranges[k]
-        })
+        let k = lidar.beam_nearest(alpha);
+        let off = alpha - lidar.beam_angles()[k];
+        off.abs() < std::f32::consts::FRAC_PI_2
+            && rho * off.sin().abs() <= FREE_LATERAL
+            && rho + FREE_MARGIN < ranges[k]
     }
 }
 
@@ -400,7 +409,7 @@ impl Controller for Shield {
     fn reset(&mut self, setup: &EpisodeSetup<'_>) {
         self.interventions = 0;
         self.tracks.clear();
-        self.previous = None;
+        self.previous_pose = None;
         self.inner.reset(setup);
     }
 
