@@ -101,5 +101,39 @@ fn episodes(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, scans, decisions, episodes);
+/// A 60 m × 30 m warehouse (two generated 30 m ones side by side): a
+/// 600 × 300 grid at 0.1 m per cell.
+fn warehouse_60x30() -> Map {
+    let a = ftrnav_map::generate(ftrnav_map::WorldKind::Warehouse, 7, 0, ftrnav_map::Split::Train);
+    let b = ftrnav_map::generate(ftrnav_map::WorldKind::Warehouse, 8, 0, ftrnav_map::Split::Train);
+    let mut m = Map::new("warehouse-60x30", [0.0, 0.0], [60.0, 30.0]);
+    m.obstacles = a.obstacles.iter().cloned().chain(b.obstacles.iter().map(|s| s.translated([30.0, 0.0]))).collect();
+    m
+}
+
+/// Global planning: the SPL's A* with string pulling on a 600 × 300 grid,
+/// and a whole plan of the `+global` planner (known-map grid, clearance,
+/// cost field toward the robot) on a 64 m building.
+fn plans(c: &mut Criterion) {
+    let map = warehouse_60x30();
+    let grid = ftrnav_baselines::metrics::InflatedGrid::new(&map, 0.25, 0.1).expect("grid");
+    let (start, goal) = ([1.0, 29.0], [59.0, 1.0]);
+    assert!(grid.shortest_path(start, goal).expect("plan").is_some(), "the bench pair is connected");
+    c.bench_function("plan/astar+string-pull/600x300 grid", |b| {
+        b.iter(|| grid.shortest_path(black_box(start), black_box(goal)).expect("plan").map(|p| p.length))
+    });
+    let building = ftrnav_map::generate(ftrnav_map::WorldKind::Building, 500_000, 10, ftrnav_map::Split::Validation);
+    let task = building.pairs(&building.robot_profile()).expect("pairs")[0].clone();
+    let scene = building.static_scene().expect("scene");
+    let config = ftrnav_world::FieldConfig { radius: 0.35, ..ftrnav_world::FieldConfig::default() };
+    let (s, g) = (task.start.position(), ftrnav_geom::Vec2::from(task.goal));
+    c.bench_function("plan/global field/64 m building", |b| {
+        b.iter(|| {
+            let seen = ftrnav_world::SeenMap::of_scene(&scene, s, g, 0.1, 0.1, true);
+            ftrnav_world::CostField::from_grid_toward(&seen, g, s, &config).cost_at(s)
+        })
+    });
+}
+
+criterion_group!(benches, scans, decisions, episodes, plans);
 criterion_main!(benches);

@@ -65,15 +65,19 @@ pub struct EvaluateArgs {
     /// validation and test splits; grid-val, grid-test: the same with
     /// random-grid and warehouse worlds; dyn-val, dyn-test: 20 and 30
     /// clutter and room worlds with 3 moving boxes each, at the dynamic
-    /// speeds; movingai, rosmap: the --map files. Test suites:
+    /// speeds; building-val, building-test: 10 procedural 64 m building
+    /// floors each, 10 pairs ≥ 20 m apart per floor; movingai, rosmap: the
+    /// --map files. On building-*, movingai and rosmap each task's step
+    /// budget is max(150, ceil(3 · A* length / 0.6 m)). Test suites:
     /// paper-static, home, dynamic, barn-test, gen-test, grid-test,
-    /// dyn-test, movingai, rosmap (maps/README.md#splits). Default: paper-static and home, or
-    /// with --map the suites its files belong to.
+    /// dyn-test, building-test, movingai, rosmap (maps/README.md#splits).
+    /// Default: paper-static and home, or with --map the suites its files
+    /// belong to.
     #[arg(
         long = "suite",
         value_name = "NAME",
         value_delimiter = ',',
-        value_parser = ["paper-static", "home", "dynamic", "barn", "barn-train", "barn-val", "barn-test", "fig10", "gen-val", "gen-test", "grid-val", "grid-test", "dyn-val", "dyn-test", "movingai", "rosmap"],
+        value_parser = ["paper-static", "home", "dynamic", "barn", "barn-train", "barn-val", "barn-test", "fig10", "gen-val", "gen-test", "grid-val", "grid-test", "dyn-val", "dyn-test", "building-val", "building-test", "movingai", "rosmap"],
     )]
     pub suites: Vec<String>,
     /// Controllers, comma-separated: fl, lstm-ft, lstm-ftr, lstm-nav,
@@ -83,6 +87,18 @@ pub struct EvaluateArgs {
     /// reported and skipped; the others still run.
     #[arg(long, default_value = "fl,lstm-ft,lstm-ftr,lstm-nav,lstm-nav+seen,dwa,apf", value_name = "LIST")]
     pub controllers: String,
+    /// Global planning: `astar` runs every controller without a planner
+    /// of its own twice, as given (local only) and as NAME+global (A* on
+    /// the known map plus what the lidar hits that the map lacks, handing
+    /// the controller a carrot 3 m along the path), side by side.
+    #[arg(long, value_name = "PLANNER", value_parser = ["astar"])]
+    pub global: Option<String>,
+    /// Add about D unmapped obstacles per 100 m² to every map (boxes and
+    /// discs the world has but the map the planners see lacks, each kept
+    /// 0.8 m clear of every obstacle, start and goal), seeded from --seed.
+    /// Collisions with them count as collision_unmapped.
+    #[arg(long, value_name = "D")]
+    pub unmapped: Option<f32>,
     /// Model folder of lstm-ft (default: models/lstm-ft in the current
     /// folder, else in the repository this binary was built from).
     /// Several, comma-separated (one per training seed): lstm-ft runs once
@@ -276,6 +292,17 @@ pub struct RunArgs {
     /// Controller to drive the robot (see `--help` of the controller list below).
     #[arg(long, default_value = "seek", value_name = "NAME", help = crate::controllers::HELP)]
     pub controller: String,
+    /// Global planning: `astar` puts the controller behind A* on the known
+    /// map (NAME+global), which hands it a carrot 3 m along the path.
+    #[arg(long, value_name = "PLANNER", value_parser = ["astar"])]
+    pub global: Option<String>,
+    /// Add about D unmapped obstacles per 100 m² (not in the map the
+    /// planner sees), seeded from --seed, kept clear of start and goal.
+    #[arg(long, value_name = "D")]
+    pub unmapped: Option<f32>,
+    /// Step budget of the episode (default: the robot profile's, 150).
+    #[arg(long, value_name = "N")]
+    pub max_steps: Option<usize>,
     /// Model folder for `--controller lstm` (or another model for lstm-ft / lstm-ftr).
     #[arg(long, value_name = "DIR")]
     pub model: Option<PathBuf>,
@@ -335,12 +362,13 @@ pub enum MapCommand {
         pairs: Option<usize>,
     },
     /// Make seeded procedural worlds (rooms joined by doors, U traps,
-    /// clutter, corridors, BARN-like caves, random 1 m grids, warehouses)
-    /// as map files, and draw them.
+    /// clutter, corridors, BARN-like caves, random 1 m grids, warehouses,
+    /// 64 m building floors) as map files, and draw them.
     Generate {
         /// Kind of world: rooms, traps, clutter, corridors, cave, grid,
-        /// warehouse, mixed (one of the first five).
-        #[arg(long, default_value = "mixed", value_parser = ["rooms", "traps", "clutter", "corridors", "cave", "grid", "warehouse", "mixed"])]
+        /// warehouse (30 m), building (64 m: corridors, rooms off them),
+        /// mixed (one of the first five).
+        #[arg(long, default_value = "mixed", value_parser = ["rooms", "traps", "clutter", "corridors", "cave", "grid", "warehouse", "building", "mixed"])]
         kind: String,
         /// Seed of the first world; world k gets seed + k.
         #[arg(long, default_value_t = 0, value_name = "N")]
@@ -359,6 +387,11 @@ pub enum MapCommand {
         /// of the dyn-val / dyn-test suites use 3).
         #[arg(long, default_value_t = 0, value_name = "N")]
         movers: usize,
+        /// Also add about D unmapped obstacles per 100 m² (`[[unmapped]]`:
+        /// in the world, not in the map a global planner sees; drawn
+        /// orange), kept clear of the fixed pairs.
+        #[arg(long, value_name = "D")]
+        unmapped: Option<f32>,
         /// Folder to write gen-KIND-SEED.toml into (created if needed).
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
@@ -597,7 +630,7 @@ pub struct ImitateArgs {
     pub views: String,
     /// The carrot's distance along the teacher's path (m); the seen-map
     /// planner hands carrots 3 m ahead.
-    #[arg(long, default_value_t = ftrnav_baselines::SEEN_LOOKAHEAD, value_name = "M")]
+    #[arg(long, default_value_t = ftrnav_baselines::CARROT_LOOKAHEAD, value_name = "M")]
     pub carrot: f32,
     /// Seeds the pairs, the noise, the weights and the shuffles.
     #[arg(long, default_value_t = 0, value_name = "N")]

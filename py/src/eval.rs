@@ -10,7 +10,7 @@ use crate::errors::{bad, must_exist, to_py};
 /// Runs `suites` for `controllers` and returns the report as JSON text
 /// (exactly `ftrnav evaluate --json`) and as markdown tables.
 #[pyfunction]
-#[pyo3(signature = (suites, controllers, pairs = None, seed = 0, model_ft = None, model_ftr = None, maps = None, scale = None, barn_dir = None, barn_scale = None, barn_k = None, model_nav = None))]
+#[pyo3(signature = (suites, controllers, pairs = None, seed = 0, model_ft = None, model_ftr = None, maps = None, scale = None, barn_dir = None, barn_scale = None, barn_k = None, model_nav = None, global_planner = None, unmapped = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate(
     py: Python<'_>,
@@ -26,7 +26,14 @@ pub fn evaluate(
     barn_scale: Option<f32>,
     barn_k: Option<f32>,
     model_nav: Option<PathBuf>,
+    global_planner: Option<String>,
+    unmapped: Option<f32>,
 ) -> PyResult<(String, String)> {
+    let controllers = match global_planner.as_deref() {
+        None => controllers,
+        Some("astar") => registry::with_global_twins(&controllers),
+        Some(other) => return Err(bad(format!("global_planner={other:?}: the only planner is \"astar\""))),
+    };
     for p in [&model_ft, &model_ftr, &model_nav, &barn_dir].into_iter().flatten().chain(maps.iter().flatten()) {
         must_exist(p)?;
     }
@@ -39,6 +46,7 @@ pub fn evaluate(
         barn_dir,
         barn_scale: barn_scale.unwrap_or(defaults.barn_scale),
         barn_k: barn_k.unwrap_or(defaults.barn_k),
+        unmapped,
     };
     let models = ModelDirs { ft: model_ft, ftr: model_ftr, nav: model_nav, ..ModelDirs::default() };
     py.detach(|| {

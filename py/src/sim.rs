@@ -53,22 +53,61 @@ pub struct Simulator {
     world: World,
     episode: Option<Episode>,
     name: String,
+    /// The global planner of `global_planner="astar"`, and the carrot and
+    /// features of the current observation it gave.
+    planner: Option<ftrnav_baselines::CarrotPlanner>,
+    local: Option<(ftrnav_geom::Vec2, ftrnav_world::Features)>,
+}
+
+/// Whether `global_planner` asks for the global planner (`"astar"`).
+fn wants_global(global_planner: Option<&str>) -> PyResult<bool> {
+    match global_planner {
+        None => Ok(false),
+        Some("astar") => Ok(true),
+        Some(other) => Err(bad(format!("global_planner={other:?}: the only planner is \"astar\""))),
+    }
 }
 
 impl Simulator {
     fn episode(&self) -> PyResult<&Episode> {
         self.episode.as_ref().ok_or_else(|| bad("no episode yet: call reset() first"))
     }
+
+    /// Hands the current observation to the global planner, if any.
+    fn plan(&mut self) -> PyResult<()> {
+        if let (Some(planner), Some(ep)) = (self.planner.as_mut(), self.episode.as_ref()) {
+            let local = planner.local(&ep.observation()).map_err(|e| bad(e.to_string()))?;
+            self.local = Some((local.goal, local.features));
+        }
+        Ok(())
+    }
+
+    /// The observation dict; with a global planner, `features` point at
+    /// the carrot, given as `carrot`, and `replans` counts the plans.
+    fn observed<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = observation_dict(py, &self.episode()?.observation())?;
+        if let (Some(planner), Some((carrot, features))) = (&self.planner, &self.local) {
+            d.set_item("carrot", PyArray1::from_vec(py, vec![carrot.x, carrot.y]))?;
+            d.set_item("features", PyArray1::from_vec(py, features.to_array().to_vec()))?;
+            d.set_item("replans", planner.replans())?;
+        }
+        Ok(d)
+    }
 }
 
 #[pymethods]
 impl Simulator {
-    /// A simulator on `map`; `name` is the controller name its records carry.
+    /// A simulator on `map`; `name` is the controller name its records
+    /// carry. `global_planner="astar"` runs the global planner on the
+    /// known map (unmapped obstacles left out): each observation's
+    /// `features` then point at the carrot (also given as `carrot`), as
+    /// the local controller of `NAME+global` sees them.
     #[new]
-    #[pyo3(signature = (map, name = "python"))]
-    fn new(map: &PyMap, name: &str) -> PyResult<Self> {
+    #[pyo3(signature = (map, name = "python", global_planner = None))]
+    fn new(map: &PyMap, name: &str, global_planner: Option<&str>) -> PyResult<Self> {
+        let planner = wants_global(global_planner)?.then(ftrnav_baselines::CarrotPlanner::global);
         let world = World::new(&map.map).map_err(to_py)?;
-        Ok(Simulator { map: map.map.clone(), world, episode: None, name: name.to_string() })
+        Ok(Simulator { map: map.map.clone(), world, episode: None, name: name.to_string(), planner, local: None })
     }
 
     /// Starts an episode and returns its first observation. `seed` seeds
@@ -84,14 +123,17 @@ impl Simulator {
     ) -> PyResult<Bound<'py, PyDict>> {
         let task = task_for(&self.map, start, goal, pair)?;
         let ep = Episode::start(&mut self.world, &task, seed, &self.name).map_err(to_py)?;
-        let obs = observation_dict(py, &ep.observation())?;
+        if let Some(planner) = self.planner.as_mut() {
+            planner.reset(&ep.setup());
+        }
         self.episode = Some(ep);
-        Ok(obs)
+        self.plan()?;
+        self.observed(py)
     }
 
     /// The current observation (the terminal one once the episode ended).
     fn observation<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        observation_dict(py, &self.episode()?.observation())
+        self.observed(py)
     }
 
     /// Executes `(v, omega)` for one step (clamped to the robot's limits).
@@ -102,13 +144,15 @@ impl Simulator {
         let ep = self.episode.as_mut().ok_or_else(|| bad("no episode yet: call reset() first"))?;
         let r = ep.apply(&mut self.world, Action { v, omega }, 0).map_err(to_py)?;
         let done = ep.steps().last().map(|s| s.action).unwrap_or_default();
+        let outcome = ep.outcome().map(|o| o.as_str());
+        self.plan()?;
         let d = PyDict::new(py);
         d.set_item("action", (done.v, done.omega))?;
         d.set_item("travelled", r.travelled)?;
         d.set_item("collided", r.collided)?;
         d.set_item("reached", r.reached)?;
-        d.set_item("outcome", ep.outcome().map(|o| o.as_str()))?;
-        d.set_item("observation", observation_dict(py, &ep.observation())?)?;
+        d.set_item("outcome", outcome)?;
+        d.set_item("observation", self.observed(py)?)?;
         Ok(d)
     }
 
@@ -238,7 +282,7 @@ fn callable_name(f: &Bound<'_, PyAny>) -> String {
 /// Runs one episode of `controller` (a built-in name or a callable) on
 /// `map`. Optionally records it to an MCAP file.
 #[pyfunction]
-#[pyo3(signature = (map, controller, seed = 0, start = None, goal = None, pair = 0, model = None, record = None))]
+#[pyo3(signature = (map, controller, seed = 0, start = None, goal = None, pair = 0, model = None, record = None, global_planner = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn run_episode<'py>(
     py: Python<'py>,
@@ -250,21 +294,27 @@ pub fn run_episode<'py>(
     pair: usize,
     model: Option<PathBuf>,
     record: Option<PathBuf>,
+    global_planner: Option<String>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let global = wants_global(global_planner.as_deref())?;
     let task = task_for(&map.map, start, goal, pair)?;
     let mut world = World::new(&map.map).map_err(to_py)?;
     let rec = if let Ok(name) = controller.extract::<String>() {
         if let Some(m) = &model {
             must_exist(m)?;
         }
+        let name = if global { ftrnav_eval::registry::with_global(&name).map_err(to_py)? } else { name };
         let factory = ftrnav_eval::registry::controller(&name, model.as_deref()).map_err(to_py)?;
         let mut ctl = factory.make();
         py.detach(|| ftrnav_world::run_episode(&mut world, &task, ctl.as_mut(), seed)).map_err(to_py)?
     } else if controller.is_callable() {
         let error = Arc::new(Mutex::new(None));
-        let mut ctl = PyController { f: controller.clone().unbind(), name: callable_name(controller), error };
-        let out = ftrnav_world::run_episode(&mut world, &task, &mut ctl, seed);
-        if let Some(e) = ctl.error.lock().ok().and_then(|mut s| s.take()) {
+        let ctl =
+            PyController { f: controller.clone().unbind(), name: callable_name(controller), error: error.clone() };
+        let mut ctl: Box<dyn ftrnav_world::Controller> =
+            if global { Box::new(ftrnav_baselines::Carrot::global(Box::new(ctl))) } else { Box::new(ctl) };
+        let out = ftrnav_world::run_episode(&mut world, &task, ctl.as_mut(), seed);
+        if let Some(e) = error.lock().ok().and_then(|mut s| s.take()) {
             return Err(e);
         }
         out.map_err(to_py)?

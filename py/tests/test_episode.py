@@ -203,3 +203,22 @@ def test_ftrnav_own_planners_run_by_name(name):
     rec = ftrnav.run_episode(ftrnav.load_map("fig19a-near-target"), name, seed=0)
     assert rec.outcome == "reached"
     assert rec.controller == name
+
+
+def test_a_global_planner_leads_a_controller_through_the_door(toml_map, seeker):
+    """A wall between start and goal with a gap at its far end: a policy
+    that only turns toward its goal runs into the wall; behind the global
+    planner (built-in names and Python callables alike) it takes the gap."""
+    m = toml_map(body='[[obstacle]]\ntype = "wall"\nfrom = [15.0, 0.0]\nto = [15.0, 25.0]\nthickness = 0.2')
+    task = {"start": (8.0, 8.0), "goal": (22.0, 8.0)}
+    assert ftrnav.run_episode(m, seeker, **task).outcome == "collision"
+    led = ftrnav.run_episode(m, seeker, global_planner="astar", **task)
+    assert led.outcome == "reached"
+    # Through the gap: about 2 × 18.4 m, far from the 14 m straight line.
+    shortest = 2 * math.hypot(7.0, 17.0)
+    assert shortest - 0.5 < led.path_length < 1.2 * shortest
+    stacked = ftrnav.run_episode(m, "dwa", global_planner="astar", **task)
+    assert (stacked.outcome, stacked.controller) == ("reached", "dwa+global")
+    assert stacked.path_length < 1.2 * shortest
+    with pytest.raises(ftrnav.FtrnavError, match="global_planner"):
+        ftrnav.run_episode(m, "dwa", global_planner="rrt", **task)

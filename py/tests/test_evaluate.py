@@ -132,3 +132,24 @@ def test_lstm_nav_runs_from_the_shipped_or_a_given_model(tmp_path, data_dir):
     assert r.results[1]["success_rate"] == 1.0
     r = ftrnav.evaluate(["fig10"], ["fl", "lstm-nav"], pairs=2, model_nav=tmp_path)
     assert [m["controller"] for m in r["missing"]] == ["lstm-nav"]
+
+
+def test_global_planning_runs_each_controller_with_and_without_it():
+    """``global_planner="astar"`` evaluates every controller twice, local
+    only and behind the global planner, side by side."""
+    r = ftrnav.evaluate(["home"], ["dwa"], pairs=2, global_planner="astar")
+    assert [x["controller"] for x in r.results] == ["dwa", "dwa+global"]
+    assert all(x["episodes"] == 2 for x in r.results)
+    with pytest.raises(ftrnav.FtrnavError, match="global_planner"):
+        ftrnav.evaluate(["home"], ["dwa"], pairs=2, global_planner="dijkstra")
+
+
+def test_unmapped_obstacles_are_added_to_every_map_and_noted():
+    plain = ftrnav.evaluate(["home"], ["dwa"], pairs=2)
+    r = ftrnav.evaluate(["home"], ["dwa"], pairs=2, unmapped=2.0)
+    (suite,) = r["suites"]
+    assert suite["settings"]["unmapped_per_100m2"] == 2.0
+    assert "unmapped obstacles" in suite["description"]
+    assert "unmapped obstacles" not in plain["suites"][0]["description"]
+    with pytest.raises(ftrnav.FtrnavError, match="--unmapped"):
+        ftrnav.evaluate(["home"], ["dwa"], pairs=2, unmapped=-1.0)

@@ -187,3 +187,25 @@ def test_render_without_rgb_mode_returns_none():
 def test_bad_constructor_arguments(kwargs):
     with pytest.raises(ValueError):
         NavEnv(**kwargs)
+
+
+def test_global_planning_points_the_observation_at_the_carrot():
+    env = NavEnv(maps=["empty"], observation="scan", action="v_omega", global_planner="astar")
+    obs, info = env.reset(seed=0, options={"start": (5.0, 15.0, 0.0), "goal": (25.0, 15.0)})
+    carrot = info["carrot"]
+    # 3 m along the straight plan, not the goal 20 m away.
+    assert abs(float(np.hypot(carrot[0] - 5.0, carrot[1] - 15.0)) - 3.0) < 0.5
+    assert obs[-2] == pytest.approx(float(np.hypot(carrot[0] - 5.0, carrot[1] - 15.0)), abs=1e-4)
+    assert info["replans"] == 1 and info["distance"] == pytest.approx(20.0)
+    _, reward, *_ , info = env.step([0.5, 0.0])
+    assert reward == pytest.approx(0.5 - env.step_cost, abs=0.02)
+    with pytest.raises(ValueError, match="global_planner"):
+        NavEnv(global_planner="rrt")
+
+
+def test_check_env_passes_with_a_global_planner():
+    env = gymnasium.make("ftrnav/Nav-v0", global_planner="astar").unwrapped
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        warnings.filterwarnings("ignore", message=".*symmetric and normalized")
+        check_env(env)

@@ -52,8 +52,11 @@ fn log_extra(ep: &EpisodeDone<'_>, evaluation_seed: u64) -> BTreeMap<String, Str
 
 /// Runs the evaluation.
 pub fn run(args: EvaluateArgs) -> Result<ExitCode> {
-    let names: Vec<String> =
+    let mut names: Vec<String> =
         args.controllers.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
+    if args.global.is_some() {
+        names = registry::with_global_twins(&names);
+    }
     let models = ModelDirs::from_lists(&args.model_ft, &args.model_ftr).with_nav(&args.model_nav);
     let (factories, missing) = registry::resolve_controllers(&names, &models).context("--controllers")?;
     let specs: Vec<ControllerSpec> = factories.iter().map(ControllerFactory::spec).collect();
@@ -85,6 +88,7 @@ pub fn run(args: EvaluateArgs) -> Result<ExitCode> {
         barn_dir: args.barn_dir.clone(),
         barn_scale: args.barn_scale,
         barn_k: args.barn_k,
+        unmapped: args.unmapped,
     };
     let suites = registry::build_suites(&args.suites, &options)?;
     let total: usize = suites.iter().map(Suite::episodes).sum::<usize>() * factories.len();

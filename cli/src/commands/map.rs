@@ -31,6 +31,7 @@ pub fn run(cmd: MapCommand) -> Result<ExitCode> {
                     map.obstacles.len(),
                     if kinds.is_empty() { String::new() } else { format!(" ({})", kinds.join(", ")) }
                 ),
+                format!("unmapped     {}", map.unmapped.len()),
                 format!("movers       {}", map.movers.len()),
                 format!(
                     "pairs        {} ({} fixed, {} sampled)",
@@ -82,7 +83,7 @@ pub fn run(cmd: MapCommand) -> Result<ExitCode> {
             ftrnav_plot::render_map(&fig, &output)?;
             Ok(ExitCode::SUCCESS)
         }
-        MapCommand::Generate { kind, seed, count, pairs, split, movers, out, render } => {
+        MapCommand::Generate { kind, seed, count, pairs, split, movers, unmapped, out, render } => {
             let kind = ftrnav_map::WorldKind::from_name(&kind).ok_or_else(|| anyhow::anyhow!("--kind {kind}"))?;
             let split = match split.as_str() {
                 "validation" => ftrnav_map::Split::Validation,
@@ -95,6 +96,13 @@ pub fn run(cmd: MapCommand) -> Result<ExitCode> {
                 let placed = ftrnav_map::add_movers(&mut map, movers, seed + k);
                 if placed < movers {
                     anyhow::bail!("{}: room for only {placed} of the {movers} movers asked for", map.name);
+                }
+                if let Some(density) = unmapped {
+                    if !(density.is_finite() && density >= 0.0) {
+                        anyhow::bail!("--unmapped {density}: must be a finite number >= 0 (obstacles per 100 m²)");
+                    }
+                    let keep: Vec<[f32; 2]> = map.pairs.iter().flat_map(|p| [p.start, p.goal]).collect();
+                    ftrnav_map::add_unmapped(&mut map, density, seed + k, &keep);
                 }
                 let path = out.join(format!("{}.toml", map.name));
                 map.save(&path)?;

@@ -12,9 +12,13 @@ use crate::output::{parse_numbers, write_atomic};
 
 /// Runs one episode.
 pub fn run(args: RunArgs) -> Result<ExitCode> {
-    let map = ftrnav_map::load_named(&args.map.to_string_lossy(), args.scale)?;
-    let mut controller = controllers::make_with(&args.controller, args.model.as_deref())?;
-    let task = match (&args.start, &args.goal) {
+    let mut map = ftrnav_map::load_named(&args.map.to_string_lossy(), args.scale)?;
+    let name = match &args.global {
+        Some(_) => ftrnav_eval::registry::with_global(&args.controller)?,
+        None => args.controller.clone(),
+    };
+    let mut controller = controllers::make_with(&name, args.model.as_deref())?;
+    let mut task = match (&args.start, &args.goal) {
         (Some(s), Some(g)) => {
             let s = parse_numbers(s, "--start", 2, 3)?;
             let g = parse_numbers(g, "--goal", 2, 2)?;
@@ -34,6 +38,14 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
             })?
         }
     };
+    task.max_steps = args.max_steps;
+    if let Some(density) = args.unmapped {
+        if !(density.is_finite() && density >= 0.0) {
+            bail!("--unmapped {density}: must be a finite number >= 0 (obstacles per 100 m²)");
+        }
+        let keep = [[task.start.x, task.start.y], task.goal];
+        ftrnav_map::add_unmapped(&mut map, density, args.seed, &keep);
+    }
     let mut world = World::new(&map)?;
     let rec = run_episode(&mut world, &task, controller.as_mut(), args.seed)
         .with_context(|| format!("{}", args.map.display()))?;
@@ -74,14 +86,37 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
         log.finish_to(path)?;
     }
     if let Some(path) = &args.plot {
+        let mut paths = vec![ftrnav_plot::PathLayer {
+            label: rec.controller.clone(),
+            colour: ftrnav_plot::palette(0),
+            points: rec.path(),
+        }];
+        if args.global.is_some() {
+            // The global planner replayed over the record: its first plan
+            // and the carrots it handed out.
+            let known = world.known_scene();
+            let setup = ftrnav_world::EpisodeSetup {
+                start: task.start,
+                goal: task.goal.into(),
+                profile: world.profile(),
+                lidar: world.lidar(),
+                scene: Some(&known),
+            };
+            let trace = ftrnav_baselines::CarrotPlanner::global()
+                .trace(&setup, &rec.steps)
+                .map_err(|e| anyhow::anyhow!("replaying the global planner: {e}"))?;
+            let xy = |v: &[ftrnav_geom::Vec2]| v.iter().map(|p| [p.x, p.y]).collect();
+            paths.push(ftrnav_plot::PathLayer::new("global plan (first)", (150, 150, 150), xy(&trace.first_plan)));
+            paths.push(ftrnav_plot::PathLayer::new(
+                format!("carrots ({} plans)", trace.replans),
+                ftrnav_plot::palette(1),
+                xy(&trace.carrots),
+            ));
+        }
         let fig = ftrnav_plot::MapFigure {
             map: &map,
             title: Some(format!("{} — {} ({})", rec.map, rec.controller, rec.outcome.as_str())),
-            paths: vec![ftrnav_plot::PathLayer {
-                label: rec.controller.clone(),
-                colour: ftrnav_plot::palette(0),
-                points: rec.path(),
-            }],
+            paths,
             tasks: vec![([task.start.x, task.start.y], task.goal)],
             ..ftrnav_plot::MapFigure::new(&map)
         };

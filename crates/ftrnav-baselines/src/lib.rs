@@ -55,23 +55,23 @@
 #![cfg_attr(test, allow(clippy::unwrap_used))]
 
 mod apf;
+mod carrot;
 mod dwa;
 mod error;
 pub mod metrics;
 mod scan;
-mod seen;
 mod teacher;
 
 pub use apf::{Apf, ApfParams};
+pub use carrot::{CARROT_LOOKAHEAD, Carrot, CarrotPlanner, GLOBAL_SUFFIX, PlanTrace, SEEN_SUFFIX};
 pub use dwa::{Dwa, DwaParams};
 pub use error::BaselineError;
-pub use seen::{SEEN_LOOKAHEAD, SEEN_SUFFIX, SeenCarrot};
-pub use teacher::{AStarTeacher, Knowledge, TeacherParams, UNBLOCK_TRAVEL};
+pub use teacher::{AStarTeacher, Knowledge, STALL_STEPS, TeacherParams, UNBLOCK_TRAVEL};
 
 use ftrnav_world::Controller;
 
 /// The names [`by_name`] knows.
-pub const NAMES: [&str; 4] = ["dwa", "apf", "astar", "astar-seen"];
+pub const NAMES: [&str; 5] = ["dwa", "apf", "astar", "astar-seen", "astar-global"];
 
 /// The baseline called `name` (one of [`NAMES`]) with default parameters.
 pub fn by_name(name: &str) -> Option<Box<dyn Controller>> {
@@ -80,6 +80,7 @@ pub fn by_name(name: &str) -> Option<Box<dyn Controller>> {
         "apf" => Some(Box::new(Apf::default())),
         "astar" => Some(Box::new(AStarTeacher::default())),
         "astar-seen" => Some(Box::new(AStarTeacher::new(TeacherParams::seen()))),
+        "astar-global" => Some(Box::new(AStarTeacher::new(TeacherParams::global()))),
         _ => None,
     }
 }

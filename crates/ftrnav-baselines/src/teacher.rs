@@ -31,7 +31,22 @@ pub enum Knowledge {
     /// a map-less planner: it needs only the map's outer bounds to size
     /// its grid).
     Seen,
+    /// The known static map plus what its lidar hits that the map lacks
+    /// (unmapped obstacles, movers), those marks cleared again by later
+    /// beams that pass through them; it replans when a new hit lands next
+    /// to the path or the robot makes no progress along it for
+    /// [`STALL_STEPS`] steps (`astar-global`, the global planner of a
+    /// navigation stack).
+    Global,
 }
+
+/// Steps without progress along the plan after which the `global`
+/// planner replans.
+pub const STALL_STEPS: usize = 20;
+
+/// The least decrease of the cost to go (weighted m) that counts as
+/// progress for [`STALL_STEPS`].
+const STALL_PROGRESS: f32 = 0.3;
 
 /// The teacher's settings.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -71,6 +86,11 @@ impl TeacherParams {
     pub fn seen() -> TeacherParams {
         TeacherParams { knowledge: Knowledge::Seen, ..TeacherParams::default() }
     }
+
+    /// The known map plus the lidar's hits (`astar-global`).
+    pub fn global() -> TeacherParams {
+        TeacherParams { knowledge: Knowledge::Global, ..TeacherParams::default() }
+    }
 }
 
 /// The A* teacher; see the module docs.
@@ -86,6 +106,10 @@ pub struct AStarTeacher {
     /// The clearance the straight segment to the steering point must keep.
     clearance: f32,
     replans: usize,
+    /// The lowest cost to go reached since the last plan, and the steps
+    /// since it last fell by [`STALL_PROGRESS`] ([`Knowledge::Global`]).
+    best: f32,
+    stalled: usize,
 }
 
 impl Default for AStarTeacher {
@@ -107,11 +131,15 @@ impl AStarTeacher {
             max_turn: std::f32::consts::FRAC_PI_2,
             clearance: 0.0,
             replans: 0,
+            best: f32::INFINITY,
+            stalled: 0,
         }
     }
 
-    /// Takes in one observation: in [`Knowledge::Seen`] mode marks the
-    /// scan's hits and replans when a new cell was seen; nothing in
+    /// Takes in one observation: in [`Knowledge::Seen`] and
+    /// [`Knowledge::Global`] mode marks the scan's hits and replans when a
+    /// new cell was seen next to the path (global: also after
+    /// [`STALL_STEPS`] steps without progress); nothing in
     /// [`Knowledge::Map`] mode. [`Controller::decide`] calls it; a caller
     /// that only wants [`AStarTeacher::label`]s calls it at every step.
     pub fn observe(&mut self, obs: &Observation<'_>) {
@@ -125,16 +153,32 @@ impl AStarTeacher {
             field.path(obs.pose.position()).iter().any(|p| fresh.iter().any(|q| (*p - *q).length() < near))
         };
         let here = obs.pose.position();
-        let replan = match &self.field {
+        let mut replan = match &self.field {
             None => true,
             // Drifted out of a partial field's settled cells.
             Some(f) if !f.is_complete() && f.carrot(here, 0.0).is_none() => true,
             Some(f) => !fresh.is_empty() && (f.cost_at(here).is_none() || blocked(f)),
         };
+        if self.params.knowledge == Knowledge::Global
+            && let Some(f) = &self.field
+        {
+            match f.cost_at(here) {
+                Some(c) if c < self.best - STALL_PROGRESS => (self.best, self.stalled) = (c, 0),
+                _ => self.stalled += 1,
+            }
+            replan |= self.stalled >= STALL_STEPS;
+        }
         if replan {
             self.field = Some(CostField::from_grid_toward(seen, self.goal, here, &self.config));
             self.replans += 1;
+            self.best = self.field.as_ref().and_then(|f| f.cost_at(here)).unwrap_or(f32::INFINITY);
+            self.stalled = 0;
         }
+    }
+
+    /// The teacher's settings.
+    pub fn params(&self) -> &TeacherParams {
+        &self.params
     }
 
     /// Plans made in this episode ([`Knowledge::Seen`]: the first and
@@ -189,7 +233,13 @@ impl Controller for AStarTeacher {
         match self.params.knowledge {
             Knowledge::Map => "astar",
             Knowledge::Seen => "astar-seen",
+            Knowledge::Global => "astar-global",
         }
+    }
+
+    fn plans(&self) -> Option<usize> {
+        // The oracle plans once, at reset; the others count their replans.
+        (self.params.knowledge != Knowledge::Map).then_some(self.replans)
     }
 
     fn reset(&mut self, setup: &EpisodeSetup<'_>) {
@@ -200,6 +250,7 @@ impl Controller for AStarTeacher {
         self.goal = setup.goal;
         self.clearance = config.radius;
         self.replans = 0;
+        (self.best, self.stalled) = (f32::INFINITY, 0);
         self.max_turn = setup.profile.max_turn;
         match self.params.knowledge {
             Knowledge::Map => {
@@ -220,13 +271,22 @@ impl Controller for AStarTeacher {
                 self.seen = Some(SeenMap::new(lo, hi, config.resolution));
                 self.field = None;
             }
+            Knowledge::Global => {
+                // A whole cell of tolerance: every hit on a known surface
+                // lands on a known cell and never reads as new.
+                let res = config.resolution.max(0.01);
+                self.seen = setup
+                    .scene
+                    .map(|scene| SeenMap::of_scene(scene, setup.start.position(), setup.goal, res, res, true));
+                self.field = None;
+            }
         }
     }
 
     fn decide(&mut self, obs: &Observation<'_>) -> Result<Action, ControllerError> {
         self.observe(obs);
         if self.field.is_none() {
-            return Err("astar needs the known map (the episode gave no scene)".into());
+            return Err(format!("{} needs the known map (the episode gave no scene)", self.name()).into());
         }
         // Unreachable from here: head straight for the goal.
         let omega = self.label_obs(obs).unwrap_or(obs.features.angle.clamp(-self.max_turn, self.max_turn));

@@ -6,6 +6,7 @@
 //! | `collision_front` | collision; the nearest beam of the last scan was within ±30° of the heading (drove into what it saw ahead) |
 //! | `collision_side` | collision; the nearest beam was further to the side (clipped an obstacle while passing or turning) |
 //! | `collision_unseen` | collision; every beam read more than radius + v + 0.5 m: the obstacle was outside the 180° field of view (behind the sensor while turning) or between two beams |
+//! | `collision_unmapped` | collision on a map with unmapped obstacles ([`Map::unmapped`]), ending against one of them and clear of every mapped one: the global planner did not know it, and the local controller did not avoid it |
 //! | `collision_mover` | collision on a map with movers, ending clear of every static obstacle: a mover hit the robot or it hit a mover |
 //! | `stall` | timeout; mean speed over the last [`WINDOW`] steps under [`STALL_SPEED`]: eq. (9) drove v → 0 (an obstacle ahead closer than l + 1 m) or the robot spins in place |
 //! | `loop` | timeout; moving, but the closest approach to the goal did not improve by [`PROGRESS`] in the last [`WINDOW`] steps: a limit cycle, wall following round and round, a trap it cannot leave |
@@ -65,6 +66,8 @@ pub enum FailureKind {
     CollisionUnseen,
     /// Hit a moving obstacle, or was hit by one.
     CollisionMover,
+    /// Hit a static obstacle the map lacks.
+    CollisionUnmapped,
     /// Timed out barely moving.
     Stall,
     /// Timed out moving without getting closer: a limit cycle or trap.
@@ -75,11 +78,12 @@ pub enum FailureKind {
 
 impl FailureKind {
     /// Every class, in report order.
-    pub const ALL: [FailureKind; 7] = [
+    pub const ALL: [FailureKind; 8] = [
         FailureKind::CollisionFront,
         FailureKind::CollisionSide,
         FailureKind::CollisionUnseen,
         FailureKind::CollisionMover,
+        FailureKind::CollisionUnmapped,
         FailureKind::Stall,
         FailureKind::Loop,
         FailureKind::Progressing,
@@ -92,6 +96,7 @@ impl FailureKind {
             FailureKind::CollisionSide => "collision_side",
             FailureKind::CollisionUnseen => "collision_unseen",
             FailureKind::CollisionMover => "collision_mover",
+            FailureKind::CollisionUnmapped => "collision_unmapped",
             FailureKind::Stall => "stall",
             FailureKind::Loop => "loop",
             FailureKind::Progressing => "progressing",
@@ -116,6 +121,16 @@ pub fn classify(rec: &EpisodeRecord, map: &Map) -> Option<FailureKind> {
 
 fn collision_kind(rec: &EpisodeRecord, map: &Map) -> FailureKind {
     let profile = map.robot_profile();
+    let p = rec.final_pose.position();
+    // Stopped at contact: the disc touches what it hit.
+    let touches = |d: f32| d <= profile.radius + 0.05;
+    if !map.unmapped.is_empty()
+        && let (Ok(all), Ok(known)) = (map.static_scene(), map.known_scene())
+        && touches(all.distance_to_point(p))
+        && !touches(known.distance_to_point(p))
+    {
+        return FailureKind::CollisionUnmapped;
+    }
     if !map.movers.is_empty()
         && let Ok(scene) = map.static_scene()
     {
@@ -174,6 +189,9 @@ pub struct FailureCounts {
     pub collision_unseen: usize,
     /// Hit a mover, or was hit by one.
     pub collision_mover: usize,
+    /// Hit a static obstacle the map lacks.
+    #[serde(default)]
+    pub collision_unmapped: usize,
     /// Timed out barely moving.
     pub stall: usize,
     /// Timed out moving without getting closer.
@@ -196,6 +214,7 @@ impl FailureCounts {
             FailureKind::CollisionSide => self.collision_side,
             FailureKind::CollisionUnseen => self.collision_unseen,
             FailureKind::CollisionMover => self.collision_mover,
+            FailureKind::CollisionUnmapped => self.collision_unmapped,
             FailureKind::Stall => self.stall,
             FailureKind::Loop => self.loops,
             FailureKind::Progressing => self.progressing,
@@ -213,6 +232,7 @@ impl FailureCounts {
             FailureKind::CollisionSide => &mut self.collision_side,
             FailureKind::CollisionUnseen => &mut self.collision_unseen,
             FailureKind::CollisionMover => &mut self.collision_mover,
+            FailureKind::CollisionUnmapped => &mut self.collision_unmapped,
             FailureKind::Stall => &mut self.stall,
             FailureKind::Loop => &mut self.loops,
             FailureKind::Progressing => &mut self.progressing,
@@ -250,7 +270,14 @@ mod tests {
             steps,
             final_pose: Pose::new(last[0], last[1], 0.0),
             outcome: Outcome::Timeout,
-            summary: Summary { steps: 0, path_length: 0.0, turn_max: 0.0, turn_mean: 0.0, decision_us_mean: 0.0 },
+            summary: Summary {
+                steps: 0,
+                path_length: 0.0,
+                turn_max: 0.0,
+                turn_mean: 0.0,
+                decision_us_mean: 0.0,
+                plans: None,
+            },
         }
     }
 
@@ -290,13 +317,29 @@ mod tests {
     }
 
     #[test]
+    fn a_collision_with_an_unmapped_obstacle_is_named_so() {
+        let mut map = Map::new("m", [-20.0, -20.0], [20.0, 20.0]);
+        map.obstacles.push(ftrnav_map::Shape::Box { center: [5.0, 5.0], size: [1.0, 1.0], angle_deg: 0.0 });
+        map.unmapped.push(ftrnav_map::Shape::Disc { center: [0.9, 0.0], radius: 0.4 });
+        let mut rec = timed_out(&[[0.0, 0.0], [0.25, 0.0]]);
+        rec.outcome = Outcome::Collision;
+        rec.steps[0].scan[18] = 0.3;
+        // Stopped against the disc the map lacks...
+        assert_eq!(classify(&rec, &map), Some(FailureKind::CollisionUnmapped));
+        // ... against the mapped box: the usual kinds.
+        rec.final_pose = Pose::new(4.25, 5.0, 0.0);
+        assert_eq!(classify(&rec, &map), Some(FailureKind::CollisionFront));
+        assert_eq!(FailureKind::CollisionUnmapped.as_str(), "collision_unmapped");
+    }
+
+    #[test]
     fn counts_add_up() {
         let mut c = FailureCounts::default();
         for k in FailureKind::ALL {
             c.add(k);
         }
         c.add(FailureKind::Loop);
-        assert_eq!((c.total(), c.loops, c.get(FailureKind::Loop)), (8, 2, 2));
+        assert_eq!((c.total(), c.loops, c.get(FailureKind::Loop)), (FailureKind::ALL.len() + 1, 2, 2));
         let json = serde_json::to_value(&c).unwrap();
         assert_eq!(json["loop"], 2);
     }

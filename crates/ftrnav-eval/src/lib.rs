@@ -67,6 +67,7 @@ pub use metrics::{Aggregator, ControllerMetrics, EpisodeRow, FactorRates, Rates,
 pub use report::{Missing, REPORT_FORMAT, REPORT_VERSION, Report, SeedGroup, SuiteInfo, display_name, seed_group};
 pub use run::{ControllerSpec, EpisodeDone, evaluate};
 pub use suite::{
-    BarnSettings, DEFAULT_BARN_SCALE, DEFAULT_SAMPLED_PAIRS, DYNAMIC_FACTORS, DYNAMIC_MOVERS, DYNAMIC_TEST_WORLDS,
-    DYNAMIC_VAL_WORLDS, ROBOT_MEAN_SPEED, Suite, SuiteKind, SuiteMap, SuiteTask, barn_files, episode_seed,
+    BUDGET_FACTOR, BUILDING_PAIRS, BUILDING_WORLDS, BarnSettings, DEFAULT_BARN_SCALE, DEFAULT_SAMPLED_PAIRS,
+    DYNAMIC_FACTORS, DYNAMIC_MOVERS, DYNAMIC_TEST_WORLDS, DYNAMIC_VAL_WORLDS, ROBOT_MEAN_SPEED, Suite, SuiteKind,
+    SuiteMap, SuiteTask, barn_files, episode_seed, task_budget,
 };

@@ -40,6 +40,14 @@ pub struct EpisodeRow {
     pub turn_mean_rad: f32,
     /// Mean decision time (µs, wall clock: differs run to run).
     pub decision_us_mean: f64,
+    /// The task's own step budget, where its suite scales budgets to the
+    /// path ([`crate::task_budget`]); absent: the robot profile's.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub budget: Option<usize>,
+    /// Global plans made (`NAME+global`, `astar-seen`: the first and every
+    /// replan); absent for a local controller.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub plans: Option<usize>,
     /// The movers' speed factor (`dynamic` only).
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub speed_factor: Option<f32>,
@@ -86,6 +94,8 @@ impl EpisodeRow {
             turn_max_rad: s.turn_max,
             turn_mean_rad: s.turn_mean,
             decision_us_mean: s.decision_us_mean,
+            budget: task.task.max_steps,
+            plans: s.plans,
             speed_factor,
             barn_score,
             failure: crate::failure::classify(rec, map),
@@ -196,6 +206,14 @@ pub struct ControllerMetrics {
     pub spl: Option<f64>,
     /// Mean steps per episode (all episodes).
     pub steps_mean: f64,
+    /// Mean steps of the successful episodes: the time to goal; `null`
+    /// when none succeeded.
+    #[serde(default)]
+    pub steps_to_goal_mean: Option<f64>,
+    /// Mean global plans per episode, for a controller with a planner
+    /// (`NAME+global`, `astar-seen`).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub plans_mean: Option<f64>,
     /// Mean decision time over every step of every episode (µs).
     pub decision_us_mean: f64,
     /// Median decision time over every step (µs, nearest rank).
@@ -278,6 +296,10 @@ impl Aggregator {
         let ok: Vec<&EpisodeRow> = self.rows.iter().filter(|r| r.reached()).collect();
         let path_length_mean =
             (!ok.is_empty()).then(|| ok.iter().map(|r| f64::from(r.path_length)).sum::<f64>() / ok.len() as f64);
+        let steps_to_goal_mean =
+            (!ok.is_empty()).then(|| ok.iter().map(|r| r.steps as f64).sum::<f64>() / ok.len() as f64);
+        let plans: Vec<f64> = self.rows.iter().filter_map(|r| r.plans.map(|p| p as f64)).collect();
+        let plans_mean = (!plans.is_empty()).then(|| plans.iter().sum::<f64>() / plans.len() as f64);
         let mut us: Vec<f64> = self.decision_ns.iter().map(|&ns| ns as f64 / 1000.0).collect();
         us.sort_by(f64::total_cmp);
         let n_steps = us.len().max(1) as f64;
@@ -316,6 +338,8 @@ impl Aggregator {
             path_length_mean,
             spl: rates.spl,
             steps_mean: if self.rows.is_empty() { 0.0 } else { self.steps as f64 / self.rows.len() as f64 },
+            steps_to_goal_mean,
+            plans_mean,
             decision_us_mean: us.iter().sum::<f64>() / n_steps,
             decision_us_p50: percentile(&us, 50.0).unwrap_or(0.0),
             decision_us_p99: percentile(&us, 99.0).unwrap_or(0.0),

@@ -26,7 +26,7 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use ftrnav_baselines::{SEEN_SUFFIX, SeenCarrot};
+use ftrnav_baselines::{Carrot, GLOBAL_SUFFIX, SEEN_SUFFIX};
 use ftrnav_lstm::{FastPlanner, Model};
 use ftrnav_map::Map;
 use ftrnav_world::{Controller, SHIELD_SUFFIX, Seek, Shield};
@@ -36,7 +36,7 @@ use crate::{BarnSettings, ControllerSpec, DEFAULT_BARN_SCALE, EvalError, Missing
 /// Help text for a controller argument: every name [`controller`] knows
 /// without a model folder.
 pub const CONTROLLER_HELP: &str = "Controller: seek (turn toward the goal, no avoidance); fl / fl-left (fuzzy, left-turn \
-variant, multi-U escape on), fl-right (right-turn variant), fl-no-trap, fl-left-no-trap, fl-right-no-trap (escape off); dwa (dynamic window approach); apf (artificial potential field); astar (privileged oracle: follows A* on the known map; teacher of lstm-nav); astar-seen (the same A* on only what its lidar has hit so far, replanning: a map-less planner with memory); lstm-ft, lstm-ftr (the paper's LSTM planners in models/), lstm-nav (ftrnav's own: scan input, imitation of astar with DAgger; --model DIR picks another); lstm (needs --model DIR). Any name + `+seen` (dwa+seen, lstm-nav+seen) puts it behind the map-less global planner of astar-seen, which hands it carrots 3 m along its path; + `+shield` (fl+shield, lstm-nav+seen+shield) wraps it in the scan-based safety shield";
+variant, multi-U escape on), fl-right (right-turn variant), fl-no-trap, fl-left-no-trap, fl-right-no-trap (escape off); dwa (dynamic window approach); apf (artificial potential field); astar (privileged oracle: follows A* on the known map; teacher of lstm-nav); astar-seen (the same A* on only what its lidar has hit so far, replanning: a map-less planner with memory); lstm-ft, lstm-ftr (the paper's LSTM planners in models/), lstm-nav (ftrnav's own: scan input, imitation of astar with DAgger; --model DIR picks another); lstm (needs --model DIR). Any name + `+seen` (dwa+seen, lstm-nav+seen) puts it behind the map-less global planner of astar-seen, which hands it carrots 3 m along its path; + `+global` (dwa+global) behind the global planner on the known map instead (astar-global: the map plus what the lidar hits that the map lacks); + `+shield` (fl+shield, lstm-nav+seen+shield) wraps it in the scan-based safety shield";
 
 /// The shipped LSTM planners, each with its model folder under `models/`.
 const SHIPPED_LSTMS: [&str; 3] = ["lstm-ft", "lstm-ftr", "lstm-nav"];
@@ -92,19 +92,37 @@ fn named(name: &str) -> Option<Box<dyn Controller>> {
 #[derive(Clone)]
 pub struct ControllerFactory(Kind, Layers);
 
-/// What a factory wraps its controller in: the map-less global planner
-/// ([`ftrnav_baselines::SeenCarrot`], the `+seen` suffix) and then the
-/// safety shield ([`ftrnav_world::Shield`], `+shield`).
+/// What a factory wraps its controller in: a global planner
+/// ([`ftrnav_baselines::Carrot`]: the map-less one, `+seen`, or the one on
+/// the known map, `+global`) and then the safety shield
+/// ([`ftrnav_world::Shield`], `+shield`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 struct Layers {
-    seen: bool,
+    planner: Planner,
     shield: bool,
+}
+
+/// The global planner in front of a controller.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+enum Planner {
+    /// None: the controller heads for the goal itself.
+    #[default]
+    Local,
+    /// `+seen`.
+    Seen,
+    /// `+global`.
+    Global,
 }
 
 impl Layers {
     /// The suffixes, in order (`+seen+shield`).
     fn suffix(self) -> String {
-        format!("{}{}", if self.seen { SEEN_SUFFIX } else { "" }, if self.shield { SHIELD_SUFFIX } else { "" })
+        let planner = match self.planner {
+            Planner::Local => "",
+            Planner::Seen => SEEN_SUFFIX,
+            Planner::Global => GLOBAL_SUFFIX,
+        };
+        format!("{planner}{}", if self.shield { SHIELD_SUFFIX } else { "" })
     }
 }
 
@@ -114,10 +132,38 @@ fn split_layers(name: &str) -> (&str, Layers) {
         Some(b) => (b, true),
         None => (name, false),
     };
-    match rest.strip_suffix(SEEN_SUFFIX) {
-        Some(b) => (b, Layers { seen: true, shield }),
-        None => (rest, Layers { seen: false, shield }),
+    if let Some(b) = rest.strip_suffix(SEEN_SUFFIX) {
+        (b, Layers { planner: Planner::Seen, shield })
+    } else if let Some(b) = rest.strip_suffix(GLOBAL_SUFFIX) {
+        (b, Layers { planner: Planner::Global, shield })
+    } else {
+        (rest, Layers { planner: Planner::Local, shield })
     }
+}
+
+/// Each name of `names` followed by its `+global` twin ([`with_global`];
+/// names that already have a planner stay alone): the side-by-side list
+/// of `ftrnav evaluate --global astar`.
+pub fn with_global_twins(names: &[String]) -> Vec<String> {
+    names.iter().flat_map(|n| std::iter::once(n.clone()).chain(with_global(n).ok())).collect()
+}
+
+/// The name given with `global` appended before any `+shield` (`dwa+shield`
+/// → `dwa+global+shield`), as `--global astar` makes it; a name that
+/// already has a global planner is refused.
+pub fn with_global(name: &str) -> Result<String, EvalError> {
+    let (base, layers) = split_layers(name);
+    if layers.planner != Planner::Local {
+        return Err(EvalError::BadSetting {
+            name: "--global".into(),
+            reason: format!("{name} already has a global planner ({})", layers.suffix()),
+        });
+    }
+    let global = Layers { planner: Planner::Global, ..layers };
+    Ok(match base.split_once('#') {
+        Some((g, k)) => format!("{g}{}#{k}", global.suffix()),
+        None => format!("{base}{}", global.suffix()),
+    })
 }
 
 #[derive(Clone)]
@@ -137,12 +183,15 @@ impl ControllerFactory {
             Kind::Named(name) => named(name).unwrap_or_else(|| Box::new(Seek::default())),
             Kind::Lstm { name, model } => Box::new(FastPlanner::new(model, name.as_str())),
         };
-        let inner: Box<dyn Controller> =
-            if self.1.seen { Box::new(SeenCarrot::new(inner).with_name(self.name())) } else { inner };
+        let inner: Box<dyn Controller> = match self.1.planner {
+            Planner::Local => inner,
+            Planner::Seen => Box::new(Carrot::seen(inner).with_name(self.name())),
+            Planner::Global => Box::new(Carrot::global(inner).with_name(self.name())),
+        };
         if self.1.shield { Box::new(Shield::new(inner).with_name(self.name())) } else { inner }
     }
 
-    /// The controller's name (with `+seen`, `+shield` for its layers; a
+    /// The controller's name (with `+seen`, `+global`, `+shield` for its layers; a
     /// seed's `#k` stays last: `lstm-ftr+shield#2`).
     pub fn name(&self) -> String {
         let base = match &self.0 {
@@ -155,10 +204,11 @@ impl ControllerFactory {
         }
     }
 
-    /// The same controller with `layers` added.
+    /// The same controller with `layers` added (a factory from
+    /// [`lstm`] or `named` has none yet).
     fn wrapped(self, layers: Layers) -> ControllerFactory {
-        let l = Layers { seen: self.1.seen || layers.seen, shield: self.1.shield || layers.shield };
-        ControllerFactory(self.0, l)
+        let planner = if layers.planner == Planner::Local { self.1.planner } else { layers.planner };
+        ControllerFactory(self.0, Layers { planner, shield: self.1.shield || layers.shield })
     }
 
     /// The controller as [`crate::evaluate`] and the reports take it, with
@@ -204,6 +254,10 @@ fn lstm(name: &str, dir: &Path) -> Result<ControllerFactory, EvalError> {
 pub fn controller(name: &str, model: Option<&Path>) -> Result<ControllerFactory, EvalError> {
     let (base, layers) = split_layers(name);
     if layers != Layers::default() {
+        if split_layers(base).1 != Layers::default() {
+            // `dwa+seen+global`, `dwa+shield+seen`: one planner, shield last.
+            return Err(EvalError::UnknownController { name: name.to_string() });
+        }
         return controller(base, model).map(|f| f.wrapped(layers));
     }
     if name == LSTM {
@@ -345,6 +399,9 @@ pub struct SuiteOptions {
     pub barn_scale: f32,
     /// The `k` of the BARN score.
     pub barn_k: f32,
+    /// Unmapped obstacles per 100 m² added to every map of every suite
+    /// ([`Suite::add_unmapped`]); `None`: none.
+    pub unmapped: Option<f32>,
 }
 
 impl Default for SuiteOptions {
@@ -357,6 +414,7 @@ impl Default for SuiteOptions {
             barn_dir: None,
             barn_scale: DEFAULT_BARN_SCALE,
             barn_k: BarnSettings::new().k,
+            unmapped: None,
         }
     }
 }
@@ -446,7 +504,9 @@ pub fn build_suites(suites: &[String], options: &SuiteOptions) -> Result<Vec<Sui
             | SuiteKind::GridVal
             | SuiteKind::GridTest
             | SuiteKind::DynVal
-            | SuiteKind::DynTest => Suite::generated(kind, pairs, seed)?,
+            | SuiteKind::DynTest
+            | SuiteKind::BuildingVal
+            | SuiteKind::BuildingTest => Suite::generated(kind, pairs, seed)?,
             SuiteKind::Barn | SuiteKind::BarnTrain | SuiteKind::BarnVal | SuiteKind::BarnTest => {
                 let dir = match &options.barn_dir {
                     Some(d) => d.clone(),
@@ -478,6 +538,10 @@ pub fn build_suites(suites: &[String], options: &SuiteOptions) -> Result<Vec<Sui
                 Suite::sampled(kind, maps, pairs, seed)?
             }
         };
+        let mut suite = suite;
+        if let Some(density) = options.unmapped {
+            suite.add_unmapped(density, seed)?;
+        }
         out.push(suite);
     }
     Ok(out)
@@ -507,12 +571,28 @@ mod tests {
     }
 
     #[test]
+    fn global_twins_put_the_planner_before_the_shield() {
+        assert_eq!(with_global("dwa").unwrap(), "dwa+global");
+        assert_eq!(with_global("dwa+shield").unwrap(), "dwa+global+shield");
+        assert_eq!(with_global("lstm-nav#2").unwrap(), "lstm-nav+global#2");
+        for taken in ["dwa+global", "dwa+seen"] {
+            let e = with_global(taken).unwrap_err();
+            assert!(e.to_string().contains("already has a global planner"), "{e}");
+        }
+        assert_eq!(with_global_twins(&strings(&["fl", "apf+seen"])), ["fl", "fl+global", "apf+seen"]);
+        let f = controller("dwa+global", None).unwrap();
+        assert_eq!(f.make().name(), "dwa+global");
+        let e = controller("dwa+global+seen", None).unwrap_err();
+        assert!(e.to_string().contains("dwa+global+seen"), "{e}");
+    }
+
+    #[test]
     fn an_unknown_controller_lists_the_known_names() {
         let e = controller("warp", None).unwrap_err();
         assert!(matches!(&e, EvalError::UnknownController { name } if name == "warp"), "{e}");
         let msg = e.to_string();
         assert!(msg.starts_with("unknown controller `warp` (known: seek, fl, fl-left"), "{msg}");
-        assert!(msg.contains("dwa, apf, astar, astar-seen, lstm-ft, lstm-ftr, lstm-nav)"), "{msg}");
+        assert!(msg.contains("dwa, apf, astar, astar-seen, astar-global, lstm-ft, lstm-ftr, lstm-nav)"), "{msg}");
     }
 
     #[test]
@@ -634,7 +714,7 @@ mod tests {
         assert!(matches!(&e, EvalError::UnknownSuite { name } if name == "nope"), "{e}");
         assert_eq!(
             e.to_string(),
-            "unknown suite `nope` (known: paper-static, home, dynamic, barn, movingai, rosmap, barn-train, barn-val, barn-test, fig10, gen-val, gen-test, grid-val, grid-test, dyn-val, dyn-test)"
+            "unknown suite `nope` (known: paper-static, home, dynamic, barn, movingai, rosmap, barn-train, barn-val, barn-test, fig10, gen-val, gen-test, grid-val, grid-test, dyn-val, dyn-test, building-val, building-test)"
         );
         let options = SuiteOptions { maps: vec![PathBuf::from("maps/home.toml")], ..SuiteOptions::default() };
         let e = build_suites(&[], &options).unwrap_err().to_string();

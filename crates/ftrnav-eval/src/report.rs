@@ -286,6 +286,9 @@ impl Report {
             Some(k) if k.is_barn() => barn_table(&mut out, &rows, info),
             _ => {}
         }
+        if rows.iter().any(|r| r.plans_mean.is_some()) {
+            global_table(&mut out, &rows);
+        }
         metrics_table(&mut out, &rows);
         self.seeds_table(&mut out, suite);
         self.paired_table(&mut out, suite);
@@ -397,8 +400,10 @@ pub fn display_name(controller: &str) -> String {
     if let Some(base) = controller.strip_suffix(ftrnav_world::SHIELD_SUFFIX) {
         return format!("{}{}", display_name(base), ftrnav_world::SHIELD_SUFFIX);
     }
-    if let Some(base) = controller.strip_suffix(ftrnav_baselines::SEEN_SUFFIX) {
-        return format!("{}{}", display_name(base), ftrnav_baselines::SEEN_SUFFIX);
+    for suffix in [ftrnav_baselines::SEEN_SUFFIX, ftrnav_baselines::GLOBAL_SUFFIX] {
+        if let Some(base) = controller.strip_suffix(suffix) {
+            return format!("{}{suffix}", display_name(base));
+        }
     }
     match controller {
         "fl" => "FL".into(),
@@ -577,6 +582,39 @@ fn barn_table(out: &mut String, rows: &[&ControllerMetrics], info: &SuiteInfo) {
         "\nPublished reference (BARN, ROS move_base DWA, 50 worlds × 10 runs at 0.15 m/cell): success 0.88, \
          collision 0.048, timeout 0.072, score 0.169 (k = 4).\n"
     );
+}
+
+/// Local-only and global + local side by side (`--global astar`): what
+/// the planner buys and what it costs.
+fn global_table(out: &mut String, rows: &[&ControllerMetrics]) {
+    header(
+        out,
+        &[
+            "controller",
+            "success [95 % CI]",
+            "collision",
+            "unmapped collisions",
+            "SPL",
+            "time to goal (steps, successes)",
+            "plans per episode",
+        ]
+        .map(String::from),
+    );
+    for r in rows {
+        row(
+            out,
+            &[
+                display_name(&r.controller),
+                pct_ci(r.success_rate, r.success_ci95),
+                pct(r.collision_rate),
+                r.failures.get(FailureKind::CollisionUnmapped).to_string(),
+                opt(r.spl, 3),
+                opt(r.steps_to_goal_mean, 1),
+                opt(r.plans_mean, 2),
+            ],
+        );
+    }
+    out.push('\n');
 }
 
 /// Every metric, one row per controller.

@@ -54,11 +54,18 @@ pub enum SuiteKind {
     DynVal,
     /// The same of the test split.
     DynTest,
+    /// Procedural 64 m `building` worlds of the validation split
+    /// ([`BUILDING_WORLDS`] worlds, [`BUILDING_PAIRS`] pairs each), with
+    /// step budgets scaled to the path ([`task_budget`]): where global
+    /// planning is chosen.
+    BuildingVal,
+    /// The same of the test split.
+    BuildingTest,
 }
 
 impl SuiteKind {
     /// Every kind, in the order reports list them.
-    pub const ALL: [SuiteKind; 16] = [
+    pub const ALL: [SuiteKind; 18] = [
         SuiteKind::PaperStatic,
         SuiteKind::Home,
         SuiteKind::Dynamic,
@@ -75,6 +82,8 @@ impl SuiteKind {
         SuiteKind::GridTest,
         SuiteKind::DynVal,
         SuiteKind::DynTest,
+        SuiteKind::BuildingVal,
+        SuiteKind::BuildingTest,
     ];
 
     /// The name on the command line and in reports.
@@ -96,6 +105,8 @@ impl SuiteKind {
             SuiteKind::GridTest => "grid-test",
             SuiteKind::DynVal => "dyn-val",
             SuiteKind::DynTest => "dyn-test",
+            SuiteKind::BuildingVal => "building-val",
+            SuiteKind::BuildingTest => "building-test",
         }
     }
 
@@ -104,9 +115,12 @@ impl SuiteKind {
     pub fn split(self) -> Option<Split> {
         match self {
             SuiteKind::BarnTrain => Some(Split::Train),
-            SuiteKind::BarnVal | SuiteKind::Fig10 | SuiteKind::GenVal | SuiteKind::GridVal | SuiteKind::DynVal => {
-                Some(Split::Validation)
-            }
+            SuiteKind::BarnVal
+            | SuiteKind::Fig10
+            | SuiteKind::GenVal
+            | SuiteKind::GridVal
+            | SuiteKind::DynVal
+            | SuiteKind::BuildingVal => Some(Split::Validation),
             SuiteKind::Barn => None,
             SuiteKind::PaperStatic
             | SuiteKind::Home
@@ -115,6 +129,7 @@ impl SuiteKind {
             | SuiteKind::GenTest
             | SuiteKind::GridTest
             | SuiteKind::DynTest
+            | SuiteKind::BuildingTest
             | SuiteKind::Movingai
             | SuiteKind::Rosmap => Some(Split::Test),
         }
@@ -123,6 +138,14 @@ impl SuiteKind {
     /// True for the BARN suites.
     pub fn is_barn(self) -> bool {
         matches!(self, SuiteKind::Barn | SuiteKind::BarnTrain | SuiteKind::BarnVal | SuiteKind::BarnTest)
+    }
+
+    /// True for the suites on large or external maps, whose tasks get a
+    /// step budget scaled to their path ([`task_budget`]): `movingai`,
+    /// `rosmap`, `building-*`. The paper's suites, BARN and the 30 m
+    /// procedural ones keep the robot profile's 150 steps.
+    pub fn scales_budget(self) -> bool {
+        matches!(self, SuiteKind::Movingai | SuiteKind::Rosmap | SuiteKind::BuildingVal | SuiteKind::BuildingTest)
     }
 
     /// The kind called `name`.
@@ -233,6 +256,28 @@ pub const DYNAMIC_VAL_WORLDS: u64 = 20;
 /// Worlds of `dyn-test`.
 pub const DYNAMIC_TEST_WORLDS: u64 = 30;
 
+/// The `c` of the scaled step budget [`task_budget`]: a task may take `c`
+/// times the steps of its shortest path driven at the speed cap. The
+/// robot averages 0.35–0.5 m/step where walls are near (the speed law
+/// slows it), so `c = 3` leaves room for a 1.5–2× detour at that speed.
+pub const BUDGET_FACTOR: f32 = 3.0;
+
+/// The step budget of a task with shortest path `length` (m) on a suite
+/// that [`SuiteKind::scales_budget`]: `max(base, ceil(c · ℓ / v))` with
+/// `c` = [`BUDGET_FACTOR`], `v` the profile's speed cap (0.6 m/step) and
+/// `base` its `max_steps` (150); `base` without a length.
+pub fn task_budget(profile: &ftrnav_map::RobotProfile, length: Option<f32>) -> usize {
+    let base = profile.max_steps;
+    length.map_or(base, |l| base.max((BUDGET_FACTOR * l / profile.speed_cap.max(1e-3)).ceil() as usize))
+}
+
+/// Worlds of `building-val` and of `building-test`.
+pub const BUILDING_WORLDS: u64 = 10;
+
+/// Sampled pairs per `building-*` world (at least
+/// [`ftrnav_map::BUILDING_SEPARATION`] apart).
+pub const BUILDING_PAIRS: usize = 10;
+
 /// Tasks per map of `movingai` and `rosmap` when `--pairs` is not given.
 pub const DEFAULT_SAMPLED_PAIRS: usize = 100;
 
@@ -311,18 +356,61 @@ fn suite_map(
     tasks: Vec<StartGoal>,
     shortest: Vec<Option<f32>>,
 ) -> SuiteMap {
+    let profile = map.robot_profile();
     let tasks = tasks
         .into_iter()
         .zip(shortest)
         .enumerate()
-        .map(|(t, (task, shortest_length))| SuiteTask {
-            seed: episode_seed(seed, kind, index, t),
-            reference_length: task.optimal_length,
-            task,
-            shortest_length,
+        .map(|(t, (mut task, shortest_length))| {
+            if kind.scales_budget() {
+                task.max_steps = Some(task_budget(&profile, shortest_length.or(task.optimal_length)));
+            }
+            SuiteTask {
+                seed: episode_seed(seed, kind, index, t),
+                reference_length: task.optimal_length,
+                task,
+                shortest_length,
+            }
         })
         .collect();
     SuiteMap { map, speed_factor: None, tasks }
+}
+
+impl Suite {
+    /// Adds about `density` unmapped obstacles per 100 m² to every map
+    /// ([`ftrnav_map::add_unmapped`], seeded from the evaluation seed, the
+    /// suite and the map), kept clear of the map's starts and goals, then
+    /// recomputes each task's shortest length (and scaled budget) on the
+    /// world as it now stands. The map the planners see stays the same.
+    pub fn add_unmapped(&mut self, density: f32, seed: u64) -> Result<(), EvalError> {
+        if !(density.is_finite() && density >= 0.0) {
+            return Err(EvalError::BadSetting {
+                name: "--unmapped".into(),
+                reason: format!("must be a finite number >= 0 (obstacles per 100 m²), got {density}"),
+            });
+        }
+        let mut placed = 0;
+        for (i, sm) in self.maps.iter_mut().enumerate() {
+            let keep: Vec<[f32; 2]> =
+                sm.tasks.iter().flat_map(|t| [[t.task.start.x, t.task.start.y], t.task.goal]).collect();
+            let map_seed = mix_seed(&[seed, self.kind.tag(), i as u64, 0x756e6d6170]);
+            placed += ftrnav_map::add_unmapped(&mut sm.map, density, map_seed, &keep);
+            let tasks: Vec<StartGoal> = sm.tasks.iter().map(|t| t.task.clone()).collect();
+            let lengths = shortest_lengths(&sm.map, &tasks)?;
+            let profile = sm.map.robot_profile();
+            for (t, l) in sm.tasks.iter_mut().zip(lengths) {
+                t.shortest_length = l;
+                if self.kind.scales_budget() {
+                    t.task.max_steps = Some(task_budget(&profile, l.or(t.reference_length)));
+                }
+            }
+        }
+        self.description.push_str(&format!(
+            "; {placed} unmapped obstacles ({density} per 100 m², not in the map the planners see)"
+        ));
+        self.settings.insert("unmapped_per_100m2".into(), f64::from(density).into());
+        Ok(())
+    }
 }
 
 /// One suite map per speed factor `f` (indices `first`, `first + 1` …):
@@ -671,20 +759,24 @@ impl Suite {
             SuiteKind::GenVal | SuiteKind::GridVal => (Split::Validation, GENERATED_VAL_WORLDS),
             SuiteKind::DynVal => (Split::Validation, DYNAMIC_VAL_WORLDS),
             SuiteKind::DynTest => (Split::Test, DYNAMIC_TEST_WORLDS),
+            SuiteKind::BuildingVal => (Split::Validation, BUILDING_WORLDS),
+            SuiteKind::BuildingTest => (Split::Test, BUILDING_WORLDS),
             _ => (Split::Test, GENERATED_TEST_WORLDS),
         };
         let kinds: &[WorldKind] = match kind {
             SuiteKind::GridVal | SuiteKind::GridTest => &[WorldKind::Grid, WorldKind::Warehouse],
             SuiteKind::DynVal | SuiteKind::DynTest => &[WorldKind::Clutter, WorldKind::Rooms],
+            SuiteKind::BuildingVal | SuiteKind::BuildingTest => &[WorldKind::Building],
             _ => &[WorldKind::Mixed],
         };
+        let pairs = if kinds == [WorldKind::Building] { BUILDING_PAIRS } else { GENERATED_PAIRS };
         let dynamic = matches!(kind, SuiteKind::DynVal | SuiteKind::DynTest);
         let count = worlds.map_or(count, |w| (w as u64).min(count));
         let mut out = Vec::new();
         for k in 0..count {
             let world_kind = kinds[k as usize % kinds.len()];
             let world_seed = ftrnav_map::world_seed(split, k, 0);
-            let mut map = ftrnav_map::generate(world_kind, world_seed, GENERATED_PAIRS, split);
+            let mut map = ftrnav_map::generate(world_kind, world_seed, pairs, split);
             if dynamic && ftrnav_map::add_movers(&mut map, DYNAMIC_MOVERS, world_seed) == 0 {
                 continue;
             }

@@ -25,6 +25,8 @@ fn row(outcome: Outcome, path: f32, shortest: Option<f32>, steps: usize, decisio
         goal: [1.0, 1.0],
         outcome,
         steps,
+        budget: None,
+        plans: None,
         path_length: path,
         shortest_length: shortest,
         reference_length: None,
@@ -426,4 +428,73 @@ fn dynamic_generated_suites_run_each_world_at_every_speed() {
         assert_ne!(suite.maps[0].tasks[0].seed, suite.maps[1].tasks[0].seed);
         assert!(suite.description.contains("3 movers"), "{}", suite.description);
     }
+}
+
+#[test]
+fn building_suites_scale_the_budget_to_the_path_and_take_unmapped_obstacles() {
+    use ftrnav_eval::{BUDGET_FACTOR, task_budget};
+    let profile = ftrnav_map::RobotProfile::default();
+    // Short paths keep the profile's 150 steps; long ones get c·ℓ/0.6.
+    assert_eq!(task_budget(&profile, None), profile.max_steps);
+    assert_eq!(task_budget(&profile, Some(10.0)), profile.max_steps);
+    assert_eq!(task_budget(&profile, Some(60.0)), (BUDGET_FACTOR * 60.0 / profile.speed_cap).ceil() as usize);
+
+    let mut suite = Suite::generated(SuiteKind::BuildingVal, Some(2), 0).unwrap();
+    assert_eq!(SuiteKind::BuildingVal.split(), Some(Split::Validation));
+    assert!(SuiteKind::BuildingVal.scales_budget() && !SuiteKind::Home.scales_budget());
+    for m in &suite.maps {
+        let [w, h] = m.map.bounds.size();
+        assert!(w >= 60.0 && h >= 60.0, "{} is {w} × {h} m", m.map.name);
+        for t in &m.tasks {
+            let l = t.shortest_length.expect("every building pair is connected");
+            assert!(l >= ftrnav_map::BUILDING_SEPARATION, "{l}");
+            assert_eq!(t.task.max_steps, Some(task_budget(&profile, Some(l))));
+        }
+    }
+    let known: Vec<_> = suite.maps.iter().map(|m| m.map.obstacles.len()).collect();
+    suite.add_unmapped(2.0, 0).unwrap();
+    for (m, k) in suite.maps.iter().zip(known) {
+        assert!(!m.map.unmapped.is_empty() && m.map.obstacles.len() == k, "{}", m.map.name);
+        // Paths and budgets are re-measured around the new obstacles.
+        for t in &m.tasks {
+            assert_eq!(t.task.max_steps, Some(task_budget(&profile, t.shortest_length)));
+        }
+    }
+    assert_eq!(suite.settings["unmapped_per_100m2"], 2.0);
+    assert!(suite.description.contains("unmapped obstacles"), "{}", suite.description);
+    let e = suite.add_unmapped(f32::NAN, 0).unwrap_err();
+    assert!(e.to_string().contains("--unmapped"), "{e}");
+}
+
+#[test]
+fn a_global_planner_gets_its_side_by_side_table() {
+    let planned = |outcome, steps, plans| {
+        let mut r = row(outcome, 30.0, Some(28.0), steps, 50.0);
+        r.plans = Some(plans);
+        r
+    };
+    let local = metrics(
+        "building-val",
+        "dwa",
+        vec![row(Outcome::Reached, 30.0, Some(28.0), 60, 20.0), row(Outcome::Timeout, 9.0, Some(28.0), 150, 20.0)],
+    );
+    let global =
+        metrics("building-val", "dwa+global", vec![planned(Outcome::Reached, 50, 1), planned(Outcome::Reached, 70, 4)]);
+    assert_eq!((local.steps_to_goal_mean, local.plans_mean), (Some(60.0), None));
+    assert_eq!((global.steps_to_goal_mean, global.plans_mean), (Some(60.0), Some(2.5)));
+    let mut report = Report::new(&[], &[], vec![local, global]);
+    report.suites = vec![info("building-val", 2)];
+    let md = report.markdown();
+    for needle in [
+        "| controller | success [95 % CI] | collision | unmapped collisions | SPL | time to goal (steps, successes) | plans per episode |",
+        "| DWA | 50 % [9–91] | 0 % | 0 | 0.467 | 60.0 | — |",
+        "| DWA+global | 100 % [34–100] | 0 % | 0 | 0.933 | 60.0 | 2.50 |",
+    ] {
+        assert!(md.contains(needle), "missing {needle:?} in\n{md}");
+    }
+    // Without a planner in any row the table is left out.
+    let mut plain =
+        Report::new(&[], &[], vec![metrics("home", "fl", vec![row(Outcome::Reached, 10.0, Some(10.0), 10, 1.0)])]);
+    plain.suites = vec![info("home", 1)];
+    assert!(!plain.markdown().contains("plans per episode"));
 }

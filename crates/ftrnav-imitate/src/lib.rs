@@ -40,7 +40,7 @@
 //!
 //! The library never prints: progress goes to the `progress` callback.
 
-use ftrnav_baselines::{AStarTeacher, Knowledge, SEEN_LOOKAHEAD, SeenCarrot, TeacherParams};
+use ftrnav_baselines::{AStarTeacher, CARROT_LOOKAHEAD, Carrot, Knowledge, TeacherParams};
 use ftrnav_data::collect::mix_seed;
 use ftrnav_geom::Vec2;
 use ftrnav_lstm::{
@@ -113,7 +113,7 @@ pub struct ImitateConfig {
     /// with `Some(d)` its goal input is the point `d` metres along the A*
     /// teacher's path (the goal once nearer), the seven features recomputed
     /// toward it, and validation runs it behind the seen-map planner
-    /// ([`SeenCarrot`] with the same look-ahead), as it is deployed
+    /// ([`Carrot::seen`] with the same look-ahead), as it is deployed
     /// (`NAME+seen`). Needs an A* teacher. `None`: the goal. Default 3 m
     /// (the seen-map planner's own look-ahead), with
     /// [`ImitateConfig::both_views`].
@@ -146,7 +146,7 @@ impl Default for ImitateConfig {
             mirror: true,
             teacher_name: "astar".into(),
             teacher: TeacherParams::default(),
-            carrot: Some(SEEN_LOOKAHEAD),
+            carrot: Some(CARROT_LOOKAHEAD),
             both_views: true,
             seed: 0,
         }
@@ -368,7 +368,7 @@ impl Controller for Recorder {
         let label = self.teacher.label(obs)?;
         if let Some(d) = self.carrot {
             // The carrot view: the goal replaced by the carrot, as
-            // SeenCarrot hands it at run time.
+            // Carrot hands it at run time.
             let here = obs.pose.position();
             let carrot = self.teacher.carrot(here, obs.goal, d);
             let last = self.last_position.map(|p| (carrot - p).length());
@@ -481,8 +481,8 @@ pub fn validate(
             let mut planner: Box<dyn Controller> = match carrot {
                 None => planner,
                 Some(d) => {
-                    let mut stacked = SeenCarrot::new(planner);
-                    stacked.lookahead = d;
+                    let mut stacked = Carrot::seen(planner);
+                    stacked.planner.lookahead = d;
                     Box::new(stacked)
                 }
             };

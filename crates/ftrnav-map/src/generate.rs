@@ -18,6 +18,11 @@
 //! - `warehouse`: rows of storage racks (0.8–2 m deep, 4–12 m long) with
 //!   aisles of 1.4–3 m, cross-aisles of 2–3 m, pallets left in some
 //!   aisles and an office walled off in one corner.
+//! - `building`: a 64 m × 64 m floor ([`BUILDING_SIZE`]): corridors
+//!   2–3 m wide across the floor joined by a spine corridor, bands of
+//!   rooms (4–9 m wide, 6–9 m deep) off them, each room with a 1.0–1.4 m
+//!   door onto its corridor (and some onto a neighbour), furniture, and
+//!   pairs at least 20 m apart. The building maps of global planning.
 //! - `mixed`: one of rooms, traps, clutter, corridors, cave (the first
 //!   five kinds; `grid` and `warehouse` came later and are drawn only by
 //!   name, so `mixed` worlds stay the same), drawn from the seed.
@@ -56,8 +61,14 @@ pub fn world_seed(split: Split, index: u64, training_seed: u64) -> u64 {
     }
 }
 
-/// Side of every generated map (m): the paper's 30 m field.
+/// Side of every generated map but `building` (m): the paper's 30 m field.
 pub const SIZE: f32 = 30.0;
+
+/// Side of a `building` map (m).
+pub const BUILDING_SIZE: f32 = 64.0;
+
+/// How far apart a `building` map's sampled start and goal lie at least (m).
+pub const BUILDING_SEPARATION: f32 = 20.0;
 
 /// Wall thickness of generated rooms, traps and corridors (m).
 const WALL: f32 = 0.2;
@@ -82,11 +93,13 @@ pub enum WorldKind {
     Grid,
     /// Storage racks and aisles.
     Warehouse,
+    /// A 64 m floor of corridors and rooms off them.
+    Building,
 }
 
 impl WorldKind {
     /// Every kind, `mixed` last.
-    pub const ALL: [WorldKind; 8] = [
+    pub const ALL: [WorldKind; 9] = [
         WorldKind::Rooms,
         WorldKind::Traps,
         WorldKind::Clutter,
@@ -94,6 +107,7 @@ impl WorldKind {
         WorldKind::Cave,
         WorldKind::Grid,
         WorldKind::Warehouse,
+        WorldKind::Building,
         WorldKind::Mixed,
     ];
 
@@ -112,7 +126,13 @@ impl WorldKind {
             WorldKind::Mixed => "mixed",
             WorldKind::Grid => "grid",
             WorldKind::Warehouse => "warehouse",
+            WorldKind::Building => "building",
         }
+    }
+
+    /// The side of the kind's square map (m).
+    pub fn size(self) -> f32 {
+        if self == WorldKind::Building { BUILDING_SIZE } else { SIZE }
     }
 
     /// The kind called `name`.
@@ -360,6 +380,90 @@ fn warehouse(rng: &mut ChaCha8Rng) -> Vec<Shape> {
     out
 }
 
+/// A `building` floor (see the module docs): three units of a room band,
+/// a corridor and a room band, stacked; a spine corridor joins the
+/// corridors through the inner room bands.
+fn building(rng: &mut ChaCha8Rng) -> Vec<Shape> {
+    let side = BUILDING_SIZE;
+    let mut out = Vec::new();
+    let unit = side / 3.0;
+    // (y0, y1) of each corridor, bottom to top.
+    let corridors: Vec<(f32, f32)> = (0..3)
+        .map(|k| {
+            let width = rng.random_range(2.0f32..3.0);
+            let below = rng.random_range(6.0..unit - width - 6.0);
+            let y0 = k as f32 * unit + below;
+            (y0, y0 + width)
+        })
+        .collect();
+    let spine_w = rng.random_range(2.5f32..3.0);
+    let spine_x = rng.random_range(20.0f32..side - 20.0 - spine_w);
+    let door_width = |rng: &mut ChaCha8Rng| rng.random_range(1.0f32..1.4);
+    // A wall from `a` to `b` with a door somewhere along it.
+    let door_wall = |out: &mut Vec<Shape>, rng: &mut ChaCha8Rng, a: [f32; 2], b: [f32; 2]| {
+        let len = (b[0] - a[0]).abs() + (b[1] - a[1]).abs();
+        let width = door_width(rng).min(len - 0.6);
+        let at = rng.random_range(0.3..(len - width - 0.3).max(0.31));
+        wall_with_door(out, a, b, at, width);
+    };
+    for (k, &(c0, c1)) in corridors.iter().enumerate() {
+        // The room bands below and above corridor k; the corridor side is
+        // the band's edge on the corridor.
+        let bands = [(k as f32 * unit, c0, c0), (c1, (k + 1) as f32 * unit, c1)];
+        for (b, &(y0, y1, on_corridor)) in bands.iter().enumerate() {
+            // Inner bands are split by the spine; the bottom and top bands
+            // span the floor.
+            let inner = (k > 0 || b == 1) && (k < 2 || b == 0);
+            let segments: Vec<(f32, f32)> =
+                if inner { vec![(0.0, spine_x), (spine_x + spine_w, side)] } else { vec![(0.0, side)] };
+            for (xa, xb) in segments {
+                let mut x = xa;
+                while x < xb - 0.1 {
+                    let mut x1 = (x + rng.random_range(4.0f32..9.0)).min(xb);
+                    if xb - x1 < 4.0 {
+                        x1 = xb;
+                    }
+                    // The corridor wall, with the room's door.
+                    door_wall(&mut out, rng, [x, on_corridor], [x1, on_corridor]);
+                    // The back wall onto the next unit's band (drawn by the
+                    // lower band only), now and then with a door.
+                    let back = if on_corridor == y0 { y1 } else { y0 };
+                    if b == 1 && k < 2 {
+                        if rng.random_bool(0.15) {
+                            door_wall(&mut out, rng, [x, back], [x1, back]);
+                        } else {
+                            out.push(wall([x, back], [x1, back]));
+                        }
+                    }
+                    // The wall to the next room (or to the spine), some
+                    // with a door, a few left out (open plan).
+                    let at_spine = inner && (x1 - spine_x).abs() < 1e-3;
+                    if x1 < side - 1e-3 && (at_spine || x1 < xb - 1e-3) {
+                        if rng.random_bool(0.3) {
+                            door_wall(&mut out, rng, [x1, y0], [x1, y1]);
+                        } else if at_spine || !rng.random_bool(0.15) {
+                            out.push(wall([x1, y0], [x1, y1]));
+                        }
+                    }
+                    if inner && (x - (spine_x + spine_w)).abs() < 1e-3 {
+                        out.push(wall([x, y0], [x, y1]));
+                    }
+                    // Furniture, kept 2 m off the corridor wall and 1.5 m
+                    // off the others.
+                    let (fy0, fy1) = if on_corridor == y0 { (y0 + 2.0, y1 - 1.5) } else { (y0 + 1.5, y1 - 2.0) };
+                    for _ in 0..rng.random_range(0..4) {
+                        let size = [rng.random_range(0.5f32..1.4), rng.random_range(0.5f32..1.0)];
+                        let c = [rng.random_range(x + 1.5..(x1 - 1.5).max(x + 1.51)), rng.random_range(fy0..fy1)];
+                        out.push(Shape::Box { center: c, size, angle_deg: rng.random_range(0.0..90.0) });
+                    }
+                    x = x1;
+                }
+            }
+        }
+    }
+    out
+}
+
 /// One seeded world of `kind` (see the module docs) with a sampler of
 /// `pairs` start–goal pairs, in `split`.
 pub fn generate(kind: WorldKind, seed: u64, pairs: usize, split: Split) -> Map {
@@ -378,8 +482,10 @@ pub fn generate(kind: WorldKind, seed: u64, pairs: usize, split: Split) -> Map {
         WorldKind::Cave | WorldKind::Mixed => cave(&mut rng),
         WorldKind::Grid => grid(&mut rng),
         WorldKind::Warehouse => warehouse(&mut rng),
+        WorldKind::Building => building(&mut rng),
     };
-    let mut map = Map::new(format!("gen-{}-{seed}", kind.as_str()), [0.0, 0.0], [SIZE, SIZE]);
+    let side = concrete.size();
+    let mut map = Map::new(format!("gen-{}-{seed}", kind.as_str()), [0.0, 0.0], [side, side]);
     map.description = format!("generated {} world, seed {seed} (ftrnav map generate)", concrete.as_str());
     map.obstacles = obstacles;
     // The traps' escape tasks where both ends are free (another trap or a
@@ -387,12 +493,12 @@ pub fn generate(kind: WorldKind, seed: u64, pairs: usize, split: Split) -> Map {
     if let Ok(scene) = map.static_scene() {
         let margin = map.robot_profile().radius + 0.3;
         let free = |p: [f32; 2]| {
-            p.iter().all(|&v| (1.0..SIZE - 1.0).contains(&v)) && scene.distance_to_point(Vec2::new(p[0], p[1])) > margin
+            p.iter().all(|&v| (1.0..side - 1.0).contains(&v)) && scene.distance_to_point(Vec2::new(p[0], p[1])) > margin
         };
         map.pairs = pairs_fixed.into_iter().filter(|q| free(q.start) && free(q.goal)).collect();
     }
     let mut sampler = Sampler::new(pairs, seed);
-    sampler.min_separation = 8.0;
+    sampler.min_separation = if concrete == WorldKind::Building { BUILDING_SEPARATION } else { 8.0 };
     map.sampler = Some(sampler);
     map.split = Some(split);
     map
@@ -447,6 +553,73 @@ pub fn add_movers(map: &mut Map, count: usize, seed: u64) -> usize {
         placed += 1;
     }
     placed
+}
+
+/// The gap [`add_unmapped`] leaves at least between an unmapped obstacle
+/// and any other obstacle, start or goal (m): wider than the robot, so
+/// they narrow passages but never seal them.
+pub const UNMAPPED_GAP: f32 = 0.8;
+
+/// Adds about `density` unmapped obstacles per 100 m² of the map's area
+/// to [`Map::unmapped`] (obstacles the world has and its map lacks:
+/// boxes 0.4–1.0 m, discs 0.2–0.45 m in radius, half and half), placed
+/// from `seed` where each keeps [`UNMAPPED_GAP`] clear of every mapped
+/// and unmapped obstacle, of every mover's track and of each point of
+/// `keep_clear` (the tasks' starts and goals). Returns how many were
+/// placed: fewer where the map has no more room (400 tries per obstacle).
+pub fn add_unmapped(map: &mut Map, density: f32, seed: u64, keep_clear: &[[f32; 2]]) -> usize {
+    let Ok(scene) = map.static_scene() else {
+        return 0;
+    };
+    let [w, h] = map.bounds.size();
+    let count = (density.max(0.0) * w * h / 100.0).round() as usize;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    rng.set_stream(0x756e6d6170); // "unmap": apart from the world's and the movers' draws
+    let (lo, hi) = (map.bounds.min, map.bounds.max);
+    let tracks: Vec<[Vec2; 2]> = map
+        .movers
+        .iter()
+        .flat_map(|m| m.waypoints.windows(2).map(|p| [Vec2::from(p[0]), Vec2::from(p[1])]).collect::<Vec<_>>())
+        .collect();
+    let to_segment = |p: Vec2, [a, b]: [Vec2; 2]| {
+        let ab = b - a;
+        let t = ((p - a).dot(ab) / ab.length_squared().max(1e-9)).clamp(0.0, 1.0);
+        (p - (a + ab * t)).length()
+    };
+    // Centres and extents (half-diagonal or radius) of those placed.
+    let mut placed: Vec<(Vec2, f32)> = Vec::new();
+    for _ in 0..count {
+        for _ in 0..400 {
+            let disc = rng.random_bool(0.5);
+            let (shape, extent) = if disc {
+                let r = rng.random_range(0.2f32..0.45);
+                (Shape::Disc { center: [0.0, 0.0], radius: r }, r)
+            } else {
+                let size = [rng.random_range(0.4f32..1.0), rng.random_range(0.4f32..1.0)];
+                let half = 0.5 * (size[0].powi(2) + size[1].powi(2)).sqrt();
+                (Shape::Box { center: [0.0, 0.0], size, angle_deg: rng.random_range(0.0..90.0) }, half)
+            };
+            let keep = extent + UNMAPPED_GAP;
+            let c =
+                Vec2::new(rng.random_range(lo[0] + keep..hi[0] - keep), rng.random_range(lo[1] + keep..hi[1] - keep));
+            let clear = scene.distance_to_point(c) > keep
+                && placed.iter().all(|&(q, e)| (q - c).length() > keep + e)
+                && keep_clear.iter().all(|&p| (Vec2::from(p) - c).length() > keep + 0.5)
+                && tracks.iter().all(|&t| to_segment(c, t) > keep + MOVER_SIZE);
+            if !clear {
+                continue;
+            }
+            let shape = match shape {
+                Shape::Disc { radius, .. } => Shape::Disc { center: [c.x, c.y], radius },
+                Shape::Box { size, angle_deg, .. } => Shape::Box { center: [c.x, c.y], size, angle_deg },
+                other => other,
+            };
+            map.unmapped.push(shape);
+            placed.push((c, extent));
+            break;
+        }
+    }
+    placed.len()
 }
 
 #[cfg(test)]
@@ -538,5 +711,70 @@ mod tests {
         let mut other = generate(WorldKind::Clutter, 4, 3, Split::Validation);
         add_movers(&mut other, 3, 10);
         assert_ne!(other.movers, m.movers);
+    }
+
+    #[test]
+    fn unmapped_obstacles_keep_their_gaps_and_leave_the_known_map_alone() {
+        let mut m = generate(WorldKind::Building, 3, 6, Split::Validation);
+        let known_before = m.clone();
+        let keep = [[10.0, 10.0], [50.0, 40.0]];
+        let n = add_unmapped(&mut m, 1.0, 5, &keep);
+        // 1 per 100 m² of 64 × 64 m: about 41 asked; a building has room
+        // for most of them.
+        assert!((30..=41).contains(&n), "{n} placed");
+        assert_eq!(m.unmapped.len(), n);
+        assert_eq!((&m.obstacles, &m.pairs), (&known_before.obstacles, &known_before.pairs));
+        m.validate().unwrap();
+        let known = m.known_scene().unwrap();
+        let placed: Vec<ftrnav_geom::PlacedShape> = m.unmapped.iter().map(|s| s.to_placed().unwrap()).collect();
+        for (i, s) in placed.iter().enumerate() {
+            let c = s.pose.translation;
+            let extent = match &m.unmapped[i] {
+                Shape::Disc { radius, .. } => *radius,
+                Shape::Box { size, .. } => 0.5 * (size[0].powi(2) + size[1].powi(2)).sqrt(),
+                other => panic!("{other:?}"),
+            };
+            assert!(known.distance_to_point(c) > extent + UNMAPPED_GAP, "{:?}", m.unmapped[i]);
+            for p in keep {
+                assert!((Vec2::from(p) - c).length() > extent + UNMAPPED_GAP);
+            }
+            // Every other unmapped shape leaves the gap too.
+            for (j, o) in placed.iter().enumerate() {
+                if i != j {
+                    let d = o.shape.distance_to_point(&o.pose, c, true);
+                    assert!(d > UNMAPPED_GAP, "{i} and {j}: {d}");
+                }
+            }
+        }
+        // The physical scene has them, the known one does not.
+        let all = m.static_scene().unwrap();
+        let c = placed[0].pose.translation;
+        assert!(all.distance_to_point(c) <= 0.0 && known.distance_to_point(c) > 0.0);
+        // Seeded: the same seed the same obstacles, another seed others.
+        let mut again = known_before.clone();
+        add_unmapped(&mut again, 1.0, 5, &keep);
+        assert_eq!(again.unmapped, m.unmapped);
+        let mut other = known_before.clone();
+        add_unmapped(&mut other, 1.0, 6, &keep);
+        assert_ne!(other.unmapped, m.unmapped);
+        // A map file keeps them.
+        let back = Map::from_toml_str(&m.to_toml_string(), "b.toml").unwrap();
+        assert_eq!(back.unmapped, m.unmapped);
+    }
+
+    #[test]
+    fn building_floors_are_64_m_with_corridors_and_far_apart_pairs() {
+        for seed in 0..3 {
+            let m = generate(WorldKind::Building, seed, 10, Split::Test);
+            assert_eq!(m.bounds.size(), [BUILDING_SIZE, BUILDING_SIZE]);
+            let walls = m.obstacles.iter().filter(|s| matches!(s, Shape::Wall { .. })).count();
+            assert!(walls > 60, "{walls} walls");
+            let pairs = m.pairs(&m.robot_profile()).unwrap();
+            assert_eq!(pairs.len(), 10);
+            for p in &pairs {
+                let d = (Vec2::from(p.goal) - p.start.position()).length();
+                assert!(d >= BUILDING_SEPARATION, "{d}");
+            }
+        }
     }
 }

@@ -54,7 +54,10 @@ pub mod shipped;
 pub use atomic::write_atomic;
 pub use error::MapError;
 pub use ftrnav_geom::Shape;
-pub use generate::{MOVER_SIZE, WorldKind, add_movers, generate, world_seed};
+pub use generate::{
+    BUILDING_SEPARATION, BUILDING_SIZE, MOVER_SIZE, UNMAPPED_GAP, WorldKind, add_movers, add_unmapped, generate,
+    world_seed,
+};
 pub use map::{Bounds, FORMAT_VERSION, Map, Pair, StartGoal};
 pub use mover::{MoveMode, Mover};
 pub use profile::RobotProfile;

@@ -81,12 +81,16 @@ pub struct StartGoal {
     /// Copied from the [`Pair`] when it came from one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub optimal_length: Option<f32>,
+    /// This task's own step budget, in place of the robot profile's
+    /// `max_steps` (a suite scales it with the path length on large maps).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_steps: Option<usize>,
 }
 
 impl StartGoal {
     /// A task from a start pose and a goal.
     pub fn new(start: Pose, goal: [f32; 2]) -> Self {
-        Self { start, goal, optimal_length: None }
+        Self { start, goal, optimal_length: None, max_steps: None }
     }
 
     /// The same start facing the goal.
@@ -112,6 +116,12 @@ pub struct Map {
     /// Static obstacles.
     #[serde(default, rename = "obstacle", skip_serializing_if = "Vec::is_empty")]
     pub obstacles: Vec<Shape>,
+    /// Static obstacles that are in the world but **not** in the map a
+    /// planner is given (furniture moved since the map was made): the
+    /// lidar sees them and the robot collides with them, but
+    /// [`Map::known_scene`] leaves them out.
+    #[serde(default, rename = "unmapped", skip_serializing_if = "Vec::is_empty")]
+    pub unmapped: Vec<Shape>,
     /// Moving obstacles.
     #[serde(default, rename = "mover", skip_serializing_if = "Vec::is_empty")]
     pub movers: Vec<Mover>,
@@ -142,6 +152,7 @@ impl Map {
             description: String::new(),
             bounds: Bounds { min, max },
             obstacles: Vec::new(),
+            unmapped: Vec::new(),
             movers: Vec::new(),
             pairs: Vec::new(),
             sampler: None,
@@ -214,22 +225,35 @@ impl Map {
         self.robot.clone().unwrap_or_default()
     }
 
-    /// Every static obstacle as a `parry2d` shape, the four boundary walls
-    /// last. Fails only on an invalid shape (validated maps never do).
+    /// Every static obstacle as a `parry2d` shape — the mapped ones, then
+    /// the [`Map::unmapped`] ones, the four boundary walls last: what the
+    /// robot collides with and the lidar sees. Fails only on an invalid
+    /// shape (validated maps never do).
     pub fn placed_obstacles(&self) -> Result<Vec<PlacedShape>, MapError> {
-        self.obstacles
-            .iter()
-            .chain(self.bounds.walls().iter())
-            .enumerate()
-            .map(|(i, s)| {
-                s.to_placed().map_err(|e| MapError::invalid(&self.source, format!("obstacle[{i}]"), e.to_string()))
-            })
+        let mapped = self.obstacles.iter().enumerate().map(|(i, s)| (format!("obstacle[{i}]"), s));
+        let unmapped = self.unmapped.iter().enumerate().map(|(i, s)| (format!("unmapped[{i}]"), s));
+        let walls = self.bounds.walls();
+        let bounds = walls.iter().map(|s| ("bounds".to_string(), s));
+        mapped
+            .chain(unmapped)
+            .chain(bounds)
+            .map(|(field, s)| s.to_placed().map_err(|e| MapError::invalid(&self.source, field, e.to_string())))
             .collect()
     }
 
-    /// The static scene (obstacles and boundary walls) for ray casts.
+    /// The static scene (every static obstacle, mapped or not, and the
+    /// boundary walls) for ray casts: the physical world.
     pub fn static_scene(&self) -> Result<StaticScene, MapError> {
         Ok(StaticScene::new(&self.placed_obstacles()?))
+    }
+
+    /// The scene a planner given this map knows: [`Map::static_scene`]
+    /// without the [`Map::unmapped`] obstacles. The same as the static
+    /// scene when there are none.
+    pub fn known_scene(&self) -> Result<StaticScene, MapError> {
+        let mut known = self.clone();
+        known.unmapped.clear();
+        known.static_scene()
     }
 
     /// Checks every field; the error names the field.
@@ -249,6 +273,11 @@ impl Map {
         for (i, s) in self.obstacles.iter().enumerate() {
             if let Err(e) = s.validate() {
                 return bad(format!("obstacle[{i}]"), e.to_string());
+            }
+        }
+        for (i, s) in self.unmapped.iter().enumerate() {
+            if let Err(e) = s.validate() {
+                return bad(format!("unmapped[{i}]"), e.to_string());
             }
         }
         for (i, m) in self.movers.iter().enumerate() {

@@ -19,6 +19,8 @@ pub(crate) enum Mark {
     Goal,
     /// A moving obstacle: its filled shape colour and its thin track.
     Mover,
+    /// An obstacle the map lacks: a filled square in its colour.
+    Unmapped,
 }
 
 pub(crate) const FONT_SIZE: f64 = 15.0;
@@ -33,6 +35,9 @@ pub(crate) const OFFSET: u32 = 16;
 pub(crate) const MARKER: RGBColor = BLACK;
 pub(crate) const MOVER_TRACK: RGBColor = RGBColor(30, 90, 200);
 pub(crate) const MOVER_FILL: RGBColor = RGBColor(160, 190, 240);
+/// Unmapped obstacles ([`ftrnav_map::Map::unmapped`]): orange, apart from
+/// the black mapped ones.
+pub(crate) const UNMAPPED_FILL: RGBColor = RGBColor(230, 120, 20);
 
 #[derive(Debug, Default)]
 pub(crate) struct Legend {
@@ -96,6 +101,9 @@ impl Legend {
                     area.draw(&PathElement::new(vec![(sx, cy), (sx + SAMPLE_W, cy)], MOVER_TRACK.stroke_width(1)))?;
                     area.draw(&Rectangle::new([(cx - 6, cy - 6), (cx + 6, cy + 6)], MOVER_FILL.filled()))?;
                     area.draw(&PathElement::new(square((cx, cy), 6), MOVER_TRACK.stroke_width(1)))?;
+                }
+                Mark::Unmapped => {
+                    area.draw(&Rectangle::new([(cx - 6, cy - 6), (cx + 6, cy + 6)], UNMAPPED_FILL.filled()))?;
                 }
             }
             area.draw_text(label, &text, (sx + SAMPLE_W + GAP, cy))?;

@@ -104,6 +104,9 @@ impl<'a> MapFigure<'a> {
         if self.show_mover_tracks && !self.map.movers.is_empty() {
             legend.push(Mark::Mover, "moving obstacle");
         }
+        if !self.map.unmapped.is_empty() {
+            legend.push(Mark::Unmapped, "unmapped obstacle");
+        }
         legend
     }
 
@@ -284,6 +287,12 @@ impl Figure for MapDrawing<'_, '_> {
             let pts = outline(shape);
             if pts.len() >= 3 {
                 area.draw(&Polygon::new(pts, BLACK.filled()))?;
+            }
+        }
+        for shape in &fig.map.unmapped {
+            let pts = outline(shape);
+            if pts.len() >= 3 {
+                area.draw(&Polygon::new(pts, legend::UNMAPPED_FILL.filled()))?;
             }
         }
         if fig.show_mover_tracks {

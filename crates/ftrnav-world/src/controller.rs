@@ -133,6 +133,13 @@ pub trait Controller: Send {
     fn reset(&mut self, setup: &EpisodeSetup<'_>);
     /// Chooses the command for this step.
     fn decide(&mut self, obs: &Observation<'_>) -> Result<Action, ControllerError>;
+    /// Global plans made in the current episode (the first and every
+    /// replan), for a controller with a planner in it (`NAME+global`,
+    /// `astar-seen`); `None` for a purely local one. Read once the
+    /// episode ends ([`crate::Summary::plans`]).
+    fn plans(&self) -> Option<usize> {
+        None
+    }
 }
 
 /// The trivial controller: turn toward the goal (`ω = gain·Angle_θ`,

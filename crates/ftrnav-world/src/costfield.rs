@@ -109,27 +109,7 @@ impl CostField {
     /// bounding box (the map's bounds, which are walls).
     pub fn new(scene: &StaticScene, goal: Vec2, config: &FieldConfig) -> CostField {
         let res = config.resolution.max(0.01);
-        let (mut lo, mut hi) = (goal, goal);
-        for s in scene.shapes() {
-            let b = s.aabb();
-            lo = lo.min(b.mins);
-            hi = hi.max(b.maxs);
-        }
-        let nx = (((hi.x - lo.x) / res).ceil() as usize + 1).max(1);
-        let ny = (((hi.y - lo.y) / res).ceil() as usize + 1).max(1);
-        let mut field = CostField {
-            origin: lo,
-            res,
-            nx,
-            ny,
-            clearance: vec![f32::INFINITY; nx * ny],
-            cost: vec![f32::INFINITY; nx * ny],
-            complete: true,
-        };
-        field.rasterise(scene);
-        field.brushfire(CostField::clearance_cap(config));
-        field.dijkstra(goal, config, None);
-        field
+        CostField::grid_field(&SeenMap::of_scene(scene, goal, goal, res, 0.5 * res, false), goal, config, None)
     }
 
     /// The field of an occupancy grid (`occupied[y·nx + x]`, cell
@@ -183,27 +163,6 @@ impl CostField {
         self.index(q.x.round() as i64, q.y.round() as i64)
     }
 
-    /// Marks cells whose centre is within half a cell of an obstacle
-    /// (clearance 0), testing only the cells of each shape's bounding box.
-    fn rasterise(&mut self, scene: &StaticScene) {
-        let half = 0.5 * self.res;
-        for s in scene.shapes() {
-            let b = s.aabb();
-            let x0 = (((b.mins.x - self.origin.x) / self.res).floor() as i64 - 1).max(0);
-            let y0 = (((b.mins.y - self.origin.y) / self.res).floor() as i64 - 1).max(0);
-            let x1 = (((b.maxs.x - self.origin.x) / self.res).ceil() as i64 + 1).min(self.nx as i64 - 1);
-            let y1 = (((b.maxs.y - self.origin.y) / self.res).ceil() as i64 + 1).min(self.ny as i64 - 1);
-            for y in y0..=y1 {
-                for x in x0..=x1 {
-                    let i = y as usize * self.nx + x as usize;
-                    if self.clearance[i] > 0.0 && s.shape.distance_to_point(&s.pose, self.centre(i), true) <= half {
-                        self.clearance[i] = 0.0;
-                    }
-                }
-            }
-        }
-    }
-
     /// The clearance beyond which no cost or query depends on it: the
     /// preferred clearance plus a cell (the cost weight reads clearance
     /// minus half a cell).
@@ -211,12 +170,81 @@ impl CostField {
         config.preferred_clearance.max(config.radius) + config.resolution.max(0.01)
     }
 
-    /// Clearance of every cell up to `cap`: Dijkstra from the occupied
-    /// cells over the 8-connected grid (a chamfer distance, within ~8 % of
-    /// Euclidean); cells farther than `cap` keep infinity. Stopping there
-    /// changes no value below it (a shortest chamfer path only passes
-    /// cells nearer than its end) and spares most of an open map.
+    /// Clearance of every cell up to `cap`: the chamfer distance to the
+    /// nearest occupied cell over the 8-connected grid (straight steps one
+    /// cell, diagonal ones √2; within ~8 % of Euclidean), by the raster
+    /// passes of a sequential distance transform (Rosenfeld & Pfaltz 1966,
+    /// Borgefors 1986). Two passes give the chamfer distance in exact
+    /// arithmetic; in `f32` a sum can round differently by the order of its
+    /// steps, so the passes repeat until nothing changes (a third pair
+    /// almost always confirms): the result is the fixpoint `c(j) =
+    /// min_i c(i) + step(i, j)`, bit for bit what Dijkstra from the
+    /// obstacles gives. Cells farther than `cap` read infinity (no cost or
+    /// query depends on them).
     fn brushfire(&mut self, cap: f32) {
+        let nx = self.nx;
+        let (d1, d2) = (self.res, std::f32::consts::SQRT_2 * self.res);
+        // A row from the row before it in pass order (no dependency within
+        // the row, so this vectorises), then along itself in pass order;
+        // the same sums and minima as relaxing cell by cell. Beyond the cap
+        // nothing propagates (as in Dijkstra capped). Returns whether any
+        // cell fell.
+        let relax_row = |row: &mut [f32], prev: Option<&[f32]>, forward: bool| -> bool {
+            let mut changed = false;
+            if let Some(prev) = prev {
+                for x in 0..nx {
+                    let mut m = prev[x] + d1;
+                    if x > 0 {
+                        m = m.min(prev[x - 1] + d2);
+                    }
+                    if x + 1 < nx {
+                        m = m.min(prev[x + 1] + d2);
+                    }
+                    if m < row[x] && m <= cap {
+                        row[x] = m;
+                        changed = true;
+                    }
+                }
+            }
+            let mut along = |x: usize, from: usize| {
+                let m = row[from] + d1;
+                if m < row[x] && m <= cap {
+                    row[x] = m;
+                    changed = true;
+                }
+            };
+            if forward {
+                (1..nx).for_each(|x| along(x, x - 1));
+            } else {
+                (0..nx.saturating_sub(1)).rev().for_each(|x| along(x, x + 1));
+            }
+            changed
+        };
+        let c = &mut self.clearance;
+        loop {
+            let mut changed = false;
+            // Forward: rows bottom to top, cells left to right.
+            for y in 0..self.ny {
+                let (done, rest) = c.split_at_mut(y * nx);
+                let prev = (y > 0).then(|| &done[(y - 1) * nx..]);
+                changed |= relax_row(&mut rest[..nx], prev, true);
+            }
+            // Backward: rows top to bottom, cells right to left.
+            for y in (0..self.ny).rev() {
+                let (row, after) = c[y * nx..].split_at_mut(nx);
+                let prev = (!after.is_empty()).then(|| &after[..nx]);
+                changed |= relax_row(row, prev, false);
+            }
+            if !changed {
+                break;
+            }
+        }
+    }
+
+    /// [`CostField::brushfire`] by Dijkstra from the occupied cells, the
+    /// reference the distance transform is tested against.
+    #[cfg(test)]
+    fn brushfire_dijkstra(&mut self, cap: f32) {
         let mut heap: BinaryHeap<Open> =
             (0..self.clearance.len()).filter(|&i| self.clearance[i] == 0.0).map(|i| Open(0.0, i)).collect();
         while let Some(Open(d, i)) = heap.pop() {
@@ -365,10 +393,16 @@ impl CostField {
     }
 }
 
-/// An occupancy grid of what the lidar has seen: every hit marks its cell
-/// (and nothing is ever cleared: the static world does not change, and a
-/// mover leaves a mark it passed). The planner of [`CostField::from_grid`]
-/// treats every other cell as free.
+/// An occupancy grid of what the lidar has seen: every hit marks its cell.
+/// The planner of [`CostField::from_grid`] treats every other cell as free.
+///
+/// Two flavours:
+/// - [`SeenMap::new`], empty: nothing is ever cleared (the static world
+///   does not change, and a mover leaves a mark where it passed);
+/// - [`SeenMap::of_scene`] with `clearing`, seeded with a known map: the
+///   map's cells are permanent, and a cell marked by a hit is cleared
+///   again when a later beam passes through it (a costmap's ray clearing:
+///   a mover's trail fades, an obstacle still standing stays marked).
 #[derive(Debug, Clone)]
 pub struct SeenMap {
     origin: Vec2,
@@ -376,6 +410,10 @@ pub struct SeenMap {
     nx: usize,
     ny: usize,
     occupied: Vec<bool>,
+    /// Cells of the known map, never cleared (empty unless `clearing`).
+    permanent: Vec<bool>,
+    /// Beams clear the marks they pass through.
+    clearing: bool,
     /// Centres of the cells marked since the last [`SeenMap::take_fresh`].
     fresh: Vec<Vec2>,
 }
@@ -386,7 +424,54 @@ impl SeenMap {
         let res = res.max(0.01);
         let nx = (((hi.x - lo.x) / res).ceil().max(0.0) as usize + 1).max(1);
         let ny = (((hi.y - lo.y) / res).ceil().max(0.0) as usize + 1).max(1);
-        SeenMap { origin: lo, res, nx, ny, occupied: vec![false; nx * ny], fresh: Vec::new() }
+        SeenMap {
+            origin: lo,
+            res,
+            nx,
+            ny,
+            occupied: vec![false; nx * ny],
+            permanent: Vec::new(),
+            clearing: false,
+            fresh: Vec::new(),
+        }
+    }
+
+    /// A grid over the bounding box of `scene`, `a` and `b`, with cells of
+    /// `res` m, marking every cell whose centre lies within `tolerance` of
+    /// an obstacle (testing only the cells of each shape's bounding box).
+    /// With `clearing`, these cells are permanent and beams clear the
+    /// marks of later hits (see the type's docs); a `tolerance` of a whole
+    /// cell makes every hit on a known surface land on a known cell.
+    pub fn of_scene(scene: &StaticScene, a: Vec2, b: Vec2, res: f32, tolerance: f32, clearing: bool) -> SeenMap {
+        let (mut lo, mut hi) = (a.min(b), a.max(b));
+        for s in scene.shapes() {
+            let bb = s.aabb();
+            lo = lo.min(bb.mins);
+            hi = hi.max(bb.maxs);
+        }
+        let mut grid = SeenMap::new(lo, hi, res);
+        let res = grid.res;
+        for s in scene.shapes() {
+            let bb = s.aabb();
+            let x0 = (((bb.mins.x - lo.x) / res).floor() as i64 - 1).max(0);
+            let y0 = (((bb.mins.y - lo.y) / res).floor() as i64 - 1).max(0);
+            let x1 = (((bb.maxs.x - lo.x) / res).ceil() as i64 + 1).min(grid.nx as i64 - 1);
+            let y1 = (((bb.maxs.y - lo.y) / res).ceil() as i64 + 1).min(grid.ny as i64 - 1);
+            for y in y0..=y1 {
+                for x in x0..=x1 {
+                    let i = y as usize * grid.nx + x as usize;
+                    let centre = lo + Vec2::new(x as f32 * res, y as f32 * res);
+                    if !grid.occupied[i] && s.shape.distance_to_point(&s.pose, centre, true) <= tolerance {
+                        grid.occupied[i] = true;
+                    }
+                }
+            }
+        }
+        if clearing {
+            grid.permanent = grid.occupied.clone();
+            grid.clearing = true;
+        }
+        grid
     }
 
     /// Marks the hits of one scan taken at `pose` (beams reading less
@@ -394,19 +479,43 @@ impl SeenMap {
     /// heading.
     pub fn mark_scan(&mut self, pose: crate::Pose, scan: &[f32], dirs: &[(f32, f32)], range: f32) {
         let (s, c) = pose.theta.sin_cos();
-        for (&r, &(bc, bs)) in scan.iter().zip(dirs) {
+        // The beam directions in the world frame.
+        let world = |&(bc, bs): &(f32, f32)| Vec2::new(c * bc - s * bs, s * bc + c * bs);
+        if self.clearing {
+            // Every beam clears first, so no beam clears another's hit.
+            for (&r, d) in scan.iter().zip(dirs) {
+                self.clear_along(pose.position(), world(d), r.min(range) - self.res);
+            }
+        }
+        for (&r, d) in scan.iter().zip(dirs) {
             if r >= range {
                 continue;
             }
-            // The beam direction in the world frame.
-            let (dx, dy) = (c * bc - s * bs, s * bc + c * bs);
-            let q = (Vec2::new(pose.x + r * dx, pose.y + r * dy) - self.origin) / self.res;
+            let d = world(d);
+            let q = (Vec2::new(pose.x + r * d.x, pose.y + r * d.y) - self.origin) / self.res;
             let (x, y) = (q.x.round() as i64, q.y.round() as i64);
             if x >= 0 && y >= 0 && (x as usize) < self.nx && (y as usize) < self.ny {
                 let i = y as usize * self.nx + x as usize;
                 if !self.occupied[i] {
                     self.occupied[i] = true;
                     self.fresh.push(self.origin + Vec2::new(x as f32, y as f32) * self.res);
+                }
+            }
+        }
+    }
+
+    /// Clears the non-permanent marks of the cells whose centres lie on
+    /// the ray from `p` along the unit `dir` up to `length`.
+    fn clear_along(&mut self, p: Vec2, dir: Vec2, length: f32) {
+        let step = 0.5 * self.res;
+        let n = (length / step).floor().max(0.0) as usize;
+        for k in 0..=n {
+            let q = (p + dir * (k as f32 * step) - self.origin) / self.res;
+            let (x, y) = (q.x.round() as i64, q.y.round() as i64);
+            if x >= 0 && y >= 0 && (x as usize) < self.nx && (y as usize) < self.ny {
+                let i = y as usize * self.nx + x as usize;
+                if self.occupied[i] && !self.permanent[i] {
+                    self.occupied[i] = false;
                 }
             }
         }
@@ -474,7 +583,7 @@ mod tests {
         let mut full = capped.clone();
         full.clearance.iter_mut().for_each(|c| *c = if *c == 0.0 { 0.0 } else { f32::INFINITY });
         full.cost.iter_mut().for_each(|c| *c = f32::INFINITY);
-        full.brushfire(f32::INFINITY);
+        full.brushfire_dijkstra(f32::INFINITY);
         full.dijkstra(Vec2::new(8.0, 2.0), &config, None);
         assert_eq!(capped.cost, full.cost);
         let cap = CostField::clearance_cap(&config);
@@ -482,6 +591,40 @@ mod tests {
             assert!(if *b <= cap { a == b } else { a.is_infinite() }, "{a} vs {b}");
         }
         assert!(capped.clearance.iter().any(|c| c.is_infinite()), "the open cells were spared");
+    }
+
+    #[test]
+    fn the_distance_transform_equals_dijkstra_from_the_obstacles() {
+        let config = FieldConfig::default();
+        let cap = CostField::clearance_cap(&config);
+        let mut maps = vec![wall_map()];
+        for (kind, seed) in [(ftrnav_map::WorldKind::Building, 3), (ftrnav_map::WorldKind::Cave, 4)] {
+            maps.push(ftrnav_map::generate(kind, seed, 0, ftrnav_map::Split::Train));
+        }
+        maps.push(ftrnav_map::generate(ftrnav_map::WorldKind::Clutter, 5, 0, ftrnav_map::Split::Train));
+        for map in maps {
+            let scene = map.static_scene().unwrap();
+            let grid = SeenMap::of_scene(&scene, Vec2::ZERO, Vec2::ZERO, 0.1, 0.05, false);
+            let blank: Vec<f32> = grid.occupied.iter().map(|&o| if o { 0.0 } else { f32::INFINITY }).collect();
+            let field = |clearance: Vec<f32>| CostField {
+                origin: grid.origin,
+                res: grid.res,
+                nx: grid.nx,
+                ny: grid.ny,
+                clearance,
+                cost: Vec::new(),
+                complete: true,
+            };
+            let (mut dt, mut dijkstra) = (field(blank.clone()), field(blank));
+            dt.brushfire(cap);
+            dijkstra.brushfire_dijkstra(cap);
+            let differ: Vec<(usize, f32, f32)> = (0..dt.clearance.len())
+                .filter(|&i| dt.clearance[i] != dijkstra.clearance[i])
+                .map(|i| (i, dt.clearance[i], dijkstra.clearance[i]))
+                .take(5)
+                .collect();
+            assert!(differ.is_empty(), "{}: {differ:?}", map.name);
+        }
     }
 
     #[test]
@@ -522,6 +665,38 @@ mod tests {
         let g = CostField::from_grid(&seen, goal, &config);
         let around = g.cost_at(Vec2::new(2.0, 5.0)).unwrap();
         assert!(around > 7.0, "the path goes around the seen wall: {around}");
+    }
+
+    #[test]
+    fn beams_clear_a_passing_mark_but_never_the_known_map() {
+        let map = wall_map();
+        let scene = map.static_scene().unwrap();
+        let mut seen = SeenMap::of_scene(&scene, Vec2::new(0.0, 0.0), Vec2::new(10.0, 10.0), 0.1, 0.1, true);
+        let known = seen.marked();
+        let at = |g: &SeenMap, p: Vec2| {
+            let q = (p - g.origin) / g.res;
+            g.occupied[q.y.round() as usize * g.nx + q.x.round() as usize]
+        };
+        // From (2, 5) facing +x: something 1 m ahead across y 4.5–5.5.
+        let pose = crate::Pose::new(2.0, 5.0, 0.0);
+        let (dirs, scan) = wall_scan(1.0, 0.5);
+        seen.mark_scan(pose, &scan, &dirs, 5.0);
+        assert!(at(&seen, Vec2::new(3.0, 5.0)));
+        assert!(seen.marked() > known);
+        // It has moved on: the next scan's beams pass where it stood and
+        // clear it; beams reading free space through the wall (as a
+        // mover's ghost would) leave the known wall alone.
+        let free = vec![5.0; dirs.len()];
+        seen.mark_scan(pose, &free, &dirs, 5.0);
+        assert!(!at(&seen, Vec2::new(3.0, 5.0)));
+        assert!(at(&seen, Vec2::new(5.0, 5.0)));
+        assert_eq!(seen.marked(), known);
+        // Without clearing, a mark stays.
+        let mut kept = SeenMap::new(Vec2::new(0.0, 0.0), Vec2::new(10.0, 10.0), 0.1);
+        kept.mark_scan(pose, &scan, &dirs, 5.0);
+        let marked = kept.marked();
+        kept.mark_scan(pose, &free, &dirs, 5.0);
+        assert_eq!(kept.marked(), marked);
     }
 
     #[test]

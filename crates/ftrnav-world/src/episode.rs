@@ -64,6 +64,10 @@ pub struct Summary {
     pub turn_mean: f32,
     /// Mean decision time (µs).
     pub decision_us_mean: f64,
+    /// Global plans made ([`Controller::plans`]); absent for a local
+    /// controller.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plans: Option<usize>,
 }
 
 /// Everything that happened in one episode.
@@ -157,7 +161,10 @@ pub struct Episode {
     seed: u64,
     profile: RobotProfile,
     lidar: Lidar,
-    scene: std::sync::Arc<StaticScene>,
+    /// The known map's scene (privileged; for [`EpisodeSetup::scene`]).
+    known: std::sync::Arc<StaticScene>,
+    /// Steps allowed: the task's own budget, else the profile's.
+    budget: usize,
     rng: ChaCha8Rng,
     pose: Pose,
     last_distance: Option<f32>,
@@ -199,16 +206,18 @@ impl Episode {
         }
         let profile = world.profile().clone();
         let lidar = world.lidar().clone();
+        let budget = task.max_steps.unwrap_or(profile.max_steps);
         let mut ep = Episode {
             controller: controller.to_string(),
             task: task.clone(),
             goal,
             seed,
-            steps: Vec::with_capacity(profile.max_steps),
+            steps: Vec::with_capacity(budget.min(4096)),
             scan: vec![0.0; lidar.beam_count()],
             profile,
             lidar,
-            scene: world.shared_scene(),
+            known: world.known_scene(),
+            budget,
             rng: ChaCha8Rng::seed_from_u64(seed),
             pose: task.start,
             last_distance: None,
@@ -219,7 +228,7 @@ impl Episode {
             decision_ns: 0,
             outcome: None,
         };
-        if ep.profile.max_steps == 0 {
+        if ep.budget == 0 {
             ep.outcome = Some(Outcome::Timeout);
         }
         ep.sense(world);
@@ -254,7 +263,7 @@ impl Episode {
             goal: self.goal,
             profile: &self.profile,
             lidar: &self.lidar,
-            scene: Some(&self.scene),
+            scene: Some(&self.known),
         }
     }
 
@@ -320,7 +329,7 @@ impl Episode {
             Some(Outcome::Collision)
         } else if r.reached {
             Some(Outcome::Reached)
-        } else if self.steps.len() >= self.profile.max_steps {
+        } else if self.steps.len() >= self.budget {
             Some(Outcome::Timeout)
         } else {
             None
@@ -339,6 +348,7 @@ impl Episode {
             turn_max: self.turn_max,
             turn_mean: (self.turn_sum / n as f64) as f32,
             decision_us_mean: self.decision_ns as f64 / n as f64 / 1000.0,
+            plans: None,
         };
         EpisodeRecord {
             map: world.map_name().to_string(),
@@ -378,5 +388,7 @@ pub fn run_episode(
         })?;
         ep.apply(world, command, ns)?;
     }
-    Ok(ep.finish(world))
+    let mut rec = ep.finish(world);
+    rec.summary.plans = controller.plans();
+    Ok(rec)
 }

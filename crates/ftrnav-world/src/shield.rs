@@ -402,6 +402,10 @@ fn segment_distance(p: [f32; 2], a: [f32; 2], b: [f32; 2]) -> f32 {
 }
 
 impl Controller for Shield {
+    fn plans(&self) -> Option<usize> {
+        self.inner.plans()
+    }
+
     fn name(&self) -> &str {
         &self.name
     }

@@ -51,6 +51,9 @@ pub struct World {
     profile: RobotProfile,
     lidar: Lidar,
     scene: std::sync::Arc<StaticScene>,
+    /// The scene without the map's unmapped obstacles: what a planner
+    /// given the map knows (the same `Arc` as `scene` when there are none).
+    known: std::sync::Arc<StaticScene>,
     movers: std::sync::Arc<Vec<MoverBody>>,
     bodies: RigidBodySet,
     colliders: ColliderSet,
@@ -108,10 +111,13 @@ impl World {
             );
             movers.push(MoverBody { def: m.clone(), local, body });
         }
+        let scene = std::sync::Arc::new(StaticScene::new(&statics));
+        let known = if map.unmapped.is_empty() { scene.clone() } else { std::sync::Arc::new(map.known_scene()?) };
         let mut world = World {
             profile,
             lidar,
-            scene: std::sync::Arc::new(StaticScene::new(&statics)),
+            scene,
+            known,
             movers: std::sync::Arc::new(movers),
             bodies,
             colliders,
@@ -131,6 +137,12 @@ impl World {
     /// The static scene, shared (cheap to clone).
     pub fn shared_scene(&self) -> std::sync::Arc<StaticScene> {
         self.scene.clone()
+    }
+
+    /// The static scene a planner given the map knows: without the map's
+    /// unmapped obstacles ([`ftrnav_map::Map::unmapped`]). Shared.
+    pub fn known_scene(&self) -> std::sync::Arc<StaticScene> {
+        self.known.clone()
     }
 
     /// The map's name.
@@ -409,5 +421,48 @@ mod tests {
         let r = w.step(Pose::new(9.7, 10.0, 0.0), 0.6, 0.0, Vec2::new(19.0, 10.0));
         assert!(r.collided);
         assert!(r.travelled < 0.6);
+    }
+
+    #[test]
+    fn unmapped_obstacles_are_real_but_not_in_the_known_scene() {
+        let mut map = map_with(vec![Shape::Box { center: [15.0, 10.0], size: [1.0, 1.0], angle_deg: 0.0 }]);
+        map.unmapped.push(Shape::Box { center: [8.0, 10.0], size: [1.0, 1.0], angle_deg: 0.0 });
+        let mut w = World::new(&map).unwrap();
+        // The lidar sees it and the robot collides with it...
+        let mut scan = vec![0.0; w.lidar().beam_count()];
+        w.scan(Pose::new(5.0, 10.0, 0.0), None, &mut scan);
+        let ahead = scan[scan.len() / 2];
+        assert!((ahead - 2.5).abs() < 1e-3, "{ahead}");
+        assert!(w.step(Pose::new(7.0, 10.0, 0.0), 0.6, 0.0, Vec2::new(19.0, 10.0)).collided);
+        // ... but a planner's scene has only the mapped box.
+        let known = w.known_scene();
+        assert!(known.distance_to_point(Vec2::new(8.0, 10.0)) > 6.0);
+        assert!(known.distance_to_point(Vec2::new(15.0, 10.0)) <= 0.0);
+        assert!(w.scene().distance_to_point(Vec2::new(8.0, 10.0)) <= 0.0);
+        // Without unmapped obstacles both are one scene.
+        let plain = World::new(&map_with(vec![])).unwrap();
+        assert!(std::sync::Arc::ptr_eq(&plain.known_scene(), &plain.shared_scene()));
+    }
+
+    #[test]
+    fn a_task_budget_replaces_the_profile_budget() {
+        let map = map_with(vec![]);
+        let mut w = World::new(&map).unwrap();
+        let mut task = ftrnav_map::StartGoal::facing_goal([2.0, 2.0], [18.0, 18.0]);
+        struct Stand;
+        impl crate::Controller for Stand {
+            fn name(&self) -> &str {
+                "stand"
+            }
+            fn reset(&mut self, _: &crate::EpisodeSetup<'_>) {}
+            fn decide(&mut self, _: &crate::Observation<'_>) -> Result<crate::Action, crate::ControllerError> {
+                Ok(crate::Action { v: 0.0, omega: 0.0 })
+            }
+        }
+        let mut c = Stand;
+        assert_eq!(crate::run_episode(&mut w, &task, &mut c, 0).unwrap().steps.len(), 150);
+        task.max_steps = Some(400);
+        let rec = crate::run_episode(&mut w, &task, &mut c, 0).unwrap();
+        assert_eq!((rec.steps.len(), rec.outcome), (400, crate::Outcome::Timeout));
     }
 }

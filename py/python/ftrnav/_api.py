@@ -81,6 +81,7 @@ def run_episode(
     pair: int = 0,
     model: Optional[PathLike] = None,
     record: Optional[PathLike] = None,
+    global_planner: Optional[str] = None,
 ) -> EpisodeRecord:
     """Runs one episode and returns its :class:`EpisodeRecord`.
 
@@ -92,7 +93,10 @@ def run_episode(
     raises propagates unchanged. ``start`` ``(x, y[, theta])`` and ``goal``
     ``(x, y)`` go together; without them the map's task number ``pair`` is
     run. ``seed`` seeds the sensor noise. ``record``: also write the episode
-    to this MCAP file (as the CLI's ``--record``).
+    to this MCAP file (as the CLI's ``--record``). ``global_planner="astar"``
+    puts the controller (a name or a callable) behind A* on the known map,
+    which hands it a carrot 3 m along the path as its goal (the CLI's
+    ``--global astar``; ``global`` itself is a Python keyword).
     """
     d = _ftrnav.run_episode(
         _map(map),
@@ -103,6 +107,7 @@ def run_episode(
         pair,
         _opt_path(model),
         _opt_path(record),
+        global_planner,
     )
     return EpisodeRecord._from(d)
 
@@ -181,12 +186,17 @@ def evaluate(
     barn_scale: Optional[float] = None,
     barn_k: Optional[float] = None,
     model_nav: Optional[PathLike] = None,
+    global_planner: Optional[str] = None,
+    unmapped: Optional[float] = None,
 ) -> Report:
     """Runs the benchmark suites (``paper-static``, ``home``, ``dynamic``,
     ``barn``, ``movingai``, ``rosmap``; none = ``paper-static`` and ``home``)
     for the controllers, exactly as ``ftrnav evaluate`` with the same flags,
     and returns its report. Controllers whose model is missing are listed
-    under ``"missing"`` while the others run."""
+    under ``"missing"`` while the others run. ``global_planner="astar"``
+    runs each controller both alone and as ``NAME+global`` (``--global
+    astar``); ``unmapped`` adds that many unmapped obstacles per 100 m² to
+    every map (``--unmapped``)."""
     s = [suites] if isinstance(suites, str) else list(suites)
     c = [x.strip() for x in controllers.split(",")] if isinstance(controllers, str) else list(controllers)
     text, markdown = _ftrnav.evaluate(
@@ -202,6 +212,8 @@ def evaluate(
         barn_scale,
         barn_k,
         _opt_path(model_nav),
+        global_planner,
+        unmapped,
     )
     report = Report(json.loads(text))
     report.markdown = markdown

@@ -50,7 +50,10 @@ def controller_names() -> list[str]: ...
 class Simulator:
     """One episode at a time, stepped by the caller."""
 
-    def __init__(self, map: Map, name: str = "python") -> None: ...
+    def __init__(self, map: Map, name: str = "python", global_planner: Optional[str] = None) -> None:
+        """``global_planner="astar"``: observations point at the global
+        planner's carrot (``features`` toward it; ``carrot`` and ``replans``
+        added), as the local controller of ``NAME+global`` sees them."""
     def reset(
         self,
         start: Optional[Sequence[float]] = None,
@@ -85,6 +88,7 @@ def run_episode(
     pair: int = 0,
     model: Optional[str] = None,
     record: Optional[str] = None,
+    global_planner: Optional[str] = None,
 ) -> dict[str, Any]: ...
 def read_dataset(path: str) -> dict[str, Any]: ...
 def read_log(path: str) -> dict[str, Any]: ...
@@ -112,5 +116,7 @@ def evaluate(
     barn_scale: Optional[float] = None,
     barn_k: Optional[float] = None,
     model_nav: Optional[str] = None,
+    global_planner: Optional[str] = None,
+    unmapped: Optional[float] = None,
 ) -> Tuple[str, str]:
     """The report as JSON text and as markdown."""

@@ -34,6 +34,14 @@ the new heading, as for the LSTM planner. ``"v_omega"``: ``(v, ω)`` with
            + success_bonus      if the goal is reached
            + collision_penalty  if the robot collides  (a negative number)
 
+**Global planning** (``global_planner="astar"``): the global planner of
+``NAME+global`` runs on the map (unmapped obstacles left out, as a real
+stack's map would); the observation then points at its carrot (the
+features, or in ``"scan"`` mode the distance and bearing, are toward the
+path point 3 m ahead) and the progress term counts metres gained toward the
+carrot the robot was given, so a policy is trained as the local planner of
+a navigation stack. ``info`` then also carries ``carrot`` and ``replans``.
+
 ``terminated`` on success or collision; ``truncated`` when the map's step
 budget (150 by default) runs out. ``info`` carries ``outcome`` (``None`` while
 running), ``map``, ``distance`` to the goal, ``step`` and the executed
@@ -103,7 +111,11 @@ class NavEnv(gymnasium.Env):
         success_bonus: float = 10.0,
         collision_penalty: float = -10.0,
         render_mode: Optional[str] = None,
+        global_planner: Optional[str] = None,
     ) -> None:
+        if global_planner not in (None, "astar"):
+            raise ValueError(f"global_planner must be None or 'astar', got {global_planner!r}")
+        self.global_planner = global_planner
         if observation not in ("features", "scan"):
             raise ValueError(f"observation must be 'features' or 'scan', got {observation!r}")
         if action not in ("omega", "v_omega"):
@@ -148,7 +160,7 @@ class NavEnv(gymnasium.Env):
             high = np.array([self._range] * self._beams + [diag, math.pi], dtype=np.float32)
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self._sim: Optional[Simulator] = None
-        self._distance = 0.0
+        self._aim = np.zeros(2)
         self._path: list = []
 
     def _largest_diagonal(self) -> float:
@@ -160,15 +172,27 @@ class NavEnv(gymnasium.Env):
         if self.observation_mode == "features":
             x = np.asarray(o["features"], dtype=np.float32)
         else:
-            pose, goal = o["pose"], o["goal"]
+            pose, goal = o["pose"], self._target(o)
             dx, dy = float(goal[0] - pose[0]), float(goal[1] - pose[1])
             bearing = (math.atan2(dy, dx) - float(pose[2]) + math.pi) % (2 * math.pi) - math.pi
             x = np.concatenate([np.asarray(o["scan"], dtype=np.float32), [math.hypot(dx, dy), bearing]])
         return np.clip(x.astype(np.float32), self.observation_space.low, self.observation_space.high)
 
     @staticmethod
+    def _target(o: dict) -> np.ndarray:
+        """Where the observation points: the carrot, else the goal."""
+        return np.asarray(o["carrot"] if "carrot" in o else o["goal"])
+
+    @staticmethod
     def _goal_distance(o: dict) -> float:
         return float(np.hypot(*(np.asarray(o["goal"]) - np.asarray(o["pose"][:2]))))
+
+    def _info(self, o: dict, outcome: Optional[str]) -> dict:
+        info = {"map": self._sim.map.name, "distance": self._goal_distance(o), "outcome": outcome, "step": o["step"]}
+        if "carrot" in o:
+            info["carrot"] = o["carrot"].copy()
+            info["replans"] = o["replans"]
+        return info
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None) -> tuple:
         super().reset(seed=seed)
@@ -182,15 +206,15 @@ class NavEnv(gymnasium.Env):
         if m.profile["lidar"]["beams"] != self._beams:
             raise ValueError(f"map {m.name!r}: its lidar has {m.profile['lidar']['beams']} beams, this env {self._beams}")
         noise_seed = int(self.np_random.integers(2**63 - 1))
-        self._sim = Simulator(m, name="gym")
+        self._sim = Simulator(m, name="gym", global_planner=self.global_planner)
         if "start" in options or "goal" in options:
             o = self._sim.reset(start=options.get("start"), goal=options.get("goal"), seed=noise_seed)
         else:
             task = m.sample_tasks(1, seed=int(self.np_random.integers(2**63 - 1)))[0]
             o = self._sim.reset(start=list(task[:3]), goal=list(task[3:]), seed=noise_seed)
-        self._distance = self._goal_distance(o)
+        self._aim = self._target(o)
         self._path = [o["pose"][:2].copy()]
-        return self._observe(o), {"map": m.name, "distance": self._distance, "outcome": None, "step": 0}
+        return self._observe(o), self._info(o, None)
 
     def step(self, action: Any) -> tuple:
         if self._sim is None:
@@ -203,16 +227,19 @@ class NavEnv(gymnasium.Env):
             v, omega = float(a[0]), float(a[1])
         r = self._sim.step(v, omega)
         o = r["observation"]
-        distance = self._goal_distance(o)
-        reward = self.progress_weight * (self._distance - distance) - self.step_cost
-        self._distance = distance
+        # Progress toward the point the robot was aiming at (the goal, or
+        # the carrot it was given), which then moves on with the plan.
+        before = float(np.hypot(*(self._aim - self._path[-1])))
+        after = float(np.hypot(*(self._aim - o["pose"][:2])))
+        reward = self.progress_weight * (before - after) - self.step_cost
+        self._aim = self._target(o)
         outcome = r["outcome"]
         if outcome == "reached":
             reward += self.success_bonus
         elif outcome == "collision":
             reward += self.collision_penalty
         self._path.append(o["pose"][:2].copy())
-        info = {"map": self._sim.map.name, "distance": distance, "outcome": outcome, "step": o["step"], "action": r["action"]}
+        info = {**self._info(o, outcome), "action": r["action"]}
         terminated = outcome in ("reached", "collision")
         truncated = outcome == "timeout"
         return self._observe(o), float(reward), terminated, truncated, info

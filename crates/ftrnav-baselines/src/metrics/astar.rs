@@ -1,4 +1,7 @@
-//! A* on the robot-inflated occupancy grid of a known map.
+//! A* on the robot-inflated occupancy grid of a known map (jump point
+//! search, tested equal in path length to plain A*): the `ℓ` of SPL and the
+//! path-scaled step budgets. `plan/astar+string-pull/600x300 grid` in
+//! `benches/` times it.
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -44,6 +47,9 @@ pub struct ShortestPath {
 pub struct InflatedGrid {
     grid: OccupancyGrid,
     radius: f32,
+    /// The free cells with a one-cell blocked border, `(width + 2)` per
+    /// row: the search steps without bounds checks.
+    walk: Vec<bool>,
 }
 
 impl InflatedGrid {
@@ -100,7 +106,19 @@ impl InflatedGrid {
                 }
             }
         }
-        Ok(Self { grid, radius })
+        Ok(Self::from_grid(grid, radius))
+    }
+
+    /// Wraps an already inflated grid.
+    fn from_grid(grid: OccupancyGrid, radius: f32) -> Self {
+        let (width, pw) = (grid.width, grid.width + 2);
+        let mut walk = vec![false; pw * (grid.height + 2)];
+        for (row, cells) in grid.cells().chunks(width.max(1)).enumerate() {
+            for (col, &occupied) in cells.iter().enumerate() {
+                walk[(row + 1) * pw + col + 1] = !occupied;
+            }
+        }
+        Self { grid, radius, walk }
     }
 
     /// The inflated grid (occupied = the robot's centre may not be there).
@@ -144,8 +162,9 @@ impl InflatedGrid {
     /// The shortest path from `start` to `goal` (m) for the robot's
     /// centre: 8-connected A* (straight steps cost one cell, diagonal ones
     /// √2, no diagonal step past a blocked corner, the octile heuristic,
-    /// so the grid path is optimal), then shortened by string pulling over
-    /// line-of-sight checks on the grid. Start and goal snap to the
+    /// so the grid path is optimal; searched by jump point search, which
+    /// finds a path as short in a fraction of the heap operations), then
+    /// shortened by string pulling over line-of-sight checks on the grid. Start and goal snap to the
     /// nearest free cell when theirs is blocked. `None` when the goal is
     /// unreachable (or the grid has no free cell).
     pub fn shortest_path(&self, start: [f32; 2], goal: [f32; 2]) -> Result<Option<ShortestPath>, BaselineError> {
@@ -179,8 +198,215 @@ impl InflatedGrid {
         Ok(Some(ShortestPath { length: polyline_length(&points), grid_length, points, cells: cells.len() }))
     }
 
-    /// A* from cell `s` to cell `g`; the cells of the path, start first.
+    /// Whether the robot's centre may stand on cell `(col, row)`; the
+    /// cells just outside the grid (−1 and `width`/`height`) are blocked.
+    #[inline]
+    fn walkable(&self, col: i64, row: i64) -> bool {
+        self.walk[((row + 1) * (self.grid.width as i64 + 2) + col + 1) as usize]
+    }
+
+    /// The shortest 8-connected path from cell `s` to cell `g` (both
+    /// free); its cells, start first.
+    ///
+    /// Jump point search (Harabor & Grastien 2011) in the variant that
+    /// never cuts a corner: A* whose successors are the jump points —
+    /// the next cells along a straight or diagonal ray where an optimal
+    /// path may turn — so the long straight runs of a grid cost a scan of
+    /// memory instead of a heap entry per cell. It returns a path of the
+    /// same optimal grid length as plain A* with the octile heuristic
+    /// (tested against it), in far fewer heap operations.
     fn search(&self, s: usize, g: usize) -> Option<Vec<usize>> {
+        const NONE: u32 = u32::MAX;
+        let w = self.grid.width as i64;
+        let n = self.grid.cells().len();
+        let res = self.grid.cell_size as f64;
+        let at = |i: usize| ((i as i64) % w, (i as i64) / w);
+        let goal = at(g);
+        let octile = |dc: i64, dr: i64| {
+            let (a, b) = (dc.abs() as f64, dr.abs() as f64);
+            (a.max(b) + (std::f64::consts::SQRT_2 - 1.0) * a.min(b)) * res
+        };
+        let mut cost = vec![f64::INFINITY; n];
+        let mut parent = vec![NONE; n];
+        let mut closed = vec![false; n];
+        // Keyed by the bits of a non-negative f64 (ordered like the
+        // value), then the cell index: deterministic ties.
+        let mut open = BinaryHeap::new();
+        cost[s] = 0.0;
+        open.push(Reverse((octile(goal.0 - at(s).0, goal.1 - at(s).1).to_bits(), s)));
+        while let Some(Reverse((_, i))) = open.pop() {
+            if closed[i] {
+                continue;
+            }
+            if i == g {
+                return Some(self.unfold(g, &parent));
+            }
+            closed[i] = true;
+            let (c, r) = at(i);
+            let from = (parent[i] != NONE).then(|| {
+                let (pc, pr) = at(parent[i] as usize);
+                ((c - pc).signum(), (r - pr).signum())
+            });
+            for (dc, dr) in self.directions(c, r, from) {
+                let Some((jc, jr)) = self.jump(c + dc, r + dr, dc, dr, goal) else {
+                    continue;
+                };
+                let j = (jr * w + jc) as usize;
+                if closed[j] {
+                    continue;
+                }
+                let ng = cost[i] + octile(jc - c, jr - r);
+                if ng < cost[j] {
+                    cost[j] = ng;
+                    parent[j] = i as u32;
+                    open.push(Reverse(((ng + octile(goal.0 - jc, goal.1 - jr)).to_bits(), j)));
+                }
+            }
+        }
+        None
+    }
+
+    /// The directions worth searching from free cell `(c, r)`, reached
+    /// along `from` (unit steps; `None` at the start): every legal step at
+    /// the start, else the pruned set of jump point search without corner
+    /// cutting. A diagonal step needs both cells beside it free.
+    fn directions(&self, c: i64, r: i64, from: Option<(i64, i64)>) -> impl Iterator<Item = (i64, i64)> {
+        let mut out = [(0i64, 0i64); 8];
+        let mut k = 0;
+        let mut push = |d: (i64, i64)| {
+            out[k] = d;
+            k += 1;
+        };
+        let free = |dc: i64, dr: i64| self.walkable(c + dc, r + dr);
+        match from {
+            None => {
+                for (dc, dr) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
+                    if free(dc, dr) {
+                        push((dc, dr));
+                    }
+                }
+                for (dc, dr) in [(1, 1), (1, -1), (-1, 1), (-1, -1)] {
+                    if free(dc, 0) && free(0, dr) && free(dc, dr) {
+                        push((dc, dr));
+                    }
+                }
+            }
+            Some((dc, dr)) if dc != 0 && dr != 0 => {
+                let (side_c, side_r) = (free(dc, 0), free(0, dr));
+                if side_r {
+                    push((0, dr));
+                }
+                if side_c {
+                    push((dc, 0));
+                }
+                if side_c && side_r {
+                    push((dc, dr));
+                }
+            }
+            Some((dc, 0)) => {
+                let (next, up, down) = (free(dc, 0), free(0, 1), free(0, -1));
+                if next {
+                    push((dc, 0));
+                    if up {
+                        push((dc, 1));
+                    }
+                    if down {
+                        push((dc, -1));
+                    }
+                }
+                if up {
+                    push((0, 1));
+                }
+                if down {
+                    push((0, -1));
+                }
+            }
+            Some((_, dr)) => {
+                let (next, right, left) = (free(0, dr), free(1, 0), free(-1, 0));
+                if next {
+                    push((0, dr));
+                    if right {
+                        push((1, dr));
+                    }
+                    if left {
+                        push((-1, dr));
+                    }
+                }
+                if right {
+                    push((1, 0));
+                }
+                if left {
+                    push((-1, 0));
+                }
+            }
+        }
+        out.into_iter().take(k)
+    }
+
+    /// The jump point found stepping `(dc, dr)` from `(c, r)` (the first
+    /// cell of the ray, entered by a legal step): the goal, a cell where a
+    /// straight ray gains a neighbour an obstacle hid from the cell
+    /// behind it, or a diagonal cell whose straight rays find one.
+    /// `None` when the ray ends at an obstacle.
+    fn jump(&self, mut c: i64, mut r: i64, dc: i64, dr: i64, goal: (i64, i64)) -> Option<(i64, i64)> {
+        loop {
+            if !self.walkable(c, r) {
+                return None;
+            }
+            if (c, r) == goal {
+                return Some((c, r));
+            }
+            if dc != 0 && dr != 0 {
+                if self.jump(c + dc, r, dc, 0, goal).is_some() || self.jump(c, r + dr, 0, dr, goal).is_some() {
+                    return Some((c, r));
+                }
+                if !(self.walkable(c + dc, r) && self.walkable(c, r + dr)) {
+                    return None;
+                }
+            } else if dc != 0 {
+                let opens = |side: i64| self.walkable(c, r + side) && !self.walkable(c - dc, r + side);
+                if opens(1) || opens(-1) {
+                    return Some((c, r));
+                }
+            } else {
+                let opens = |side: i64| self.walkable(c + side, r) && !self.walkable(c + side, r - dr);
+                if opens(1) || opens(-1) {
+                    return Some((c, r));
+                }
+            }
+            c += dc;
+            r += dr;
+        }
+    }
+
+    /// The cells from the start to `g`: the jump points of `parent`
+    /// filled in along the straight or diagonal runs between them.
+    fn unfold(&self, g: usize, parent: &[u32]) -> Vec<usize> {
+        let w = self.grid.width as i64;
+        let mut points = vec![g];
+        let mut k = g;
+        while parent[k] != u32::MAX {
+            k = parent[k] as usize;
+            points.push(k);
+        }
+        points.reverse();
+        let mut cells = vec![points[0]];
+        for pair in points.windows(2) {
+            let (mut c, mut r) = ((pair[0] as i64) % w, (pair[0] as i64) / w);
+            let (ec, er) = ((pair[1] as i64) % w, (pair[1] as i64) / w);
+            while (c, r) != (ec, er) {
+                c += (ec - c).signum();
+                r += (er - r).signum();
+                cells.push((r * w + c) as usize);
+            }
+        }
+        cells
+    }
+
+    /// Plain 8-connected A* from cell `s` to cell `g` with the octile
+    /// heuristic: the reference [`Self::search`] is tested against.
+    #[cfg(test)]
+    fn search_astar(&self, s: usize, g: usize) -> Option<Vec<usize>> {
         const NONE: u32 = u32::MAX;
         let (w, h) = (self.grid.width as i64, self.grid.height as i64);
         let cells = self.grid.cells();
@@ -335,4 +561,65 @@ pub fn astar(
     resolution: f32,
 ) -> Result<Option<ShortestPath>, BaselineError> {
     InflatedGrid::new(map, radius, resolution)?.shortest_path(start, goal)
+}
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The octile cost of a cell path, checking each step is legal: to an
+    /// 8-neighbour, onto a free cell, never past a blocked corner.
+    fn legal_cost(grid: &InflatedGrid, cells: &[usize]) -> f64 {
+        let w = grid.grid.width as i64;
+        let mut cost = 0.0;
+        for pair in cells.windows(2) {
+            let (c, r) = ((pair[0] as i64) % w, (pair[0] as i64) / w);
+            let (dc, dr) = ((pair[1] as i64) % w - c, (pair[1] as i64) / w - r);
+            assert!(dc.abs() <= 1 && dr.abs() <= 1 && (dc, dr) != (0, 0), "not a step: {dc}, {dr}");
+            assert!(grid.walkable(c + dc, r + dr), "onto a blocked cell");
+            if dc != 0 && dr != 0 {
+                assert!(grid.walkable(c + dc, r) && grid.walkable(c, r + dr), "cuts a corner");
+                cost += std::f64::consts::SQRT_2;
+            } else {
+                cost += 1.0;
+            }
+        }
+        cost
+    }
+
+    #[test]
+    fn jump_point_search_finds_paths_as_short_as_plain_astar() {
+        // Seeded random grids of mixed density, borders included: every
+        // pair both searches answer alike, with equally long legal paths.
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let mut compared = 0;
+        for trial in 0..60 {
+            let (w, h) = (5 + (next() % 40) as usize, 5 + (next() % 30) as usize);
+            let density = [0.0, 0.1, 0.25, 0.4][trial % 4];
+            let occ = OccupancyGrid::from_fn(w, h, 1.0, [0.0, 0.0], |_, _| (next() % 1000) as f64 / 1000.0 < density);
+            let grid = InflatedGrid::from_grid(occ, 0.0);
+            let free: Vec<usize> = (0..w * h).filter(|&i| !grid.grid.cells()[i]).collect();
+            for _ in 0..8 {
+                if free.is_empty() {
+                    break;
+                }
+                let s = free[(next() % free.len() as u64) as usize];
+                let g = free[(next() % free.len() as u64) as usize];
+                let (jps, astar) = (grid.search(s, g), grid.search_astar(s, g));
+                assert_eq!(jps.is_some(), astar.is_some(), "trial {trial}: reachability differs");
+                if let (Some(a), Some(b)) = (jps, astar) {
+                    assert_eq!((a[0], *a.last().unwrap()), (s, g));
+                    let (ca, cb) = (legal_cost(&grid, &a), legal_cost(&grid, &b));
+                    assert!((ca - cb).abs() < 1e-9, "trial {trial}: {s} -> {g}: {ca} vs {cb}");
+                    compared += 1;
+                }
+            }
+        }
+        assert!(compared > 300, "{compared}");
+    }
 }
