@@ -130,7 +130,7 @@ fn plans(c: &mut Criterion) {
     c.bench_function("plan/global field/64 m building", |b| {
         b.iter(|| {
             let seen = ftrnav_world::SeenMap::of_scene(&scene, s, g, 0.1, 0.1, true);
-            ftrnav_world::CostField::from_grid_toward(&seen, g, s, &config).cost_at(s)
+            ftrnav_world::CostField::from_grid_focused(&seen, g, s, &config).cost_at(s)
         })
     });
 }

@@ -293,11 +293,16 @@ pub struct RunArgs {
     #[arg(long, default_value = "seek", value_name = "NAME", help = crate::controllers::HELP)]
     pub controller: String,
     /// Global planning: `astar` puts the controller behind A* on the known
-    /// map (NAME+global), which hands it a carrot 3 m along the path.
+    /// map (NAME+global), which hands it a carrot 3 m along the path and
+    /// replans around what the scan shows the map lacks. With --plot the
+    /// figure adds the first plan and the carrot trail. A 64 m building
+    /// needs more than the default 150 steps: give --max-steps (evaluate
+    /// scales budgets to the path by itself).
     #[arg(long, value_name = "PLANNER", value_parser = ["astar"])]
     pub global: Option<String>,
     /// Add about D unmapped obstacles per 100 m² (not in the map the
-    /// planner sees), seeded from --seed, kept clear of start and goal.
+    /// planner sees; drawn orange), seeded from --seed, kept clear of start
+    /// and goal.
     #[arg(long, value_name = "D")]
     pub unmapped: Option<f32>,
     /// Step budget of the episode (default: the robot profile's, 150).

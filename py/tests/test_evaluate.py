@@ -140,6 +140,9 @@ def test_global_planning_runs_each_controller_with_and_without_it():
     r = ftrnav.evaluate(["home"], ["dwa"], pairs=2, global_planner="astar")
     assert [x["controller"] for x in r.results] == ["dwa", "dwa+global"]
     assert all(x["episodes"] == 2 for x in r.results)
+    # The planner's row counts its plans; the local one has none.
+    assert "plans_mean" not in r.results[0] and r.results[1]["plans_mean"] >= 1
+    assert all(e["plans"] >= 1 for e in r.results[1]["per_episode"])
     with pytest.raises(ftrnav.FtrnavError, match="global_planner"):
         ftrnav.evaluate(["home"], ["dwa"], pairs=2, global_planner="dijkstra")
 

@@ -258,6 +258,13 @@ fn draw(
         let mut fig = ftrnav_plot::MapFigure::new(&sm.map);
         fig.title = Some(if one { sm.map.name.clone() } else { format!("{} — pair {t}", sm.map.name) });
         fig.tasks.push(([task.start.x, task.start.y], task.goal));
+        if layers.iter().any(|p| specs[p.controller].name.contains(ftrnav_baselines::GLOBAL_SUFFIX)) {
+            fig.paths.push(ftrnav_plot::PathLayer::new(
+                "global plan (known map)",
+                (150, 150, 150),
+                known_map_plan(&sm.map, task)?,
+            ));
+        }
         for p in layers {
             let name = &specs[p.controller].name;
             let label = match p.outcome {
@@ -285,6 +292,16 @@ fn draw(
         written += 1;
     }
     Ok(written)
+}
+
+/// The `+global` planner's plan for `task` on `map`'s known map (without
+/// its unmapped obstacles), before any scan.
+fn known_map_plan(map: &ftrnav_map::Map, task: &ftrnav_map::StartGoal) -> Result<Vec<[f32; 2]>> {
+    let world = ftrnav_world::World::new(map)?;
+    let plan = ftrnav_baselines::CarrotPlanner::global()
+        .known_map_plan_in(&world, task)
+        .map_err(|e| anyhow::anyhow!("{}: the global plan: {e}", map.name))?;
+    Ok(plan.iter().map(|p| [p.x, p.y]).collect())
 }
 
 /// Fails early, before minutes of simulation, when an output file cannot

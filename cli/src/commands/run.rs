@@ -46,6 +46,13 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
         let keep = [[task.start.x, task.start.y], task.goal];
         ftrnav_map::add_unmapped(&mut map, density, args.seed, &keep);
     }
+    if args.global.is_some() {
+        let which = match (&args.start, &args.goal) {
+            (Some(_), Some(_)) => "--start/--goal".to_string(),
+            _ => format!("pair {}", args.pair),
+        };
+        check_reachable(&map, &task).with_context(|| format!("{}: {which}", args.map.display()))?;
+    }
     let mut world = World::new(&map)?;
     let rec = run_episode(&mut world, &task, controller.as_mut(), args.seed)
         .with_context(|| format!("{}", args.map.display()))?;
@@ -68,8 +75,9 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
         format!("turn mean    {:.4} rad", s.turn_mean),
         format!("decision     {:.2} µs mean", s.decision_us_mean),
     ];
+    let plans = s.plans.map(|n| format!("plans        {n}"));
     #[allow(clippy::print_stdout)]
-    for l in lines {
+    for l in lines.into_iter().chain(plans) {
         println!("{l}");
     }
     if let Some(path) = &args.json {
@@ -86,24 +94,12 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
         log.finish_to(path)?;
     }
     if let Some(path) = &args.plot {
-        let mut paths = vec![ftrnav_plot::PathLayer {
-            label: rec.controller.clone(),
-            colour: ftrnav_plot::palette(0),
-            points: rec.path(),
-        }];
+        let mut paths = Vec::new();
         if args.global.is_some() {
             // The global planner replayed over the record: its first plan
             // and the carrots it handed out.
-            let known = world.known_scene();
-            let setup = ftrnav_world::EpisodeSetup {
-                start: task.start,
-                goal: task.goal.into(),
-                profile: world.profile(),
-                lidar: world.lidar(),
-                scene: Some(&known),
-            };
             let trace = ftrnav_baselines::CarrotPlanner::global()
-                .trace(&setup, &rec.steps)
+                .trace_in(&world, &task, &rec.steps)
                 .map_err(|e| anyhow::anyhow!("replaying the global planner: {e}"))?;
             let xy = |v: &[ftrnav_geom::Vec2]| v.iter().map(|p| [p.x, p.y]).collect();
             paths.push(ftrnav_plot::PathLayer::new("global plan (first)", (150, 150, 150), xy(&trace.first_plan)));
@@ -113,6 +109,12 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
                 xy(&trace.carrots),
             ));
         }
+        // The robot's path last, on top.
+        paths.push(ftrnav_plot::PathLayer {
+            label: rec.controller.clone(),
+            colour: ftrnav_plot::palette(0),
+            points: rec.path(),
+        });
         let fig = ftrnav_plot::MapFigure {
             map: &map,
             title: Some(format!("{} — {} ({})", rec.map, rec.controller, rec.outcome.as_str())),
@@ -123,4 +125,29 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
         ftrnav_plot::render_map(&fig, path)?;
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Refuses a task the global planner cannot plan on the known map (the
+/// map without its unmapped obstacles): a map with no room for the robot,
+/// or a goal no path reaches.
+fn check_reachable(map: &ftrnav_map::Map, task: &StartGoal) -> Result<()> {
+    use ftrnav_baselines::metrics::{DEFAULT_RESOLUTION, InflatedGrid};
+    let mut known = map.clone();
+    known.unmapped.clear();
+    let radius = known.robot_profile().radius;
+    let grid = InflatedGrid::new(&known, radius, DEFAULT_RESOLUTION)?;
+    if grid.grid().occupied_count() == grid.grid().cells().len() {
+        bail!("the map has no room for the robot (radius {radius} m): every cell is within it of an obstacle");
+    }
+    let start = [task.start.x, task.start.y];
+    if grid.shortest_path(start, task.goal)?.is_none() {
+        bail!(
+            "the goal ({}, {}) cannot be reached from the start ({}, {}) on the known map",
+            task.goal[0],
+            task.goal[1],
+            start[0],
+            start[1]
+        );
+    }
+    Ok(())
 }

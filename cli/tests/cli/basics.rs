@@ -28,6 +28,63 @@ fn run_prints_the_outcome_and_writes_plot_and_json() {
 }
 
 #[test]
+fn run_behind_the_global_planner_draws_its_plan_and_refuses_what_it_cannot_plan() {
+    let dir = tempfile::tempdir().unwrap();
+    let svg = dir.path().join("g.svg");
+    let svg_s = svg.to_str().unwrap();
+    let o = ftrnav(&["run", "--map", "maps/home.toml", "--controller", "dwa", "--global", "astar", "--plot", svg_s]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.contains("controller   dwa+global") && out.contains("plans        "), "{out}");
+    let drawing = std::fs::read_to_string(&svg).unwrap();
+    assert!(drawing.contains("global plan (first)") && drawing.contains("carrots ("), "legend lacks the plan");
+    // A goal sealed in a box of walls: refused before the episode, naming
+    // the map and the task.
+    let sealed = dir.path().join("sealed.toml");
+    let mut text = String::from("format = 1\nname = \"sealed\"\nbounds = { min = [0.0, 0.0], max = [20.0, 20.0] }\n");
+    for (from, to) in [
+        ("[4.0, 4.0]", "[8.0, 4.0]"),
+        ("[4.0, 8.0]", "[8.0, 8.0]"),
+        ("[4.0, 3.9]", "[4.0, 8.1]"),
+        ("[8.0, 3.9]", "[8.0, 8.1]"),
+    ] {
+        text += &format!("[[obstacle]]\ntype = \"wall\"\nfrom = {from}\nto = {to}\nthickness = 0.2\n");
+    }
+    std::fs::write(&sealed, text).unwrap();
+    let sealed_s = sealed.to_str().unwrap();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec![
+                "run",
+                "--map",
+                sealed_s,
+                "--controller",
+                "dwa",
+                "--global",
+                "astar",
+                "--start",
+                "2,10",
+                "--goal",
+                "6,6",
+            ],
+            "--start/--goal: the goal (6, 6) cannot be reached",
+        ),
+        (vec!["run", "--map", "maps/home.toml", "--global", "astar", "--unmapped=-1"], "--unmapped -1"),
+        (vec!["run", "--map", "maps/home.toml", "--global", "rrt"], "rrt"),
+    ];
+    for (args, needle) in cases {
+        let o = ftrnav(&args);
+        let err = stderr(&o);
+        assert!(!o.status.success() && err.contains(needle), "{args:?}: expected `{needle}` in: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+    assert!(
+        stderr(&ftrnav(&["run", "--map", sealed_s, "--global", "astar", "--start", "2,10", "--goal", "6,6"]))
+            .contains("sealed.toml")
+    );
+}
+
+#[test]
 fn map_info_reads_every_format() {
     let data = root().join("../shared/data");
     for (file, expect) in [

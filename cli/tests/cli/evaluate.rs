@@ -177,6 +177,7 @@ fn bad_evaluate_arguments_fail_cleanly() {
         (vec!["evaluate", "--suite", "home", "--pairs", "0", "--no-plots"], "--pairs"),
         (vec!["evaluate", "--map", "maps/home.toml", "--no-plots"], "movingai suite takes"),
         (vec!["evaluate", "--suite", "barn", "--barn-dir", "/no/such/dir", "--no-plots"], "/no/such/dir"),
+        (vec!["evaluate", "--suite", "home", "--unmapped=-2", "--no-plots"], "--unmapped"),
     ] {
         let o = ftrnav(&args, "2");
         assert!(!o.status.success(), "{args:?} succeeded");
@@ -283,4 +284,32 @@ fn evaluate_reports_intervals_paired_tests_failures_and_seed_groups() {
     ] {
         assert!(out.contains(needle), "no {needle:?} in\n{out}");
     }
+}
+
+#[test]
+fn global_planning_runs_side_by_side_and_draws_the_plan() {
+    let dir = tempfile::tempdir().unwrap();
+    let plots = dir.path().join("figs");
+    let o = ftrnav(
+        &[
+            "evaluate",
+            "--suite",
+            "paper-static",
+            "--controllers",
+            "dwa",
+            "--global",
+            "astar",
+            "--unmapped",
+            "1",
+            "--plots",
+            plots.to_str().unwrap(),
+        ],
+        "2",
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.contains("| controller | success [95 % CI] | collision | unmapped collisions |"), "{out}");
+    assert!(out.contains("| DWA+global |") && out.contains("unmapped obstacles"), "{out}");
+    let fig = std::fs::read_to_string(plots.join("paper-static-fig19d-u-shape.svg")).unwrap();
+    assert!(fig.contains("global plan (known map)") && fig.contains("unmapped obstacle"), "figure lacks the plan");
 }

@@ -21,7 +21,9 @@
 //!   planner with the controller as its local planner. The episode must
 //!   give the known map ([`ftrnav_world::EpisodeSetup::scene`]).
 
-use ftrnav_world::{Action, Controller, ControllerError, EpisodeSetup, Features, Observation, Pose};
+use ftrnav_geom::Vec2;
+use ftrnav_map::StartGoal;
+use ftrnav_world::{Action, Controller, ControllerError, EpisodeSetup, Features, Observation, Pose, World};
 
 use crate::{AStarTeacher, Knowledge, TeacherParams};
 
@@ -108,7 +110,7 @@ impl CarrotPlanner {
     /// The carrot for an observation: the goal itself within the
     /// look-ahead or where the planner has no path, else the point
     /// [`CarrotPlanner::lookahead`] along the plan.
-    fn carrot(&self, obs: &Observation<'_>) -> ftrnav_geom::Vec2 {
+    fn carrot(&self, obs: &Observation<'_>) -> Vec2 {
         let here = obs.pose.position();
         if (obs.goal - here).length() <= self.lookahead {
             return obs.goal;
@@ -122,14 +124,61 @@ impl CarrotPlanner {
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct PlanTrace {
     /// The first plan, from the start to the goal (one point per cell).
-    pub first_plan: Vec<ftrnav_geom::Vec2>,
+    pub first_plan: Vec<Vec2>,
     /// The carrot handed out at each step.
-    pub carrots: Vec<ftrnav_geom::Vec2>,
+    pub carrots: Vec<Vec2>,
     /// Plans made (the first and every replan).
     pub replans: usize,
 }
 
+/// The setup of `task` in `world` with the world's known map as the
+/// scene (what the planner of an episode there is given).
+fn with_known_setup<T>(world: &World, task: &StartGoal, f: impl FnOnce(&EpisodeSetup<'_>) -> T) -> T {
+    let known = world.known_scene();
+    let setup = EpisodeSetup {
+        start: task.start,
+        goal: task.goal.into(),
+        profile: world.profile(),
+        lidar: world.lidar(),
+        scene: Some(&known),
+    };
+    f(&setup)
+}
+
 impl CarrotPlanner {
+    /// [`CarrotPlanner::known_map_plan`] for `task` in `world`.
+    pub fn known_map_plan_in(&mut self, world: &World, task: &StartGoal) -> Result<Vec<Vec2>, ControllerError> {
+        with_known_setup(world, task, |setup| self.known_map_plan(setup))
+    }
+
+    /// [`CarrotPlanner::trace`] of an episode of `task` in `world`.
+    pub fn trace_in(
+        &mut self,
+        world: &World,
+        task: &StartGoal,
+        steps: &[ftrnav_world::StepRecord],
+    ) -> Result<PlanTrace, ControllerError> {
+        with_known_setup(world, task, |setup| self.trace(setup, steps))
+    }
+
+    /// The plan made on the known map alone, from the start before any
+    /// scan (a scan that sees nothing): what the map says the way is.
+    pub fn known_map_plan(&mut self, setup: &EpisodeSetup<'_>) -> Result<Vec<Vec2>, ControllerError> {
+        self.reset(setup);
+        let scan = vec![setup.lidar.config().range; setup.lidar.beam_count()];
+        let obs = Observation {
+            step: 0,
+            pose: setup.start,
+            goal: setup.goal,
+            scan: &scan,
+            features: Default::default(),
+            profile: setup.profile,
+            lidar: setup.lidar,
+        };
+        self.local(&obs)?;
+        Ok(self.field().map(|f| f.path(setup.start.position())).unwrap_or_default())
+    }
+
     /// Replays the recorded steps of an episode that started as `setup`
     /// says: the planner sees the same observations, so it makes the same
     /// plans and hands out the same carrots as it did in the episode.
@@ -271,16 +320,9 @@ mod tests {
         assert!(blocked.summary.path_length > 25.0, "round by the bottom gap: {}", blocked.summary.path_length);
         // Replayed from the record, the planner makes the same plans: the
         // first through the blocked top gap, then the carrots lead below.
-        let known = world.known_scene();
-        let profile = world.profile().clone();
-        let setup = EpisodeSetup {
-            start: task.start,
-            goal: task.goal.into(),
-            profile: &profile,
-            lidar: world.lidar(),
-            scene: Some(&known),
-        };
-        let trace = CarrotPlanner::global().trace(&setup, &blocked.steps).unwrap();
+        let trace = CarrotPlanner::global().trace_in(&world, &task, &blocked.steps).unwrap();
+        let planned = CarrotPlanner::global().known_map_plan_in(&world, &task).unwrap();
+        assert!(planned.iter().any(|p| p.y > 17.0) && planned.iter().all(|p| p.y > 10.0), "the map's way: the top gap");
         assert_eq!((trace.replans, trace.carrots.len()), (global.replans(), blocked.steps.len()));
         assert!(trace.first_plan.iter().any(|p| p.y > 17.0), "the first plan takes the top gap");
         assert!(trace.carrots.iter().any(|p| p.y < 3.0), "later carrots lead through the bottom gap");
@@ -288,7 +330,7 @@ mod tests {
         // Without the known map it refuses rather than drive blind.
         let profile = ftrnav_map::RobotProfile::default();
         let lidar = ftrnav_geom::Lidar::new(profile.lidar.clone()).unwrap();
-        let (start, goal) = (Pose::new(5.0, 14.0, 0.0), ftrnav_geom::Vec2::new(15.0, 14.0));
+        let (start, goal) = (Pose::new(5.0, 14.0, 0.0), Vec2::new(15.0, 14.0));
         global.reset(&EpisodeSetup { start, goal, profile: &profile, lidar: &lidar, scene: None });
         let scan = vec![5.0; lidar.beam_count()];
         let obs = Observation {

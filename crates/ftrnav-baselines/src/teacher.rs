@@ -169,7 +169,13 @@ impl AStarTeacher {
             replan |= self.stalled >= STALL_STEPS;
         }
         if replan {
-            self.field = Some(CostField::from_grid_toward(seen, self.goal, here, &self.config));
+            // The global planner's floors are large: A* toward the robot
+            // settles a fraction of what Dijkstra does, with equal costs.
+            self.field = Some(if self.params.knowledge == Knowledge::Global {
+                CostField::from_grid_focused(seen, self.goal, here, &self.config)
+            } else {
+                CostField::from_grid_toward(seen, self.goal, here, &self.config)
+            });
             self.replans += 1;
             self.best = self.field.as_ref().and_then(|f| f.cost_at(here)).unwrap_or(f32::INFINITY);
             self.stalled = 0;

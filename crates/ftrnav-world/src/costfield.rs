@@ -131,13 +131,34 @@ impl CostField {
         CostField::grid_field(grid, goal, config, Some(start))
     }
 
+    /// [`CostField::from_grid_toward`] searched as A* from the goal toward
+    /// `start` (the octile distance to `start` as the heuristic, consistent
+    /// because no step costs less than its length): it settles only the
+    /// cells with `cost + distance to start` up to [`TOWARD_SLACK`] above
+    /// the start's, an ellipse around the best path instead of a disc
+    /// round the goal, each with the same exact cost. Every cell on the
+    /// descent from a settled cell is settled too, so carrots and paths
+    /// from anywhere the robot is are those of the full field. The global
+    /// planner's replans on large floors (`NAME+global`).
+    pub fn from_grid_focused(grid: &SeenMap, goal: Vec2, start: Vec2, config: &FieldConfig) -> CostField {
+        let mut field = CostField::clearance_of(grid, config);
+        field.astar_toward(goal, start, config);
+        field
+    }
+
     fn grid_field(grid: &SeenMap, goal: Vec2, config: &FieldConfig, toward: Option<Vec2>) -> CostField {
+        let mut field = CostField::clearance_of(grid, config);
+        field.dijkstra(goal, config, toward);
+        field
+    }
+
+    /// A field of `grid`'s clearances, every cost still unknown.
+    fn clearance_of(grid: &SeenMap, config: &FieldConfig) -> CostField {
         let (nx, ny) = (grid.nx, grid.ny);
         let clearance = grid.occupied.iter().map(|&o| if o { 0.0 } else { f32::INFINITY }).collect();
         let cost = vec![f32::INFINITY; nx * ny];
         let mut field = CostField { origin: grid.origin, res: grid.res, nx, ny, clearance, cost, complete: true };
         field.brushfire(CostField::clearance_cap(config));
-        field.dijkstra(goal, config, toward);
         field
     }
 
@@ -308,6 +329,63 @@ impl CostField {
                     heap.push(Open(nd, j));
                 }
             }
+        }
+    }
+
+    /// A* from the goal toward the cell of `start` (see
+    /// [`CostField::from_grid_focused`]); unsettled cells read infinity.
+    fn astar_toward(&mut self, goal: Vec2, start: Vec2, config: &FieldConfig) {
+        let lethal = config.radius + 0.5 * self.res;
+        let (Some(g), Some(s)) = (self.cell(goal), self.cell(start)) else { return };
+        let (sx, sy) = ((s % self.nx) as i64, (s / self.nx) as i64);
+        let res = self.res;
+        let h = |i: usize, nx: usize| {
+            let (dx, dy) = (((i % nx) as i64 - sx).abs() as f32, ((i / nx) as i64 - sy).abs() as f32);
+            // A hair under the octile distance: consistent despite rounding.
+            (dx.max(dy) + (std::f32::consts::SQRT_2 - 1.0) * dx.min(dy)) * res * 0.9999
+        };
+        let mut closed = vec![false; self.cost.len()];
+        self.cost[g] = 0.0;
+        let mut heap = BinaryHeap::from([Open(h(g, self.nx), g)]);
+        // The key at which a cell near `start` was first settled.
+        let mut near_start: Option<f32> = None;
+        let mut stopped = false;
+        while let Some(Open(key, i)) = heap.pop() {
+            if closed[i] {
+                continue;
+            }
+            match near_start {
+                None if (self.centre(i) - start).length() <= 0.6 => near_start = Some(key),
+                Some(k) if key > k + TOWARD_SLACK => {
+                    stopped = true;
+                    break;
+                }
+                _ => {}
+            }
+            closed[i] = true;
+            let d = self.cost[i];
+            let (x, y) = ((i % self.nx) as i64, (i / self.nx) as i64);
+            for (dx, dy, len) in NEIGHBOURS {
+                let Some(j) = self.index(x + dx, y + dy) else { continue };
+                let c = self.clearance[j];
+                if c < lethal || closed[j] {
+                    continue;
+                }
+                let nd = d + len * self.res * CostField::weight(c - 0.5 * self.res, config);
+                if nd < self.cost[j] {
+                    self.cost[j] = nd;
+                    heap.push(Open(nd + h(j, self.nx), j));
+                }
+            }
+        }
+        if stopped {
+            // What was not settled is beyond the slack.
+            for (c, &done) in self.cost.iter_mut().zip(&closed) {
+                if !done {
+                    *c = f32::INFINITY;
+                }
+            }
+            self.complete = false;
         }
     }
 
@@ -645,6 +723,35 @@ mod tests {
         // Far uphill of the robot the partial field knows nothing.
         assert!(full.cost_at(Vec2::new(2.0, 28.0)).is_some());
         assert!(near.cost_at(Vec2::new(2.0, 28.0)).is_none());
+    }
+
+    #[test]
+    fn the_focused_field_settles_less_with_the_same_costs_and_path() {
+        // A 40 m floor of random boxes; start and goal far apart.
+        let mut map = Map::new("boxes", [0.0, 0.0], [40.0, 40.0]);
+        let mut state = 7u64;
+        for _ in 0..60 {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let (x, y) = (2.0 + ((state >> 33) % 36) as f32, 2.0 + ((state >> 13) % 36) as f32);
+            if (x - 3.0).abs() + (y - 3.0).abs() > 3.0 && (x - 37.0).abs() + (y - 35.0).abs() > 3.0 {
+                map.obstacles.push(Shape::Box { center: [x, y], size: [1.2, 1.2], angle_deg: 0.0 });
+            }
+        }
+        let scene = map.static_scene().unwrap();
+        let (start, goal) = (Vec2::new(3.0, 3.0), Vec2::new(37.0, 35.0));
+        let config = FieldConfig::default();
+        let seen = SeenMap::of_scene(&scene, start, goal, 0.1, 0.1, true);
+        let full = CostField::from_grid(&seen, goal, &config);
+        let toward = CostField::from_grid_toward(&seen, goal, start, &config);
+        let focused = CostField::from_grid_focused(&seen, goal, start, &config);
+        let settled = |f: &CostField| f.cost.iter().filter(|c| c.is_finite()).count();
+        assert!(!focused.is_complete());
+        assert!(settled(&focused) * 3 < settled(&toward) * 2, "{} vs {}", settled(&focused), settled(&toward));
+        for (i, (&a, &b)) in focused.cost.iter().zip(&full.cost).enumerate() {
+            assert!(!a.is_finite() || (a - b).abs() <= 1e-4 * b.max(1.0), "cell {i}: {a} vs {b}");
+        }
+        assert_eq!(focused.path(start), full.path(start));
+        assert_eq!(focused.carrot(start, 3.0), full.carrot(start, 3.0));
     }
 
     #[test]
