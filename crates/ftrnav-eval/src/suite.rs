@@ -723,6 +723,15 @@ impl Suite {
             }
             let index = out.len();
             let shortest = shortest_on(&grid, &map, &tasks)?;
+            let cut_off: Vec<String> =
+                shortest.iter().enumerate().filter(|(_, l)| l.is_none()).map(|(k, _)| k.to_string()).collect();
+            if !cut_off.is_empty() {
+                notes.push(format!(
+                    "{}: pair {}: no path joins start and goal on the map (A*), so no controller can succeed",
+                    map.name,
+                    cut_off.join(", ")
+                ));
+            }
             out.push(suite_map(kind, seed, index, map, tasks, shortest));
         }
         let names: Vec<String> = out.iter().map(|m| m.map.name.clone()).collect();

@@ -498,3 +498,30 @@ fn a_global_planner_gets_its_side_by_side_table() {
     plain.suites = vec![info("home", 1)];
     assert!(!plain.markdown().contains("plans per episode"));
 }
+
+#[test]
+fn a_fixed_pair_no_path_joins_is_named_in_the_notes() {
+    // A goal sealed in a box of walls, as a map's own pair.
+    let mut map = Map::new("sealed", [0.0, 0.0], [20.0, 20.0]);
+    for (from, to) in
+        [([4.0, 4.0], [8.0, 4.0]), ([4.0, 8.0], [8.0, 8.0]), ([4.0, 3.9], [4.0, 8.1]), ([8.0, 3.9], [8.0, 8.1])]
+    {
+        map.obstacles.push(Shape::Wall { from, to, thickness: 0.2 });
+    }
+    let pair = |goal: [f32; 2]| ftrnav_map::Pair {
+        start: [15.0, 15.0],
+        heading_deg: None,
+        goal,
+        reference_path: None,
+        optimal_length: None,
+    };
+    map.pairs = vec![pair([15.0, 5.0]), pair([6.0, 6.0])];
+    let suite = Suite::sampled(SuiteKind::Rosmap, vec![map], None, 0).unwrap();
+    assert_eq!(suite.maps[0].tasks.len(), 2);
+    assert!(suite.maps[0].tasks[0].shortest_length.is_some() && suite.maps[0].tasks[1].shortest_length.is_none());
+    assert!(
+        suite.notes.iter().any(|n| n.starts_with("sealed: pair 1: no path joins start and goal")),
+        "{:?}",
+        suite.notes
+    );
+}
