@@ -298,6 +298,9 @@ pub fn run_episode<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let global = wants_global(global_planner.as_deref())?;
     let task = task_for(&map.map, start, goal, pair)?;
+    if global {
+        ftrnav_baselines::check_plannable(&map.map, &task).map_err(|e| bad(format!("map `{}`: {e}", map.map.name)))?;
+    }
     let mut world = World::new(&map.map).map_err(to_py)?;
     let rec = if let Ok(name) = controller.extract::<String>() {
         if let Some(m) = &model {

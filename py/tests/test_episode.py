@@ -222,3 +222,7 @@ def test_a_global_planner_leads_a_controller_through_the_door(toml_map, seeker):
     assert stacked.path_length < 1.2 * shortest
     with pytest.raises(ftrnav.FtrnavError, match="global_planner"):
         ftrnav.run_episode(m, "dwa", global_planner="rrt", **task)
+    # A goal walled off from the start is refused before the episode.
+    sealed = toml_map(body='[[obstacle]]\ntype = "wall"\nfrom = [15.0, 0.0]\nto = [15.0, 30.0]\nthickness = 0.2')
+    with pytest.raises(ftrnav.FtrnavError, match="cannot be reached from the start"):
+        ftrnav.run_episode(sealed, "dwa", global_planner="astar", **task)

@@ -98,11 +98,9 @@ pub fn run(cmd: MapCommand) -> Result<ExitCode> {
                     anyhow::bail!("{}: room for only {placed} of the {movers} movers asked for", map.name);
                 }
                 if let Some(density) = unmapped {
-                    if !(density.is_finite() && density >= 0.0) {
-                        anyhow::bail!("--unmapped {density}: must be a finite number >= 0 (obstacles per 100 m²)");
-                    }
                     let keep: Vec<[f32; 2]> = map.pairs.iter().flat_map(|p| [p.start, p.goal]).collect();
-                    ftrnav_map::add_unmapped(&mut map, density, seed + k, &keep);
+                    ftrnav_map::add_unmapped(&mut map, density, seed + k, &keep)
+                        .with_context(|| format!("--unmapped {density}"))?;
                 }
                 let path = out.join(format!("{}.toml", map.name));
                 map.save(&path)?;

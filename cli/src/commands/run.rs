@@ -40,18 +40,16 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
     };
     task.max_steps = args.max_steps;
     if let Some(density) = args.unmapped {
-        if !(density.is_finite() && density >= 0.0) {
-            bail!("--unmapped {density}: must be a finite number >= 0 (obstacles per 100 m²)");
-        }
         let keep = [[task.start.x, task.start.y], task.goal];
-        ftrnav_map::add_unmapped(&mut map, density, args.seed, &keep);
+        ftrnav_map::add_unmapped(&mut map, density, args.seed, &keep)
+            .with_context(|| format!("--unmapped {density}"))?;
     }
     if args.global.is_some() {
         let which = match (&args.start, &args.goal) {
             (Some(_), Some(_)) => "--start/--goal".to_string(),
             _ => format!("pair {}", args.pair),
         };
-        check_reachable(&map, &task).with_context(|| format!("{}: {which}", args.map.display()))?;
+        ftrnav_baselines::check_plannable(&map, &task).with_context(|| format!("{}: {which}", args.map.display()))?;
     }
     let mut world = World::new(&map)?;
     let rec = run_episode(&mut world, &task, controller.as_mut(), args.seed)
@@ -125,29 +123,4 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
         ftrnav_plot::render_map(&fig, path)?;
     }
     Ok(ExitCode::SUCCESS)
-}
-
-/// Refuses a task the global planner cannot plan on the known map (the
-/// map without its unmapped obstacles): a map with no room for the robot,
-/// or a goal no path reaches.
-fn check_reachable(map: &ftrnav_map::Map, task: &StartGoal) -> Result<()> {
-    use ftrnav_baselines::metrics::{DEFAULT_RESOLUTION, InflatedGrid};
-    let mut known = map.clone();
-    known.unmapped.clear();
-    let radius = known.robot_profile().radius;
-    let grid = InflatedGrid::new(&known, radius, DEFAULT_RESOLUTION)?;
-    if grid.grid().occupied_count() == grid.grid().cells().len() {
-        bail!("the map has no room for the robot (radius {radius} m): every cell is within it of an obstacle");
-    }
-    let start = [task.start.x, task.start.y];
-    if grid.shortest_path(start, task.goal)?.is_none() {
-        bail!(
-            "the goal ({}, {}) cannot be reached from the start ({}, {}) on the known map",
-            task.goal[0],
-            task.goal[1],
-            start[0],
-            start[1]
-        );
-    }
-    Ok(())
 }

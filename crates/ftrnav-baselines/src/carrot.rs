@@ -25,7 +25,7 @@ use ftrnav_geom::Vec2;
 use ftrnav_map::StartGoal;
 use ftrnav_world::{Action, Controller, ControllerError, EpisodeSetup, Features, Observation, Pose, World};
 
-use crate::{AStarTeacher, Knowledge, TeacherParams};
+use crate::{AStarTeacher, BaselineError, Knowledge, TeacherParams};
 
 /// The suffix of a controller behind the seen-map planner (`dwa+seen`).
 pub const SEEN_SUFFIX: &str = "+seen";
@@ -116,6 +116,26 @@ impl CarrotPlanner {
             return obs.goal;
         }
         self.planner.field().and_then(|f| f.carrot(here, self.lookahead)).unwrap_or(obs.goal)
+    }
+}
+
+/// Refuses a task the global planner cannot plan on `map`'s known map
+/// (the map without its unmapped obstacles): a map with no room for the
+/// robot ([`BaselineError::NoRoom`]) or a goal no path reaches from the
+/// start ([`BaselineError::Unreachable`]), by the A* of the SPL.
+pub fn check_plannable(map: &ftrnav_map::Map, task: &StartGoal) -> Result<(), BaselineError> {
+    use crate::metrics::{DEFAULT_RESOLUTION, InflatedGrid};
+    let mut known = map.clone();
+    known.unmapped.clear();
+    let radius = known.robot_profile().radius;
+    let grid = InflatedGrid::new(&known, radius, DEFAULT_RESOLUTION)?;
+    if grid.grid().occupied_count() == grid.grid().cells().len() {
+        return Err(BaselineError::NoRoom { radius });
+    }
+    let start = [task.start.x, task.start.y];
+    match grid.shortest_path(start, task.goal)? {
+        Some(_) => Ok(()),
+        None => Err(BaselineError::Unreachable { start, goal: task.goal }),
     }
 }
 
@@ -239,11 +259,6 @@ impl Carrot {
         self.name = name.into();
         self
     }
-
-    /// Plans made in this episode (the first and every replan).
-    pub fn replans(&self) -> usize {
-        self.planner.replans()
-    }
 }
 
 impl Controller for Carrot {
@@ -309,21 +324,22 @@ mod tests {
         assert_eq!(global.name(), "dwa+global");
         let open = run_episode(&mut world, &task, &mut global, 0).unwrap();
         assert_eq!(open.outcome, Outcome::Reached);
-        assert_eq!(global.replans(), 1, "the map was right: one plan");
+        assert_eq!((global.plans(), open.summary.plans), (Some(1), Some(1)), "the map was right: one plan");
         assert!(open.summary.path_length < 16.0, "{}", open.summary.path_length);
 
         map.unmapped.push(Shape::Box { center: [10.0, 18.5], size: [1.0, 3.0], angle_deg: 0.0 });
         let mut world = World::new(&map).unwrap();
         let blocked = run_episode(&mut world, &task, &mut global, 0).unwrap();
         assert_eq!(blocked.outcome, Outcome::Reached);
-        assert!(global.replans() >= 2, "{} plans", global.replans());
+        let plans = blocked.summary.plans.unwrap();
+        assert!(plans >= 2, "{plans} plans");
         assert!(blocked.summary.path_length > 25.0, "round by the bottom gap: {}", blocked.summary.path_length);
         // Replayed from the record, the planner makes the same plans: the
         // first through the blocked top gap, then the carrots lead below.
         let trace = CarrotPlanner::global().trace_in(&world, &task, &blocked.steps).unwrap();
         let planned = CarrotPlanner::global().known_map_plan_in(&world, &task).unwrap();
         assert!(planned.iter().any(|p| p.y > 17.0) && planned.iter().all(|p| p.y > 10.0), "the map's way: the top gap");
-        assert_eq!((trace.replans, trace.carrots.len()), (global.replans(), blocked.steps.len()));
+        assert_eq!((trace.replans, trace.carrots.len()), (plans, blocked.steps.len()));
         assert!(trace.first_plan.iter().any(|p| p.y > 17.0), "the first plan takes the top gap");
         assert!(trace.carrots.iter().any(|p| p.y < 3.0), "later carrots lead through the bottom gap");
 

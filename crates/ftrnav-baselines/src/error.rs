@@ -30,6 +30,26 @@ pub enum BaselineError {
         /// The point.
         at: [f32; 2],
     },
+    /// A map with no cell where the robot's centre may stand.
+    #[error("the map has no room for the robot (radius {radius} m): every cell is within it of an obstacle")]
+    NoRoom {
+        /// The robot radius (m).
+        radius: f32,
+    },
+    /// A goal no path reaches from the start on the known map.
+    #[error(
+        "the goal ({}, {}) cannot be reached from the start ({}, {}) on the known map",
+        goal[0],
+        goal[1],
+        start[0],
+        start[1]
+    )]
+    Unreachable {
+        /// The start (m).
+        start: [f32; 2],
+        /// The goal (m).
+        goal: [f32; 2],
+    },
     /// A controller input (pose, goal or a range) that is NaN or infinite.
     #[error("{controller}: input {name} is not finite ({value})")]
     NonFiniteInput {

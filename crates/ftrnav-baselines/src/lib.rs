@@ -63,7 +63,7 @@ mod scan;
 mod teacher;
 
 pub use apf::{Apf, ApfParams};
-pub use carrot::{CARROT_LOOKAHEAD, Carrot, CarrotPlanner, GLOBAL_SUFFIX, PlanTrace, SEEN_SUFFIX};
+pub use carrot::{CARROT_LOOKAHEAD, Carrot, CarrotPlanner, GLOBAL_SUFFIX, PlanTrace, SEEN_SUFFIX, check_plannable};
 pub use dwa::{Dwa, DwaParams};
 pub use error::BaselineError;
 pub use teacher::{AStarTeacher, Knowledge, STALL_STEPS, TeacherParams, UNBLOCK_TRAVEL};

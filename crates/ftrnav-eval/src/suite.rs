@@ -257,9 +257,11 @@ pub const DYNAMIC_VAL_WORLDS: u64 = 20;
 pub const DYNAMIC_TEST_WORLDS: u64 = 30;
 
 /// The `c` of the scaled step budget [`task_budget`]: a task may take `c`
-/// times the steps of its shortest path driven at the speed cap. The
-/// robot averages 0.35–0.5 m/step where walls are near (the speed law
-/// slows it), so `c = 3` leaves room for a 1.5–2× detour at that speed.
+/// times the steps of its shortest path driven at the speed cap. On
+/// `building-val` the successful episodes averaged 0.55–0.57 m/step
+/// (DWA+global, lstm-nav+global; APF+global 0.41) with paths 1.13× the
+/// shortest, and used at most 80 % (DWA+global) and 65 % (lstm-nav+global)
+/// of their budgets.
 pub const BUDGET_FACTOR: f32 = 3.0;
 
 /// The step budget of a task with shortest path `length` (m) on a suite
@@ -394,7 +396,7 @@ impl Suite {
             let keep: Vec<[f32; 2]> =
                 sm.tasks.iter().flat_map(|t| [[t.task.start.x, t.task.start.y], t.task.goal]).collect();
             let map_seed = mix_seed(&[seed, self.kind.tag(), i as u64, 0x756e6d6170]);
-            placed += ftrnav_map::add_unmapped(&mut sm.map, density, map_seed, &keep);
+            placed += ftrnav_map::add_unmapped(&mut sm.map, density, map_seed, &keep)?;
             let tasks: Vec<StartGoal> = sm.tasks.iter().map(|t| t.task.clone()).collect();
             let lengths = shortest_lengths(&sm.map, &tasks)?;
             let profile = sm.map.robot_profile();

@@ -46,7 +46,7 @@ use serde::{Deserialize, Serialize};
 
 use ftrnav_geom::Vec2;
 
-use crate::{Map, Pair, Sampler, Shape, Split};
+use crate::{Map, MapError, Pair, Sampler, Shape, Split};
 
 /// The seed of generated world `index` of `split`. Train worlds depend on
 /// the training seed (`1 000 000·(training_seed + 1) + index`); the
@@ -567,12 +567,18 @@ pub const UNMAPPED_GAP: f32 = 0.8;
 /// and unmapped obstacle, of every mover's track and of each point of
 /// `keep_clear` (the tasks' starts and goals). Returns how many were
 /// placed: fewer where the map has no more room (400 tries per obstacle).
-pub fn add_unmapped(map: &mut Map, density: f32, seed: u64, keep_clear: &[[f32; 2]]) -> usize {
-    let Ok(scene) = map.static_scene() else {
-        return 0;
-    };
+/// A `density` that is not a finite number ≥ 0 is an error naming the map.
+pub fn add_unmapped(map: &mut Map, density: f32, seed: u64, keep_clear: &[[f32; 2]]) -> Result<usize, MapError> {
+    if !(density.is_finite() && density >= 0.0) {
+        return Err(MapError::Invalid {
+            path: map.source.clone(),
+            field: "unmapped".into(),
+            message: format!("density must be a finite number >= 0 (obstacles per 100 m²), got {density}"),
+        });
+    }
+    let scene = map.static_scene()?;
     let [w, h] = map.bounds.size();
-    let count = (density.max(0.0) * w * h / 100.0).round() as usize;
+    let count = (density * w * h / 100.0).round() as usize;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     rng.set_stream(0x756e6d6170); // "unmap": apart from the world's and the movers' draws
     let (lo, hi) = (map.bounds.min, map.bounds.max);
@@ -619,7 +625,7 @@ pub fn add_unmapped(map: &mut Map, density: f32, seed: u64, keep_clear: &[[f32; 
             break;
         }
     }
-    placed.len()
+    Ok(placed.len())
 }
 
 #[cfg(test)]
@@ -718,7 +724,11 @@ mod tests {
         let mut m = generate(WorldKind::Building, 3, 6, Split::Validation);
         let known_before = m.clone();
         let keep = [[10.0, 10.0], [50.0, 40.0]];
-        let n = add_unmapped(&mut m, 1.0, 5, &keep);
+        for bad in [f32::NAN, -1.0, f32::INFINITY] {
+            let e = add_unmapped(&mut m.clone(), bad, 5, &keep).unwrap_err();
+            assert!(e.to_string().contains("unmapped: density must be a finite number >= 0"), "{e}");
+        }
+        let n = add_unmapped(&mut m, 1.0, 5, &keep).unwrap();
         // 1 per 100 m² of 64 × 64 m: about 41 asked; a building has room
         // for most of them.
         assert!((30..=41).contains(&n), "{n} placed");
@@ -752,10 +762,10 @@ mod tests {
         assert!(all.distance_to_point(c) <= 0.0 && known.distance_to_point(c) > 0.0);
         // Seeded: the same seed the same obstacles, another seed others.
         let mut again = known_before.clone();
-        add_unmapped(&mut again, 1.0, 5, &keep);
+        add_unmapped(&mut again, 1.0, 5, &keep).unwrap();
         assert_eq!(again.unmapped, m.unmapped);
         let mut other = known_before.clone();
-        add_unmapped(&mut other, 1.0, 6, &keep);
+        add_unmapped(&mut other, 1.0, 6, &keep).unwrap();
         assert_ne!(other.unmapped, m.unmapped);
         // A map file keeps them.
         let back = Map::from_toml_str(&m.to_toml_string(), "b.toml").unwrap();
