@@ -18,9 +18,9 @@ pub fn shipped_map(name: &str) -> Map {
     }
 }
 
-/// Loads a BARN grid from `../shared/data/barn` at 1 m per cell.
+/// Loads a BARN grid from the shipped `data/barn` at 1 m per cell.
 pub fn barn_map(index: u32) -> Map {
-    let path = repo_root().join("../shared/data/barn/grid").join(format!("grid_{index}.txt"));
+    let path = repo_root().join("data/barn/grid").join(format!("grid_{index}.txt"));
     match ftrnav_map::load(&path, Some(1.0)) {
         Ok(m) => m,
         Err(e) => panic!("benchmark fixture: {e}"),

@@ -144,7 +144,7 @@ pub struct EvaluateArgs {
     #[arg(long, value_name = "FILE.mcap")]
     pub record: Option<PathBuf>,
     /// Folder of BARN grids (grid_N.txt, with path_N.npy in ../path).
-    /// Default: ../shared/data/barn/grid (from the current folder, else
+    /// Default: data/barn/grid (from the current folder, else
     /// from the repository).
     #[arg(long, value_name = "DIR")]
     pub barn_dir: Option<PathBuf>,
@@ -158,8 +158,8 @@ pub struct EvaluateArgs {
     #[arg(long, default_value_t = 4.0, value_name = "K")]
     pub barn_k: f32,
     /// Map for the movingai (.map, .scen) and rosmap (.yaml) suites; repeat
-    /// for several. Default: the files in ../shared/data/movingai/scen and
-    /// ../shared/data/rosmaps.
+    /// for several. Default: the files in data/movingai/scen and
+    /// data/rosmaps.
     #[arg(long = "map", value_name = "FILE")]
     pub maps: Vec<PathBuf>,
     /// Metres per cell for --map grid files (default: the importer's, 1 m
@@ -519,7 +519,7 @@ pub struct RefineArgs {
     #[arg(long = "validation-suite", value_name = "NAME", value_delimiter = ',', value_parser = ["barn-val", "gen-val", "grid-val"])]
     pub validation_suites: Vec<String>,
     /// Folder of BARN grid_N.txt files for --validation-suite barn-val
-    /// (default ../shared/data/barn/grid).
+    /// (default data/barn/grid).
     #[arg(long, value_name = "DIR")]
     pub barn_dir: Option<PathBuf>,
     /// Allow maps of the test split (home, the Fig. 19 maps, fig22-dynamic,
@@ -580,7 +580,7 @@ pub struct ImitateArgs {
         default_value = "fig10,barn-val,gen-val,grid-val"
     )]
     pub validation_suites: Vec<String>,
-    /// Folder of BARN grid_N.txt files (default ../shared/data/barn/grid).
+    /// Folder of BARN grid_N.txt files (default data/barn/grid).
     #[arg(long, value_name = "DIR")]
     pub barn_dir: Option<PathBuf>,
     /// What the student reads: `scan` (the seven features, all beams and

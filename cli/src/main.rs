@@ -11,6 +11,7 @@ use clap::Parser;
 mod args;
 mod commands;
 mod controllers;
+mod hints;
 mod maps;
 mod output;
 mod success;
@@ -23,7 +24,7 @@ fn main() -> ExitCode {
         Err(err) => {
             #[allow(clippy::print_stderr)]
             {
-                eprintln!("error: {err:#}");
+                eprintln!("error: {}", hints::describe(&err));
             }
             ExitCode::FAILURE
         }

@@ -29,8 +29,12 @@ pub fn parse_numbers(text: &str, what: &str, min: usize, max: usize) -> Result<V
 }
 
 /// Creates `dir` if needed and checks a file can be written in it, before
-/// minutes of work are spent.
+/// minutes of work are spent ([`ftrnav_map::check_writable_dir`]).
 pub fn check_writable_dir(dir: &Path) -> Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create folder", dir.display()))?;
-    tempfile::NamedTempFile::new_in(dir).map(drop).with_context(|| format!("{}: cannot write here", dir.display()))
+    ftrnav_map::check_writable_dir(dir).context("cannot write here")
+}
+
+/// Checks a file can be written at `out` ([`ftrnav_map::check_writable`]).
+pub fn check_writable(out: &Path) -> Result<()> {
+    ftrnav_map::check_writable(out).context("cannot write here")
 }

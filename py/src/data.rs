@@ -130,17 +130,15 @@ pub fn collect<'py>(
         mirror,
         ..defaults
     };
-    for n in &config.controllers {
-        ftrnav_eval::registry::controller(n, None).map_err(to_py)?;
-    }
+    let makers = config
+        .controllers
+        .iter()
+        .map(|n| ftrnav_controllers::controller(n, None))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(to_py)?;
     let ds = py
         .detach(|| {
-            let ds = ftrnav_data::collect(
-                &maps,
-                &config,
-                |name| ftrnav_eval::registry::controller(name, None).ok().map(|f| f.make()),
-                &mut |_| {},
-            )?;
+            let ds = ftrnav_data::collect(&maps, &config, &makers, &mut |_| {})?;
             ds.write_mcap(&out)?;
             Ok::<_, Box<dyn std::error::Error + Send + Sync>>(ds)
         })

@@ -2,7 +2,9 @@
 
 use std::path::PathBuf;
 
-use ftrnav_eval::registry::{self, ModelDirs, SuiteOptions};
+use ftrnav_controllers::ModelDirs;
+use ftrnav_eval::NamedEvaluation;
+use ftrnav_eval::suites::SuiteOptions;
 use pyo3::prelude::*;
 
 use crate::errors::{bad, must_exist, to_py};
@@ -29,36 +31,33 @@ pub fn evaluate(
     global_planner: Option<String>,
     unmapped: Option<f32>,
 ) -> PyResult<(String, String)> {
-    let controllers = match global_planner.as_deref() {
-        None => controllers,
-        Some("astar") => registry::with_global_twins(&controllers),
+    let global = match global_planner.as_deref() {
+        None => false,
+        Some("astar") => true,
         Some(other) => return Err(bad(format!("global_planner={other:?}: the only planner is \"astar\""))),
     };
     for p in [&model_ft, &model_ftr, &model_nav, &barn_dir].into_iter().flatten().chain(maps.iter().flatten()) {
         must_exist(p)?;
     }
     let defaults = SuiteOptions::default();
-    let options = SuiteOptions {
-        pairs,
-        seed,
-        maps: maps.unwrap_or_default(),
-        scale,
-        barn_dir,
-        barn_scale: barn_scale.unwrap_or(defaults.barn_scale),
-        barn_k: barn_k.unwrap_or(defaults.barn_k),
-        unmapped,
+    let request = NamedEvaluation {
+        suites,
+        controllers,
+        models: ModelDirs { ft: model_ft, ftr: model_ftr, nav: model_nav, ..ModelDirs::default() },
+        global,
+        options: SuiteOptions {
+            pairs,
+            seed,
+            maps: maps.unwrap_or_default(),
+            scale,
+            barn_dir,
+            barn_scale: barn_scale.unwrap_or(defaults.barn_scale),
+            barn_k: barn_k.unwrap_or(defaults.barn_k),
+            unmapped,
+        },
     };
-    let models = ModelDirs { ft: model_ft, ftr: model_ftr, nav: model_nav, ..ModelDirs::default() };
     py.detach(|| {
-        let (factories, missing) = registry::resolve_controllers(&controllers, &models).map_err(to_py)?;
-        if factories.is_empty() {
-            let why: Vec<&str> = missing.iter().map(|m| m.reason.as_str()).collect();
-            return Err(bad(format!("no controller can run: {}", why.join("; "))));
-        }
-        let suites = registry::build_suites(&suites, &options).map_err(to_py)?;
-        let specs: Vec<_> = factories.iter().map(|f| f.spec()).collect();
-        let mut report = ftrnav_eval::evaluate(&suites, &specs, |i| factories[i].make(), &mut |_| {}).map_err(to_py)?;
-        report.missing = missing;
+        let report = request.prepare().and_then(|p| p.run(&mut |_| {})).map_err(to_py)?;
         Ok((report.to_json().map_err(to_py)?, report.markdown()))
     })
 }

@@ -4,8 +4,8 @@
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 
-use ftrnav_map::{Map, StartGoal};
-use ftrnav_world::{Action, Controller, ControllerError, Episode, EpisodeSetup, Observation, Pose, World};
+use ftrnav_map::{Map, StartGoal, TaskChoice};
+use ftrnav_world::{Action, Controller, ControllerError, Episode, EpisodeSetup, Observation, World};
 use numpy::PyArray1;
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
@@ -19,7 +19,8 @@ use crate::record::{observation_dict, record_dict};
 /// default facing the goal]) and goal (x, y), or else the map's task
 /// number `pair`.
 fn task_for(map: &Map, start: Option<Vec<f32>>, goal: Option<Vec<f32>>, pair: usize) -> PyResult<StartGoal> {
-    match (start, goal) {
+    // Python takes the heading in radians, as `choose` does.
+    let choice = match (start, goal) {
         (Some(s), Some(g)) => {
             if !(s.len() == 2 || s.len() == 3) {
                 return Err(bad(format!("start must be (x, y) or (x, y, theta), got {} numbers", s.len())));
@@ -27,22 +28,12 @@ fn task_for(map: &Map, start: Option<Vec<f32>>, goal: Option<Vec<f32>>, pair: us
             if g.len() != 2 {
                 return Err(bad(format!("goal must be (x, y), got {} numbers", g.len())));
             }
-            let mut t = StartGoal::facing_goal([s[0], s[1]], [g[0], g[1]]);
-            if let Some(&theta) = s.get(2) {
-                t.start = Pose::new(s[0], s[1], theta);
-            }
-            Ok(t)
+            TaskChoice::Given { start: [s[0], s[1]], heading: s.get(2).copied(), goal: [g[0], g[1]] }
         }
-        (None, None) => {
-            let pairs = map.pairs(&map.robot_profile()).map_err(to_py)?;
-            if pairs.is_empty() {
-                return Err(bad(format!("map `{}` has no start–goal tasks; give start and goal", map.name)));
-            }
-            let n = pairs.len();
-            pairs.into_iter().nth(pair).ok_or_else(|| bad(format!("pair {pair}: map `{}` has {n} tasks", map.name)))
-        }
-        _ => Err(bad("give both start and goal, or neither (to use the map's task `pair`)")),
-    }
+        (None, None) => TaskChoice::Pair(pair),
+        _ => return Err(bad("give both start and goal, or neither (to use the map's task `pair`)")),
+    };
+    StartGoal::choose(map, &choice).map_err(to_py)
 }
 
 /// A gym-style simulator: `reset` starts an episode, `step(v, omega)`
@@ -306,8 +297,8 @@ pub fn run_episode<'py>(
         if let Some(m) = &model {
             must_exist(m)?;
         }
-        let name = if global { ftrnav_eval::registry::with_global(&name).map_err(to_py)? } else { name };
-        let factory = ftrnav_eval::registry::controller(&name, model.as_deref()).map_err(to_py)?;
+        let name = if global { ftrnav_controllers::with_global(&name).map_err(to_py)? } else { name };
+        let factory = ftrnav_controllers::controller(&name, model.as_deref()).map_err(to_py)?;
         let mut ctl = factory.make();
         py.detach(|| ftrnav_world::run_episode(&mut world, &task, ctl.as_mut(), seed)).map_err(to_py)?
     } else if controller.is_callable() {
@@ -324,7 +315,7 @@ pub fn run_episode<'py>(
     } else {
         return Err(PyTypeError::new_err(format!(
             "controller must be a name ({}) or a callable f(features, scan) -> (v, omega)",
-            ftrnav_eval::registry::controller_names().join(", ")
+            ftrnav_controllers::controller_names().join(", ")
         )));
     };
     if let Some(path) = &record {
@@ -345,5 +336,5 @@ pub fn run_episode<'py>(
 /// Every built-in controller name `run_episode` and `evaluate` accept.
 #[pyfunction]
 pub fn controller_names() -> Vec<&'static str> {
-    ftrnav_eval::registry::controller_names()
+    ftrnav_controllers::controller_names()
 }

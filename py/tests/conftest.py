@@ -1,7 +1,7 @@
 """Shared fixtures of the ftrnav Python test suite.
 
-Paths: ``REPO`` is the repository root; the external benchmark maps live in
-``REPO/../shared/data`` (tests that need them skip when it is absent). The
+Paths: ``REPO`` is the repository root; the external benchmark maps ship in
+``REPO/data`` (origins in ``data/SOURCES.md``). The
 CLI binary is ``$FTRNAV_BIN``, else ``target/debug/ftrnav``, else
 ``target/release/ftrnav``. ``FTRNAV_NO_SKIP=1`` turns every skip into a
 failure.
@@ -21,7 +21,7 @@ import pytest
 import ftrnav
 
 REPO = Path(__file__).resolve().parents[2]
-DATA = REPO / ".." / "shared" / "data"
+DATA = REPO / "data"
 MAPS = REPO / "maps"
 
 
@@ -45,9 +45,8 @@ def pytest_runtest_makereport(item, call):
 
 @pytest.fixture(scope="session")
 def data_dir() -> Path:
-    """``../shared/data``, or skip when it is not checked out."""
-    if not DATA.is_dir():
-        pytest.skip(f"external maps not found at {DATA.resolve()} (../shared/data is not checked out)")
+    """The repository's ``data/`` folder (BARN, ROS and MovingAI maps)."""
+    assert DATA.is_dir(), f"{DATA} is missing: the benchmark maps ship with the repository"
     return DATA
 
 

@@ -149,7 +149,7 @@ def test_start_and_goal_sizes(home, task):
 
 def test_pair_out_of_range(home):
     n = len(home.tasks())
-    with pytest.raises(ftrnav.FtrnavError, match=f"has {n} tasks"):
+    with pytest.raises(ftrnav.FtrnavError, match=f"has {n} pairs"):
         ftrnav.run_episode(home, "fl", pair=n)
 
 

@@ -154,5 +154,5 @@ def test_unmapped_obstacles_are_added_to_every_map_and_noted():
     assert suite["settings"]["unmapped_per_100m2"] == 2.0
     assert "unmapped obstacles" in suite["description"]
     assert "unmapped obstacles" not in plain["suites"][0]["description"]
-    with pytest.raises(ftrnav.FtrnavError, match="--unmapped"):
+    with pytest.raises(ftrnav.FtrnavError, match="^unmapped: "):
         ftrnav.evaluate(["home"], ["dwa"], pairs=2, unmapped=-1.0)

@@ -15,10 +15,15 @@ fn make(name: &str) -> Option<Box<dyn Controller>> {
     ftrnav_fuzzy::by_name(name).map(|c| Box::new(c) as Box<dyn Controller>)
 }
 
+/// One FL maker per controller name of `config`.
+fn makers(config: &CollectConfig) -> Vec<ftrnav_fuzzy::FuzzyController> {
+    config.controllers.iter().map(|n| ftrnav_fuzzy::by_name(n).expect("an FL variant")).collect()
+}
+
 fn collect_bytes(threads: usize, config: &CollectConfig) -> Vec<u8> {
     let maps = collection_maps();
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
-    let ds = pool.install(|| collect(&maps, config, make, &mut |_| {})).expect("collect");
+    let ds = pool.install(|| collect(&maps, config, &makers(config), &mut |_| {})).expect("collect");
     let dir = tempfile::tempdir().expect("tmp");
     let p = dir.path().join("d.mcap");
     ds.write_mcap(&p).expect("write");

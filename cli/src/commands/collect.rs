@@ -2,12 +2,13 @@
 
 use std::process::ExitCode;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Result, bail};
 use ftrnav_data::{CollectConfig, Split, collect};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::args::CollectArgs;
-use crate::{controllers, maps};
+use crate::maps;
+use crate::output::check_writable;
 
 /// Runs a collection and writes the dataset.
 pub fn run(args: CollectArgs) -> Result<ExitCode> {
@@ -18,9 +19,7 @@ pub fn run(args: CollectArgs) -> Result<ExitCode> {
     maps::guard_learning(&maps, &[], "collect", args.allow_test_maps)?;
     let names: Vec<String> =
         args.controllers.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
-    for n in &names {
-        controllers::make(n)?;
-    }
+    let makers = names.iter().map(|n| ftrnav_controllers::controller(n, None)).collect::<Result<Vec<_>, _>>()?;
     check_writable(&args.out)?;
     let config = CollectConfig {
         episodes: args.episodes,
@@ -39,7 +38,7 @@ pub fn run(args: CollectArgs) -> Result<ExitCode> {
     );
     bar.set_prefix("collect");
     let mut train_kept = 0;
-    let ds = collect(&maps, &config, |name| controllers::make(name).ok(), &mut |p| {
+    let ds = collect(&maps, &config, &makers, &mut |p| {
         if p.split == Split::Train {
             train_kept = p.kept;
         }
@@ -67,10 +66,4 @@ pub fn run(args: CollectArgs) -> Result<ExitCode> {
         println!("digest {}", ds.digest());
     }
     Ok(ExitCode::SUCCESS)
-}
-
-/// Fails early, before minutes of simulation, when the output cannot be written.
-fn check_writable(out: &std::path::Path) -> Result<()> {
-    let dir = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
-    tempfile::NamedTempFile::new_in(dir).map(drop).with_context(|| format!("{}: cannot write here", out.display()))
 }

@@ -6,15 +6,17 @@ use std::path::Path;
 use std::process::ExitCode;
 use std::time::Instant;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
+use ftrnav_controllers::ModelDirs;
 use ftrnav_data::LogWriter;
-use ftrnav_eval::registry::{self, ControllerFactory, ModelDirs, SuiteOptions};
-use ftrnav_eval::{ControllerSpec, EpisodeDone, Suite, evaluate};
+use ftrnav_eval::suites::SuiteOptions;
+use ftrnav_eval::{ControllerSpec, EpisodeDone, EvalError, NamedEvaluation, Prepared, Suite};
 use ftrnav_world::{EpisodeRecord, Outcome};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::args::EvaluateArgs;
-use crate::output::write_atomic;
+use crate::hints;
+use crate::output::{check_writable, write_atomic};
 
 /// Figures per map (its first tasks) and per suite, so that a 250-world
 /// BARN run or 100 home pairs do not write hundreds of files.
@@ -52,64 +54,101 @@ fn log_extra(ep: &EpisodeDone<'_>, evaluation_seed: u64) -> BTreeMap<String, Str
 
 /// Runs the evaluation.
 pub fn run(args: EvaluateArgs) -> Result<ExitCode> {
-    let mut names: Vec<String> =
-        args.controllers.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
-    if args.global.is_some() {
-        names = registry::with_global_twins(&names);
-    }
-    let models = ModelDirs::from_lists(&args.model_ft, &args.model_ftr).with_nav(&args.model_nav);
-    let (factories, missing) = registry::resolve_controllers(&names, &models).context("--controllers")?;
-    let specs: Vec<ControllerSpec> = factories.iter().map(ControllerFactory::spec).collect();
-    for m in &missing {
+    let prepared = request(&args).prepare().map_err(|e| {
+        let on_controllers = matches!(e, EvalError::Controllers(_));
+        let e = anyhow::Error::new(e);
+        if on_controllers { e.context("--controllers") } else { e }
+    })?;
+    for m in &prepared.missing {
         #[allow(clippy::print_stderr)]
         {
-            eprintln!("warning: {}", m.reason);
+            eprintln!("warning: {}", hints::missing(m));
         }
     }
-    if factories.is_empty() {
-        bail!("no controller can run: {}", missing.iter().map(|m| m.reason.as_str()).collect::<Vec<_>>().join("; "));
-    }
-    if let Some(path) = &args.record {
-        check_writable(path)?;
-    }
-    if let Some(path) = &args.json {
+    for path in [&args.record, &args.json].into_iter().flatten() {
         check_writable(path)?;
     }
     let plots = (!args.no_plots).then_some(args.plots.as_path());
     if let Some(dir) = plots {
         crate::output::check_writable_dir(dir)?;
     }
-
-    let options = SuiteOptions {
-        pairs: args.pairs,
-        seed: args.seed,
-        maps: args.maps.clone(),
-        scale: args.scale,
-        barn_dir: args.barn_dir.clone(),
-        barn_scale: args.barn_scale,
-        barn_k: args.barn_k,
-        unmapped: args.unmapped,
-    };
-    let suites = registry::build_suites(&args.suites, &options)?;
-    let total: usize = suites.iter().map(Suite::episodes).sum::<usize>() * factories.len();
-    let bar = ProgressBar::new(total as u64);
+    let bar = ProgressBar::new(prepared.episodes() as u64);
     bar.set_style(
         ProgressStyle::with_template("evaluate [{bar:40}] {pos}/{len} episodes {msg} ({elapsed}, eta {eta})")
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
     );
+    let t0 = Instant::now();
+    let (report, paths, log) = run_with_outputs(&args, &prepared, &bar)?;
+    let elapsed = t0.elapsed();
+    bar.finish_and_clear();
+    #[allow(clippy::print_stdout)]
+    {
+        print!("{}", report.markdown());
+        if args.failures {
+            print!("\n{}", report.failures_markdown());
+        }
+        println!(
+            "\n_{} episodes ({} controllers) in {:.2} s on {} threads._",
+            prepared.episodes(),
+            prepared.specs.len(),
+            elapsed.as_secs_f64(),
+            rayon::current_num_threads()
+        );
+    }
+    if let (Some(log), Some(path)) = (log, &args.record) {
+        log.finish_to(path).with_context(|| format!("{}: cannot write the log", path.display()))?;
+    }
+    if let Some(path) = &args.json {
+        write_atomic(path, report.to_json()?.as_bytes())?;
+    }
+    if let Some(dir) = plots {
+        let written = draw(dir, &args.plot_format, &prepared.suites, &prepared.specs, &report, &paths)?;
+        #[allow(clippy::print_stderr)]
+        {
+            eprintln!("wrote {written} figures to {}", dir.display());
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
 
-    let wanted = plot_tasks(&suites);
+/// The evaluation the arguments ask for.
+fn request(args: &EvaluateArgs) -> NamedEvaluation {
+    NamedEvaluation {
+        suites: args.suites.clone(),
+        controllers: args.controllers.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect(),
+        models: ModelDirs::from_lists(&args.model_ft, &args.model_ftr).with_nav(&args.model_nav),
+        global: args.global.is_some(),
+        options: SuiteOptions {
+            pairs: args.pairs,
+            seed: args.seed,
+            maps: args.maps.clone(),
+            scale: args.scale,
+            barn_dir: args.barn_dir.clone(),
+            barn_scale: args.barn_scale,
+            barn_k: args.barn_k,
+            unmapped: args.unmapped,
+        },
+    }
+}
+
+/// Runs the evaluation with the progress bar, keeping the paths to draw
+/// and, with `--record`, logging every episode. The log is written on its
+/// own thread, fed in episode order through a bounded channel, so encoding
+/// overlaps the simulation.
+fn run_with_outputs(
+    args: &EvaluateArgs,
+    prepared: &Prepared,
+    bar: &ProgressBar,
+) -> Result<(ftrnav_eval::Report, Paths, Option<LogWriter>)> {
+    let suites = &prepared.suites;
+    let wanted = plot_tasks(suites);
     let mut paths = Paths::new();
     let suite_index = |s: &Suite| suites.iter().position(|x| std::ptr::eq(x, s)).unwrap_or(0);
-
-    let t0 = Instant::now();
-    // The log is written on its own thread, fed in episode order through a
-    // bounded channel, so encoding overlaps the simulation.
     let (report, log) = std::thread::scope(|scope| -> Result<(ftrnav_eval::Report, Option<LogWriter>)> {
         let (tx, rx) = std::sync::mpsc::sync_channel::<LogItem>(256);
         let writer = args.record.as_ref().map(|_| {
-            let (seed, suites) = (args.seed, &suites);
+            let seed = args.seed;
             scope.spawn(move || -> Result<LogWriter> {
                 let mut log = LogWriter::new(true)?;
                 log.set_file_entry("command", "evaluate");
@@ -122,7 +161,7 @@ pub fn run(args: EvaluateArgs) -> Result<ExitCode> {
                 Ok(log)
             })
         });
-        let report = evaluate(&suites, &specs, |i| factories[i].make(), &mut |ep: &EpisodeDone<'_>| {
+        let report = prepared.run(&mut |ep: &EpisodeDone<'_>| {
             bar.set_position(ep.done as u64);
             bar.set_message(format!("({} on {})", ep.controller.name, ep.suite.name()));
             let key = (suite_index(ep.suite), ep.map_index, ep.task_index);
@@ -152,38 +191,7 @@ pub fn run(args: EvaluateArgs) -> Result<ExitCode> {
         };
         Ok((report?, log))
     })?;
-    let mut report = report;
-    let elapsed = t0.elapsed();
-    bar.finish_and_clear();
-    report.missing = missing;
-
-    #[allow(clippy::print_stdout)]
-    {
-        print!("{}", report.markdown());
-        if args.failures {
-            print!("\n{}", report.failures_markdown());
-        }
-        println!(
-            "\n_{total} episodes ({} controllers) in {:.2} s on {} threads._",
-            specs.len(),
-            elapsed.as_secs_f64(),
-            rayon::current_num_threads()
-        );
-    }
-    if let (Some(log), Some(path)) = (log, &args.record) {
-        log.finish_to(path).with_context(|| format!("{}: cannot write the log", path.display()))?;
-    }
-    if let Some(path) = &args.json {
-        write_atomic(path, report.to_json()?.as_bytes())?;
-    }
-    if let Some(dir) = plots {
-        let written = draw(dir, &args.plot_format, &suites, &specs, &report, &paths)?;
-        #[allow(clippy::print_stderr)]
-        {
-            eprintln!("wrote {written} figures to {}", dir.display());
-        }
-    }
-    Ok(ExitCode::SUCCESS)
+    Ok((report, paths, log))
 }
 
 /// The (suite, map, task) triples that get a figure.
@@ -302,12 +310,4 @@ fn known_map_plan(map: &ftrnav_map::Map, task: &ftrnav_map::StartGoal) -> Result
         .known_map_plan_in(&world, task)
         .map_err(|e| anyhow::anyhow!("{}: the global plan: {e}", map.name))?;
     Ok(plan.iter().map(|p| [p.x, p.y]).collect())
-}
-
-/// Fails early, before minutes of simulation, when an output file cannot
-/// be written.
-fn check_writable(out: &Path) -> Result<()> {
-    let dir = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).with_context(|| format!("{}: cannot create folder", dir.display()))?;
-    tempfile::NamedTempFile::new_in(dir).map(drop).with_context(|| format!("{}: cannot write here", out.display()))
 }

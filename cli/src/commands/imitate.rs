@@ -3,7 +3,7 @@
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
-use ftrnav_eval::registry::{SuiteOptions, build_suites};
+use ftrnav_eval::suites::{SuiteOptions, build_suites};
 use ftrnav_imitate::{ImitateConfig, Progress, Task, Tasks};
 use ftrnav_lstm::{Arch, InputKind};
 use ftrnav_map::{Sampler, Split};
@@ -130,7 +130,7 @@ fn build_tasks(args: &ImitateArgs) -> Result<Tasks> {
     crate::maps::guard_learning(&maps, &[], "imitate", args.allow_test_maps)?;
     for (i, map) in maps.iter().enumerate() {
         let profile = map.robot_profile();
-        let seed = ftrnav_data::collect::mix_seed(&[args.seed, 0x1_0000 + i as u64]);
+        let seed = ftrnav_map::mix_seed(&[args.seed, 0x1_0000 + i as u64]);
         let pairs = Sampler::new(args.pairs, seed)
             .sample(map, &profile, seed)
             .with_context(|| format!("sampling pairs on {}", map.name))?;
@@ -138,7 +138,7 @@ fn build_tasks(args: &ImitateArgs) -> Result<Tasks> {
         let w = tasks.worlds.len();
         tasks.worlds.push(world);
         for (k, task) in pairs.into_iter().enumerate() {
-            tasks.train.push(Task { world: w, task, seed: ftrnav_data::collect::mix_seed(&[seed, k as u64]) });
+            tasks.train.push(Task { world: w, task, seed: ftrnav_map::mix_seed(&[seed, k as u64]) });
         }
     }
     // Procedural worlds: train seeds depend on --seed, validation ones are
@@ -156,7 +156,7 @@ fn build_tasks(args: &ImitateArgs) -> Result<Tasks> {
             list.extend(pairs.into_iter().enumerate().map(|(i, task)| Task {
                 world: w,
                 task,
-                seed: ftrnav_data::collect::mix_seed(&[world_seed, i as u64]),
+                seed: ftrnav_map::mix_seed(&[world_seed, i as u64]),
             }));
         }
     }

@@ -296,11 +296,11 @@ fn validation_maps(args: &RefineArgs) -> Result<Vec<Map>> {
     if args.validation_suites.is_empty() {
         return Ok(Vec::new());
     }
-    let options = ftrnav_eval::registry::SuiteOptions {
+    let options = ftrnav_eval::suites::SuiteOptions {
         barn_dir: args.barn_dir.clone(),
-        ..ftrnav_eval::registry::SuiteOptions::default()
+        ..ftrnav_eval::suites::SuiteOptions::default()
     };
-    let suites = ftrnav_eval::registry::build_suites(&args.validation_suites, &options)?;
+    let suites = ftrnav_eval::suites::build_suites(&args.validation_suites, &options)?;
     let mut out = Vec::new();
     for s in suites {
         if s.kind.split() != Some(ftrnav_map::Split::Validation) {

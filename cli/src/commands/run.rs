@@ -2,9 +2,9 @@
 
 use std::process::ExitCode;
 
-use anyhow::{Context, Result, bail};
-use ftrnav_map::StartGoal;
-use ftrnav_world::{Pose, World, run_episode};
+use anyhow::{Context, Result};
+use ftrnav_map::{StartGoal, TaskChoice};
+use ftrnav_world::{World, run_episode};
 
 use crate::args::RunArgs;
 use crate::controllers;
@@ -14,30 +14,20 @@ use crate::output::{parse_numbers, write_atomic};
 pub fn run(args: RunArgs) -> Result<ExitCode> {
     let mut map = ftrnav_map::load_named(&args.map.to_string_lossy(), args.scale)?;
     let name = match &args.global {
-        Some(_) => ftrnav_eval::registry::with_global(&args.controller)?,
+        Some(_) => ftrnav_controllers::with_global(&args.controller)?,
         None => args.controller.clone(),
     };
     let mut controller = controllers::make_with(&name, args.model.as_deref())?;
-    let mut task = match (&args.start, &args.goal) {
+    // The command line takes the heading in degrees; `choose` radians.
+    let choice = match (&args.start, &args.goal) {
         (Some(s), Some(g)) => {
             let s = parse_numbers(s, "--start", 2, 3)?;
             let g = parse_numbers(g, "--goal", 2, 2)?;
-            let mut t = StartGoal::facing_goal([s[0], s[1]], [g[0], g[1]]);
-            if let Some(th) = s.get(2) {
-                t.start = Pose::new(s[0], s[1], th.to_radians());
-            }
-            t
+            TaskChoice::Given { start: [s[0], s[1]], heading: s.get(2).map(|d| d.to_radians()), goal: [g[0], g[1]] }
         }
-        _ => {
-            let pairs = map.pairs(&map.robot_profile())?;
-            if pairs.is_empty() {
-                bail!("{}: the map has no start–goal pairs; give --start and --goal", args.map.display());
-            }
-            pairs.get(args.pair).cloned().with_context(|| {
-                format!("--pair {}: the map has {} pairs (0–{})", args.pair, pairs.len(), pairs.len() - 1)
-            })?
-        }
+        _ => TaskChoice::Pair(args.pair),
     };
+    let mut task = StartGoal::choose(&map, &choice).with_context(|| format!("--pair {}", args.pair))?;
     task.max_steps = args.max_steps;
     if let Some(density) = args.unmapped {
         let keep = [[task.start.x, task.start.y], task.goal];

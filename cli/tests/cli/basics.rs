@@ -86,7 +86,7 @@ fn run_behind_the_global_planner_draws_its_plan_and_refuses_what_it_cannot_plan(
 
 #[test]
 fn map_info_reads_every_format() {
-    let data = root().join("../shared/data");
+    let data = root().join("data");
     for (file, expect) in [
         (root().join("maps/home.toml"), "pairs        100"),
         (data.join("barn/grid/grid_1.txt"), "pairs        1"),
@@ -117,6 +117,11 @@ fn bad_input_fails_cleanly() {
     std::fs::write(&bad_map, "format = 1\nname = \"x\"\nbounds = { min = [0.0, 0.0], max = [10.0, 10.0] }\n[[obstacle]]\ntype = \"disc\"\ncenter = [5.0, 5.0]\nradius = nan\n").unwrap();
     let out = dir.path().join("out.mcap");
     let out_s = out.to_str().unwrap();
+    // A file where the output's folder should be: no folder can be made
+    // there, even by root.
+    let blocker = dir.path().join("blocker");
+    std::fs::write(&blocker, "a file").unwrap();
+    let under_file = blocker.join("d.mcap");
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["run", "--map", bad_map.to_str().unwrap()], "obstacle[0]"),
         (vec!["run", "--map", "maps/nope.toml"], "nope.toml"),
@@ -126,7 +131,7 @@ fn bad_input_fails_cleanly() {
         (vec!["run", "--map", "maps/home.toml", "--pair", "500"], "--pair 500"),
         (vec!["collect", "--out", out_s, "--episodes", "0"], "--episodes"),
         (vec!["collect", "--out", out_s, "--maps", "empty,atlantis"], "unknown map `atlantis`"),
-        (vec!["collect", "--out", "/nonexistent/dir/d.mcap", "--episodes", "1"], "cannot write"),
+        (vec!["collect", "--out", under_file.to_str().unwrap(), "--episodes", "1"], "cannot write"),
         (vec!["collect", "--out", out_s, "--maps", "empty,home"], "home is in the test split"),
         (
             vec!["refine", "--model", "models/lstm-ft", "--out", out_s, "--mixed-map", "fig19d-u-shape"],

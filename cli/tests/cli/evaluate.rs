@@ -187,10 +187,7 @@ fn bad_evaluate_arguments_fail_cleanly() {
 
 #[test]
 fn evaluate_runs_the_external_map_suites() {
-    let data = root().join("../shared/data");
-    if !data.is_dir() {
-        return; // the shared data sets are not on this machine
-    }
+    let data = root().join("data");
     let dir = tempfile::tempdir().unwrap();
     let json = dir.path().join("r.json");
     let scen = data.join("movingai/scen/random-32-32-10-random-1.scen");

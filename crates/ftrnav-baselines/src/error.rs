@@ -1,3 +1,5 @@
+//! The error of this crate.
+
 use ftrnav_map::MapError;
 
 /// What can go wrong in this crate.

@@ -68,19 +68,27 @@ pub use dwa::{Dwa, DwaParams};
 pub use error::BaselineError;
 pub use teacher::{AStarTeacher, Knowledge, STALL_STEPS, TeacherParams, UNBLOCK_TRAVEL};
 
-use ftrnav_world::Controller;
+use std::sync::Arc;
+
+use ftrnav_world::{Controller, MakeController};
 
 /// The names [`by_name`] knows.
 pub const NAMES: [&str; 5] = ["dwa", "apf", "astar", "astar-seen", "astar-global"];
 
 /// The baseline called `name` (one of [`NAMES`]) with default parameters.
 pub fn by_name(name: &str) -> Option<Box<dyn Controller>> {
-    match name {
-        "dwa" => Some(Box::new(Dwa::default())),
-        "apf" => Some(Box::new(Apf::default())),
-        "astar" => Some(Box::new(AStarTeacher::default())),
-        "astar-seen" => Some(Box::new(AStarTeacher::new(TeacherParams::seen()))),
-        "astar-global" => Some(Box::new(AStarTeacher::new(TeacherParams::global()))),
-        _ => None,
-    }
+    maker(name).map(|m| m.make())
+}
+
+/// The maker of the baseline called `name` (one of [`NAMES`]): each
+/// [`MakeController::make`] gives a fresh one with default parameters.
+pub fn maker(name: &str) -> Option<Arc<dyn MakeController>> {
+    Some(match name {
+        "dwa" => Arc::new(Dwa::default()),
+        "apf" => Arc::new(Apf::default()),
+        "astar" => Arc::new(AStarTeacher::default()),
+        "astar-seen" => Arc::new(AStarTeacher::new(TeacherParams::seen())),
+        "astar-global" => Arc::new(AStarTeacher::new(TeacherParams::global())),
+        _ => return None,
+    })
 }

@@ -2,8 +2,8 @@
 //! maps from seeded random start–goal pairs and keep its episodes as
 //! training and test sequences.
 
-use ftrnav_map::{Map, Sampler, StartGoal};
-use ftrnav_world::{Controller, EngineError, Job, Outcome, World, run_batch};
+use ftrnav_map::{Map, Sampler, StartGoal, mix_seed};
+use ftrnav_world::{EngineError, Job, MakeController, Outcome, World, run_batch};
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
@@ -92,18 +92,6 @@ pub struct CollectProgress {
     pub attempts: usize,
 }
 
-/// SplitMix64 of a few words: independent, reproducible sub-seeds.
-pub fn mix_seed(parts: &[u64]) -> u64 {
-    let mut z = 0x9E37_79B9_7F4A_7C15u64;
-    for &p in parts {
-        z = z.wrapping_add(p).wrapping_add(0x9E37_79B9_7F4A_7C15);
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-    }
-    z
-}
-
 fn split_tag(split: Split) -> u64 {
     match split {
         Split::Train => 1,
@@ -111,20 +99,19 @@ fn split_tag(split: Split) -> u64 {
     }
 }
 
-/// Runs the collection. `make` builds a controller by name (the caller
-/// knows the fuzzy controllers; this crate does not depend on them).
+/// Runs the collection. `makers` holds one maker per name of
+/// `config.controllers`, in its order, resolved once by the caller (who
+/// knows the controllers; this crate does not depend on them): every
+/// episode gets a fresh controller from its maker.
 /// Episodes run in parallel in batches; each attempt is a pure function of
 /// its index, and batches are scanned in order, so the dataset does not
 /// depend on the thread count.
-pub fn collect<F>(
+pub fn collect<M: MakeController>(
     maps: &[Map],
     config: &CollectConfig,
-    make: F,
+    makers: &[M],
     progress: &mut dyn FnMut(CollectProgress),
-) -> Result<Dataset, CollectError>
-where
-    F: Fn(&str) -> Option<Box<dyn Controller>> + Sync,
-{
+) -> Result<Dataset, CollectError> {
     if maps.is_empty() {
         return Err(CollectError::Config("no maps to collect on".into()));
     }
@@ -134,9 +121,17 @@ where
     if config.controllers.is_empty() {
         return Err(CollectError::Config("no controllers given".into()));
     }
-    for c in &config.controllers {
-        if make(c).is_none() {
-            return Err(CollectError::Config(format!("unknown controller `{c}`")));
+    if makers.len() != config.controllers.len() {
+        return Err(CollectError::Config(format!(
+            "{} controller makers for {} controller names",
+            makers.len(),
+            config.controllers.len()
+        )));
+    }
+    for (m, name) in makers.iter().zip(&config.controllers) {
+        let made = m.make();
+        if made.name() != name.as_str() {
+            return Err(CollectError::Config(format!("the maker for `{name}` makes `{}`", made.name())));
         }
     }
     let worlds: Vec<World> = maps.iter().map(World::new).collect::<Result<_, _>>()?;
@@ -174,10 +169,7 @@ where
                     }
                 })
                 .collect();
-            // Names were checked above, so `make` cannot fail here.
-            let results = run_batch(&worlds, &jobs, |job| {
-                make(&config.controllers[job.tag]).unwrap_or_else(|| Box::new(ftrnav_world::Seek::default()))
-            });
+            let results = run_batch(&worlds, &jobs, |job| makers[job.tag].make());
             for (k, res) in results.into_iter().enumerate() {
                 let rec = res?;
                 let a = next + k;

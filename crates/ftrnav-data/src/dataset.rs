@@ -1,3 +1,6 @@
+//! The FL dataset in memory: sequences of features and targets, with their
+//! split and metadata.
+
 use ftrnav_geom::Pose;
 use ftrnav_world::{Features, Outcome};
 use serde::{Deserialize, Serialize};

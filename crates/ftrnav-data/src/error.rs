@@ -1,3 +1,5 @@
+//! The error of reading or writing a data file; every variant names the file.
+
 use std::path::PathBuf;
 
 use thiserror::Error;

@@ -1,7 +1,8 @@
+//! The error of building or running an evaluation.
+
 use std::path::PathBuf;
 
 use ftrnav_baselines::BaselineError;
-use ftrnav_lstm::LstmError;
 use ftrnav_map::MapError;
 use ftrnav_world::EngineError;
 
@@ -58,54 +59,36 @@ pub enum EvalError {
         /// Why it is empty.
         reason: String,
     },
+    /// Every controller asked for is missing its model.
+    #[error("no controller can run: {}", missing.iter().map(|m| m.reason.as_str()).collect::<Vec<_>>().join("; "))]
+    NothingToRun {
+        /// Each controller and why it cannot run.
+        missing: Vec<ftrnav_controllers::Missing>,
+    },
+    /// A suite's data folder is not there and no setting named another.
+    #[error("suite {suite}: no data at {looked_for}; name it with `{setting}`")]
+    NoData {
+        /// The suite's name.
+        suite: String,
+        /// Where the default data should be.
+        looked_for: String,
+        /// The setting that names the data (a field of
+        /// [`crate::suites::SuiteOptions`]).
+        setting: &'static str,
+    },
     /// A setting is out of range.
     #[error("{name}: {reason}")]
     BadSetting {
-        /// The setting (as the user knows it, e.g. `--barn-k`).
+        /// The setting, by its field name in [`crate::suites::SuiteOptions`]
+        /// or [`crate::BarnSettings`] (`barn_k`, `pairs` …); the command line
+        /// shows it as its flag (`--barn-k`).
         name: String,
         /// What is wrong with it.
         reason: String,
     },
-    /// A controller name that no controller has; the message lists the
-    /// known ones ([`crate::registry::controller_names`]).
-    #[error("unknown controller `{name}` (known: {})", crate::registry::controller_names().join(", "))]
-    UnknownController {
-        /// The name as given.
-        name: String,
-    },
-    /// A controller that runs a model given by its folder (`lstm`) was
-    /// named without one.
-    #[error("controller `{name}` needs a model folder")]
-    NeedsModel {
-        /// The controller's name.
-        name: String,
-    },
-    /// A controller that has no model was given a model folder.
-    #[error("controller `{name}` takes no model folder (only lstm, lstm-ft and lstm-ftr do)")]
-    TakesNoModel {
-        /// The controller's name.
-        name: String,
-    },
-    /// An LSTM controller's model folder could not be loaded.
-    #[error("controller `{name}`: cannot load the model at {}: {error}", dir.display())]
-    Model {
-        /// The controller's name.
-        name: String,
-        /// The model folder.
-        dir: PathBuf,
-        /// What went wrong; part of the message (naming the file), so it
-        /// is not repeated as the error's source.
-        error: Box<LstmError>,
-    },
-    /// A list of controllers names one twice.
-    #[error("controller `{name}` is listed twice")]
-    DuplicateController {
-        /// The name listed twice.
-        name: String,
-    },
-    /// A list of controllers is empty.
-    #[error("no controller given")]
-    NoController,
+    /// A controller name or list could not be resolved.
+    #[error(transparent)]
+    Controllers(#[from] ftrnav_controllers::ControllersError),
     /// A suite name that no suite has; the message lists the known ones.
     #[error(
         "unknown suite `{name}` (known: {})",

@@ -27,8 +27,8 @@
 //!   ([`Report::to_json`], format [`REPORT_FORMAT`] version
 //!   [`REPORT_VERSION`]) and markdown tables laid out like the paper's
 //!   ([`Report::markdown`]).
-//! - **By name** ([`registry`]): controllers and suites as the command
-//!   line and the Python module name them.
+//! - **By name** ([`suites`]): suites as the command line and the Python
+//!   module name them (controllers by name: `ftrnav_controllers`).
 //!
 //! ```
 //! use ftrnav_eval::{ControllerSpec, Suite, evaluate};
@@ -59,13 +59,16 @@ mod report;
 mod run;
 mod suite;
 
-pub mod registry;
+mod named;
 pub mod stats;
+pub mod suites;
 
 pub use error::EvalError;
+pub use ftrnav_controllers::{ControllerSpec, Missing};
 pub use metrics::{Aggregator, ControllerMetrics, EpisodeRow, FactorRates, Rates, barn_score, percentile};
-pub use report::{Missing, REPORT_FORMAT, REPORT_VERSION, Report, SeedGroup, SuiteInfo, display_name, seed_group};
-pub use run::{ControllerSpec, EpisodeDone, evaluate};
+pub use named::{NamedEvaluation, Prepared};
+pub use report::{REPORT_FORMAT, REPORT_VERSION, Report, SeedGroup, SuiteInfo, display_name, seed_group};
+pub use run::{EpisodeDone, evaluate};
 pub use suite::{
     BUDGET_FACTOR, BUILDING_PAIRS, BUILDING_WORLDS, BarnSettings, DEFAULT_BARN_SCALE, DEFAULT_SAMPLED_PAIRS,
     DYNAMIC_FACTORS, DYNAMIC_MOVERS, DYNAMIC_TEST_WORLDS, DYNAMIC_VAL_WORLDS, ROBOT_MEAN_SPEED, Suite, SuiteKind,

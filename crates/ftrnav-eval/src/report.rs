@@ -7,10 +7,11 @@ use std::fmt::Write as _;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
+use ftrnav_controllers::{ControllerSpec, Missing};
+
 use crate::EvalError;
 use crate::failure::FailureKind;
 use crate::metrics::ControllerMetrics;
-use crate::run::ControllerSpec;
 use crate::stats::{PairedTest, mean_sd};
 use crate::suite::{Suite, SuiteKind};
 
@@ -19,16 +20,6 @@ pub const REPORT_FORMAT: &str = "ftrnav.evaluate";
 /// The `version` field of the JSON report; bumped when a field changes
 /// meaning or disappears (new fields may appear without a bump).
 pub const REPORT_VERSION: u32 = 1;
-
-/// A controller that was asked for but could not run (e.g. its model is
-/// missing), and why.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Missing {
-    /// The controller's name.
-    pub controller: String,
-    /// What is missing, and how to make it.
-    pub reason: String,
-}
 
 /// What a suite ran on.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -1,28 +1,12 @@
 //! Running every controller on every task of every suite.
 
+use ftrnav_controllers::ControllerSpec;
 use ftrnav_world::{Controller, EpisodeRecord, Job, World, run_batch};
 
 use crate::EvalError;
 use crate::metrics::{Aggregator, EpisodeRow};
 use crate::report::Report;
 use crate::suite::{Suite, SuiteMap, SuiteTask};
-
-/// A controller taking part in an evaluation.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct ControllerSpec {
-    /// Its name (`fl`, `lstm-ftr`, `dwa` …), as reports show it.
-    pub name: String,
-    /// Digest of its model, for controllers that have one (reported in
-    /// the JSON and in episode logs).
-    pub model_digest: Option<String>,
-}
-
-impl ControllerSpec {
-    /// A controller without a model.
-    pub fn new(name: impl Into<String>) -> ControllerSpec {
-        ControllerSpec { name: name.into(), model_digest: None }
-    }
-}
 
 /// One finished episode, as the progress callback of [`evaluate`] sees it.
 /// Episodes arrive in job order (suite, map, task, controller), whatever

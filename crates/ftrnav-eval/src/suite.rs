@@ -4,7 +4,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use ftrnav_baselines::metrics::{DEFAULT_RESOLUTION, InflatedGrid};
-use ftrnav_data::collect::mix_seed;
+use ftrnav_map::mix_seed;
 use ftrnav_map::{Map, Sampler, Split, StartGoal};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -212,10 +212,10 @@ impl BarnSettings {
             reason: format!("must be {what}, got {v}"),
         };
         if !(self.scale.is_finite() && self.scale > 0.0) {
-            return Err(bad("--barn-scale", self.scale, "a finite number > 0 (m per cell)"));
+            return Err(bad("barn_scale", self.scale, "a finite number > 0 (m per cell)"));
         }
         if !(self.k.is_finite() && self.k > 0.0 && self.k <= 8.0) {
-            return Err(bad("--barn-k", self.k, "in (0, 8]"));
+            return Err(bad("barn_k", self.k, "in (0, 8]"));
         }
         if !(self.v_ref.is_finite() && self.v_ref > 0.0) {
             return Err(bad("v_ref", self.v_ref, "a finite number > 0 (m/step)"));
@@ -387,7 +387,7 @@ impl Suite {
     pub fn add_unmapped(&mut self, density: f32, seed: u64) -> Result<(), EvalError> {
         if !(density.is_finite() && density >= 0.0) {
             return Err(EvalError::BadSetting {
-                name: "--unmapped".into(),
+                name: "unmapped".into(),
                 reason: format!("must be a finite number >= 0 (obstacles per 100 m²), got {density}"),
             });
         }
@@ -453,7 +453,7 @@ fn nonempty(suite: Suite) -> Result<Suite, EvalError> {
 
 fn cap(limit: Option<usize>, what: &str) -> Result<Option<usize>, EvalError> {
     if limit == Some(0) {
-        return Err(EvalError::BadSetting { name: "--pairs".into(), reason: format!("must be at least 1 ({what})") });
+        return Err(EvalError::BadSetting { name: "pairs".into(), reason: format!("must be at least 1 ({what})") });
     }
     Ok(limit)
 }
@@ -687,7 +687,7 @@ impl Suite {
     pub fn sampled(kind: SuiteKind, maps: Vec<Map>, pairs: Option<usize>, seed: u64) -> Result<Suite, EvalError> {
         let pairs = cap(pairs, "pairs per map")?.unwrap_or(DEFAULT_SAMPLED_PAIRS);
         if maps.is_empty() {
-            return Err(EvalError::Empty { suite: kind.name().into(), reason: "no map given (--map FILE)".into() });
+            return Err(EvalError::Empty { suite: kind.name().into(), reason: "no map file given".into() });
         }
         let mut out = Vec::with_capacity(maps.len());
         let mut notes = Vec::new();

@@ -178,7 +178,7 @@ fn barn_suite_reads_a_folder_and_checks_its_settings() {
     let one = Suite::barn(SuiteKind::Barn, dir.path(), BarnSettings::new(), Some(1), 0).unwrap();
     assert_eq!(one.episodes(), 1);
     let bad = BarnSettings { k: 9.0, ..BarnSettings::new() };
-    assert!(Suite::barn(SuiteKind::Barn, dir.path(), bad, None, 0).unwrap_err().to_string().contains("--barn-k"));
+    assert!(Suite::barn(SuiteKind::Barn, dir.path(), bad, None, 0).unwrap_err().to_string().contains("barn_k"));
 }
 
 fn report_json(suites: &[Suite], threads: usize) -> serde_json::Value {
@@ -463,7 +463,7 @@ fn building_suites_scale_the_budget_to_the_path_and_take_unmapped_obstacles() {
     assert_eq!(suite.settings["unmapped_per_100m2"], 2.0);
     assert!(suite.description.contains("unmapped obstacles"), "{}", suite.description);
     let e = suite.add_unmapped(f32::NAN, 0).unwrap_err();
-    assert!(e.to_string().contains("--unmapped"), "{e}");
+    assert!(e.to_string().starts_with("unmapped:"), "{e}");
 }
 
 #[test]

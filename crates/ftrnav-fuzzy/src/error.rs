@@ -1,3 +1,5 @@
+//! The error of FL.
+
 /// What can go wrong in FL.
 #[derive(Debug, thiserror::Error)]
 pub enum FuzzyError {

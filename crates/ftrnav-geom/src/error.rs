@@ -1,3 +1,5 @@
+//! The error of this crate: a rejected shape or sensor configuration.
+
 use thiserror::Error;
 
 /// Why a shape or a sensor configuration was rejected.

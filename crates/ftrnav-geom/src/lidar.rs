@@ -1,3 +1,6 @@
+//! The 180° lidar: its configuration, the scan of a scene, and the five sectors
+//! of Assumption 1.
+
 use parry2d::query::Ray;
 use rand::RngCore;
 use rand_distr::{Distribution, Normal};

@@ -1,3 +1,5 @@
+//! Planar poses and angle wrapping.
+
 use serde::{Deserialize, Serialize};
 
 use crate::Vec2;

@@ -1,3 +1,6 @@
+//! The static obstacles of a world in one bounding-volume hierarchy, for ray
+//! casts, lidar fans and distance queries.
+
 use parry2d::bounding_volume::Aabb;
 use parry2d::partitioning::{Bvh, BvhBuildStrategy};
 use parry2d::query::Ray;

@@ -1,3 +1,6 @@
+//! Obstacle shapes as map files write them (boxes, discs, walls, polygons) and
+//! their parry2d forms.
+
 use parry2d::bounding_volume::Aabb;
 use parry2d::query::Ray;
 use parry2d::shape::{Ball, ConvexPolygon, Cuboid, SharedShape};

@@ -41,13 +41,13 @@
 //! The library never prints: progress goes to the `progress` callback.
 
 use ftrnav_baselines::{AStarTeacher, CARROT_LOOKAHEAD, Carrot, Knowledge, TeacherParams};
-use ftrnav_data::collect::mix_seed;
 use ftrnav_geom::Vec2;
 use ftrnav_lstm::{
     Arch, EpochReport, FastPlanner, FineTuneConfig, InputKind, LstmError, Model, ModelConfig, Track, TrainConfig,
     encode, fine_tune_tracks, train_tracks,
 };
 use ftrnav_map::StartGoal;
+use ftrnav_map::mix_seed;
 use ftrnav_world::{
     Action, Controller, ControllerError, EngineError, EpisodeSetup, Features, Observation, Outcome, SpeedLaw, World,
 };

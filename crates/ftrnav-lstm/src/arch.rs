@@ -1,3 +1,6 @@
+//! Hidden-layer architectures written as the paper does (`L8F4` …): parsing and
+//! display.
+
 use std::fmt;
 use std::str::FromStr;
 

@@ -1,3 +1,5 @@
+//! The error of this crate.
+
 use std::path::PathBuf;
 
 /// Everything that can go wrong in this crate.

@@ -1,3 +1,6 @@
+//! A trained network with its settings: the model folder (config JSON +
+//! safetensors), loading and saving.
+
 use ftrnav_world::{InputKind, SpeedLaw};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

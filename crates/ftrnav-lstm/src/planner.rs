@@ -1,3 +1,5 @@
+//! The LSTM planner as an engine controller, on the fast kernel.
+
 use candle_core::{DType, Tensor};
 use ftrnav_world::{Action, Controller, ControllerError, EpisodeSetup, InputKind, Observation, SpeedLaw};
 

@@ -1,3 +1,6 @@
+//! Supervised pretraining with candle: network and training settings, the epoch
+//! loop, its history.
+
 use std::time::Instant;
 
 use candle_core::backprop::GradStore;

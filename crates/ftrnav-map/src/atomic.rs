@@ -1,5 +1,9 @@
+//! Atomic file writes: a temporary file in the same folder, then a rename.
+
 use std::io::Write;
 use std::path::Path;
+
+use crate::MapError;
 
 /// Writes `bytes` to `path` through a temporary file in the same folder and
 /// a rename, so a failure never leaves a half-written file (and never
@@ -20,6 +24,24 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     }
     tmp.persist(path).map_err(|e| e.error)?;
     Ok(())
+}
+
+/// Checks, before minutes of work are spent, that a file can be written at
+/// `path`: its folder is created if needed and a temporary file made and
+/// removed there. The error says which folder or file failed.
+pub fn check_writable(path: &Path) -> Result<(), MapError> {
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    check_writable_dir(dir).map_err(|e| match e {
+        MapError::Io { source, .. } => MapError::Io { path: path.to_path_buf(), source },
+        e => e,
+    })
+}
+
+/// [`check_writable`] for a folder that will hold the outputs.
+pub fn check_writable_dir(dir: &Path) -> Result<(), MapError> {
+    let io = |source| MapError::Io { path: dir.to_path_buf(), source };
+    std::fs::create_dir_all(dir).map_err(io)?;
+    tempfile::NamedTempFile::new_in(dir).map(drop).map_err(io)
 }
 
 #[cfg(test)]

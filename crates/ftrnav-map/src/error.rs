@@ -1,3 +1,5 @@
+//! The error of reading or using a map; every variant names the file.
+
 use std::path::PathBuf;
 
 use thiserror::Error;

@@ -51,17 +51,17 @@ pub mod split;
 pub mod import;
 pub mod shipped;
 
-pub use atomic::write_atomic;
+pub use atomic::{check_writable, check_writable_dir, write_atomic};
 pub use error::MapError;
 pub use ftrnav_geom::Shape;
 pub use generate::{
     BUILDING_SEPARATION, BUILDING_SIZE, MOVER_SIZE, UNMAPPED_GAP, WorldKind, add_movers, add_unmapped, generate,
     world_seed,
 };
-pub use map::{Bounds, FORMAT_VERSION, Map, Pair, StartGoal};
+pub use map::{Bounds, FORMAT_VERSION, Map, Pair, StartGoal, TaskChoice};
 pub use mover::{MoveMode, Mover};
 pub use profile::RobotProfile;
-pub use sampler::{HeadingRule, Sampler};
+pub use sampler::{HeadingRule, Sampler, mix_seed};
 pub use split::{Split, barn_index, check_learning_use, check_learning_use_by_name, split_of_name};
 
 use std::path::Path;

@@ -1,3 +1,6 @@
+//! The native map format: bounds, obstacles, movers, pairs; reading, validation
+//! and writing.
+
 use std::path::{Path, PathBuf};
 
 use ftrnav_geom::{PlacedShape, Pose, Shape, StaticScene, Vec2};
@@ -98,6 +101,63 @@ impl StartGoal {
         let theta = (goal[1] - start[1]).atan2(goal[0] - start[0]);
         Self::new(Pose::new(start[0], start[1], theta), goal)
     }
+
+    /// The task a front end asks for on `map` (`ftrnav run`, Python's
+    /// `run_episode` and `Simulator`): the given start and goal, or the
+    /// map's own pair `k` ([`Map::pairs`]). Angles are radians here; the
+    /// command line, which takes degrees, converts before it calls.
+    ///
+    /// Fails when the map has no pairs, when `k` is out of range (the
+    /// message says how many there are), and where [`Map::pairs`] fails.
+    pub fn choose(map: &Map, choice: &TaskChoice) -> Result<StartGoal, MapError> {
+        match *choice {
+            TaskChoice::Given { start, heading, goal } => {
+                let mut t = StartGoal::facing_goal(start, goal);
+                if let Some(theta) = heading {
+                    t.start = Pose::new(start[0], start[1], theta);
+                }
+                Ok(t)
+            }
+            TaskChoice::Pair(k) => {
+                let mut pairs = map.pairs(&map.robot_profile())?;
+                let n = pairs.len();
+                let where_ =
+                    if map.source.as_os_str().is_empty() { PathBuf::from(&map.name) } else { map.source.clone() };
+                if n == 0 {
+                    return Err(MapError::invalid(
+                        where_,
+                        "pairs",
+                        "the map has no start–goal pairs; give a start and a goal",
+                    ));
+                }
+                if k >= n {
+                    return Err(MapError::invalid(
+                        where_,
+                        "pair",
+                        format!("pair {k}: the map has {n} pairs (0–{})", n - 1),
+                    ));
+                }
+                Ok(pairs.swap_remove(k))
+            }
+        }
+    }
+}
+
+/// Which task to run on a map ([`StartGoal::choose`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TaskChoice {
+    /// A start point, its heading (radians; `None`: facing the goal) and a
+    /// goal.
+    Given {
+        /// Start point (m).
+        start: [f32; 2],
+        /// Start heading (rad, counter-clockwise from +x); `None`: toward the goal.
+        heading: Option<f32>,
+        /// Goal point (m).
+        goal: [f32; 2],
+    },
+    /// The map's own pair with this index, from 0.
+    Pair(usize),
 }
 
 /// A world: bounds, obstacles, movers, tasks and robot overrides.

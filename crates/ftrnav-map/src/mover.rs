@@ -1,3 +1,5 @@
+//! Moving obstacles: a shape along waypoints, and where it is at a given time.
+
 use ftrnav_geom::{Shape, Vec2};
 use serde::{Deserialize, Serialize};
 

@@ -1,3 +1,5 @@
+//! The simulated robot profile: body, drive, sensor and episode limits.
+
 use ftrnav_geom::LidarConfig;
 use serde::{Deserialize, Serialize};
 

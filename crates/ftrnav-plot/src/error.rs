@@ -1,3 +1,5 @@
+//! The error of writing a figure; every variant names the output file.
+
 use std::path::PathBuf;
 
 /// Why a figure could not be written. Every variant names the output file.

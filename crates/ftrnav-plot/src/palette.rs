@@ -1,3 +1,5 @@
+//! The colours of per-controller series.
+
 /// Colours for per-controller series: Tableau 10, reordered so that the
 /// first entries stand out against black obstacles and the blue of mover
 /// tracks. Cycles after ten.

@@ -1,3 +1,5 @@
+//! The error of a refinement.
+
 use std::path::PathBuf;
 
 use thiserror::Error;

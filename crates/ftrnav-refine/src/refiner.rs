@@ -4,10 +4,11 @@
 
 use std::time::Instant;
 
-use ftrnav_data::{CollectConfig, Dataset, DatasetInfo, Sequence, SequenceMeta, Split, collect, collect::mix_seed};
+use ftrnav_data::{CollectConfig, Dataset, DatasetInfo, Sequence, SequenceMeta, Split, collect};
 use ftrnav_lstm::{EpochReport, FastPlanner, FineTuneConfig, Model, fine_tune};
+use ftrnav_map::mix_seed;
 use ftrnav_map::{Map, Sampler, StartGoal};
-use ftrnav_world::{Controller, EpisodeRecord, Job, Outcome, World, run_batch};
+use ftrnav_world::{EpisodeRecord, Job, Outcome, World, run_batch};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -206,8 +207,14 @@ impl Refiner {
                 mirror: false,
                 ..CollectConfig::default()
             };
-            let make = |name: &str| ftrnav_fuzzy::by_name(name).map(|c| Box::new(c) as Box<dyn Controller>);
-            collect(&maps.fl, &cc, make, &mut |_| {})?.sequences
+            let makers = cc
+                .controllers
+                .iter()
+                .map(|n| {
+                    ftrnav_fuzzy::by_name(n).ok_or_else(|| RefineError::Config(format!("unknown FL variant `{n}`")))
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            collect(&maps.fl, &cc, &makers, &mut |_| {})?.sequences
         };
         Ok(Refiner { config, maps, worlds, test_world, test_tasks, fl_pool })
     }

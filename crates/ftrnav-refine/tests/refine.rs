@@ -7,14 +7,15 @@
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 
-use ftrnav_data::{CollectConfig, Sequence, collect, collect::mix_seed};
+use ftrnav_data::{CollectConfig, Sequence, collect};
 use ftrnav_lstm::{FastPlanner, Model, OMEGA_LIMIT, TrainConfig, train};
 use ftrnav_map::Map;
+use ftrnav_map::mix_seed;
 use ftrnav_refine::{
     EXPLORER_NAME, ExploringPlanner, RefineConfig, RefineError, RefineMaps, Refiner, RunOptions, best_path,
     iteration_dir,
 };
-use ftrnav_world::{Controller, Outcome, World, run_episode};
+use ftrnav_world::{Outcome, World, run_episode};
 
 fn maps_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../maps")
@@ -60,8 +61,8 @@ fn model() -> &'static Model {
     static MODEL: OnceLock<Model> = OnceLock::new();
     MODEL.get_or_init(|| {
         let cc = CollectConfig { episodes: 10, test_episodes: 0, seed: 3, ..CollectConfig::default() };
-        let make = |n: &str| ftrnav_fuzzy::by_name(n).map(|c| Box::new(c) as Box<dyn Controller>);
-        let data: Vec<Sequence> = collect(&[load("empty")], &cc, make, &mut |_| {}).unwrap().sequences;
+        let makers: Vec<_> = cc.controllers.iter().map(|n| ftrnav_fuzzy::by_name(n).unwrap()).collect();
+        let data: Vec<Sequence> = collect(&[load("empty")], &cc, &makers, &mut |_| {}).unwrap().sequences;
         let mut config = TrainConfig { epochs: 60, batch_size: 10, learning_rate: 0.01, ..TrainConfig::default() };
         config.model.arch = "L8F4".parse().unwrap();
         train(&config, &data, &[], &mut |_| {}).unwrap().model

@@ -1,3 +1,5 @@
+//! Many episodes in parallel on the rayon pool, each from its own seed.
+
 use ftrnav_map::StartGoal;
 use rayon::prelude::*;
 

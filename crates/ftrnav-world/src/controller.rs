@@ -1,3 +1,5 @@
+//! The `Controller` trait, what a controller sees at each step, and `Seek`.
+
 use ftrnav_geom::{Lidar, Pose, StaticScene, Vec2};
 use ftrnav_map::RobotProfile;
 use serde::{Deserialize, Serialize};
@@ -139,6 +141,21 @@ pub trait Controller: Send {
     /// episode ends ([`crate::Summary::plans`]).
     fn plans(&self) -> Option<usize> {
         None
+    }
+}
+
+/// Makes a fresh controller for each episode. Resolved once per run (a
+/// model is loaded once and shared), then called for every episode, on any
+/// thread. Every `Controller + Clone + Sync` is its own maker: a fresh
+/// controller is a clone of it as it was built.
+pub trait MakeController: Send + Sync {
+    /// A fresh controller, not yet reset.
+    fn make(&self) -> Box<dyn Controller>;
+}
+
+impl<C: Controller + Clone + Sync + 'static> MakeController for C {
+    fn make(&self) -> Box<dyn Controller> {
+        Box::new(self.clone())
     }
 }
 

@@ -1,3 +1,6 @@
+//! The episode runner: outcomes, step records and the loop that drives a
+//! controller.
+
 use std::time::Instant;
 
 use ftrnav_geom::{Lidar, StaticScene};

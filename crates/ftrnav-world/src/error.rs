@@ -1,3 +1,5 @@
+//! The error of running an episode.
+
 use thiserror::Error;
 
 use crate::ControllerError;

@@ -1,3 +1,6 @@
+//! The controller inputs: the seven features of Table 3 and the scan input of
+//! richer networks.
+
 use ftrnav_geom::{Sectors, Vec2, wrap_angle};
 use serde::{Deserialize, Serialize};
 

@@ -1,3 +1,5 @@
+//! Differential-drive kinematics, eq. (1), and the speed laws.
+
 use ftrnav_geom::{Pose, wrap_angle};
 use ftrnav_map::RobotProfile;
 use serde::{Deserialize, Serialize};

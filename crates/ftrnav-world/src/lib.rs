@@ -39,7 +39,7 @@ mod shield;
 mod world;
 
 pub use batch::{Job, run_batch};
-pub use controller::{Action, Controller, ControllerError, EpisodeSetup, Observation, Seek};
+pub use controller::{Action, Controller, ControllerError, EpisodeSetup, MakeController, Observation, Seek};
 pub use costfield::{CostField, FieldConfig, SeenMap};
 pub use episode::{Episode, EpisodeRecord, Outcome, StepRecord, Summary, run_episode};
 pub use error::EngineError;

@@ -1,3 +1,5 @@
+//! The world: static scene, movers, swept collisions of the robot (rapier2d).
+
 use ftrnav_geom::parry2d::query::{ShapeCastOptions, cast_shapes};
 use ftrnav_geom::parry2d::shape::Ball;
 use ftrnav_geom::{Lidar, PlacedShape, Pose, Pose2, StaticScene, Vec2};

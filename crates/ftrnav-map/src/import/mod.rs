@@ -156,9 +156,9 @@ pub(crate) fn read_text(path: &Path) -> Result<String, MapError> {
 pub(crate) mod testutil {
     use std::path::PathBuf;
 
-    /// `/work/shared/data`, seen from this crate.
+    /// The repository's `data/` folder (the shipped benchmark maps).
     pub fn data(rel: &str) -> PathBuf {
-        PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data")).join(rel)
+        PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../data")).join(rel)
     }
 
     /// The `D` of "`K of N pairs kept, D dropped`".

@@ -1,0 +1,188 @@
+//! [`read_log`]: an episode log back into its steps, checked against its
+//! metadata.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use ftrnav_world::Pose;
+use serde::Deserialize;
+
+use super::*;
+use crate::DataError;
+use crate::mcap_io::{McapIn, read_mcap};
+
+/// An episode log read back.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Log {
+    /// The `ftrnav.log` record.
+    pub meta: BTreeMap<String, String>,
+    /// Every episode, by index.
+    pub episodes: Vec<LoggedEpisode>,
+    /// Message count per topic (every channel in the file).
+    pub channels: BTreeMap<String, usize>,
+    /// Schema name per topic.
+    pub schemas: BTreeMap<String, String>,
+}
+
+/// One episode read back.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoggedEpisode {
+    /// Its index in the log.
+    pub index: u32,
+    /// Its `ftrnav.episode` record (see the [module docs](self)).
+    pub meta: BTreeMap<String, String>,
+    /// Every step, in order.
+    pub steps: Vec<LoggedStep>,
+}
+
+impl LoggedEpisode {
+    /// A metadata entry.
+    pub fn get(&self, key: &str) -> Option<&str> {
+        self.meta.get(key).map(String::as_str)
+    }
+}
+
+/// One step read back: exactly what the [`StepRecord`](ftrnav_world::StepRecord) held.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoggedStep {
+    /// Step index, from 0.
+    pub step: u32,
+    /// Pose when the scan was taken.
+    pub pose: Pose,
+    /// Ranges, rightmost beam first (m).
+    pub scan: Vec<f32>,
+    /// The seven inputs in [`FEATURE_NAMES`](ftrnav_world::FEATURE_NAMES) order.
+    pub features: [f32; 7],
+    /// `(v, ω)` executed.
+    pub action: (f32, f32),
+    /// Decision time (ns).
+    pub decision_ns: u64,
+}
+
+#[derive(Deserialize)]
+struct ScanIn {
+    ranges: Vec<f32>,
+}
+
+#[derive(Deserialize)]
+struct XyIn {
+    x: f32,
+    y: f32,
+}
+
+#[derive(Deserialize)]
+struct TfIn {
+    translation: XyIn,
+}
+
+/// Reads a log written by [`LogWriter`]. A truncated or corrupt file, an
+/// MCAP that is not an ftrnav log (a dataset, say), another format
+/// version, or channels that disagree with each other or with the
+/// metadata are errors naming the file.
+pub fn read_log(path: &Path) -> Result<Log, DataError> {
+    let file = read_mcap(path)?;
+    let corrupt = |message: String| DataError::Corrupt { path: path.to_path_buf(), message };
+    let meta = file.metadata(FILE_META).ok_or_else(|| {
+        corrupt(if file.metadata(DATASET_META).is_some() {
+            format!("not an ftrnav log: it is an ftrnav dataset (`{DATASET_META}` metadata record, no `{FILE_META}`)")
+        } else {
+            format!("not an ftrnav log (no `{FILE_META}` metadata record; MCAP profile `{}`)", file.profile)
+        })
+    })?;
+    let version: u32 = meta
+        .get("format_version")
+        .and_then(|v| v.parse().ok())
+        .ok_or_else(|| corrupt("log metadata has no valid format_version".into()))?;
+    if version != LOG_FORMAT_VERSION {
+        return Err(DataError::Version {
+            path: path.to_path_buf(),
+            kind: "log",
+            found: version,
+            supported: LOG_FORMAT_VERSION,
+        });
+    }
+
+    let mut episodes: BTreeMap<u32, LoggedEpisode> = BTreeMap::new();
+    for (name, m) in &file.metadata {
+        if name != EPISODE_META {
+            continue;
+        }
+        let index: u32 = m
+            .get("index")
+            .and_then(|v| v.parse().ok())
+            .ok_or_else(|| corrupt(format!("an `{EPISODE_META}` record has no valid index")))?;
+        if episodes.insert(index, LoggedEpisode { index, meta: m.clone(), steps: Vec::new() }).is_some() {
+            return Err(corrupt(format!("episode {index} has two `{EPISODE_META}` records")));
+        }
+    }
+    let want: Option<usize> = meta.get("episodes").and_then(|v| v.parse().ok());
+    if want != Some(episodes.len()) {
+        return Err(corrupt(format!(
+            "metadata promises {} episodes but the file holds {} `{EPISODE_META}` records",
+            meta.get("episodes").map_or("?", String::as_str),
+            episodes.len()
+        )));
+    }
+
+    let (channels, schemas) = channel_counts(&file);
+    let by_time = |topic: &str| -> Result<BTreeMap<u64, &[u8]>, DataError> {
+        let mut out = BTreeMap::new();
+        for m in file.messages.iter().filter(|m| m.topic == topic) {
+            if out.insert(m.log_time, m.data.as_slice()).is_some() {
+                return Err(corrupt(format!("two {topic} messages at log time {} ns", m.log_time)));
+            }
+        }
+        Ok(out)
+    };
+    let scans = by_time("/scan")?;
+    let tfs = by_time("/tf")?;
+    for m in file.messages.iter().filter(|m| m.topic == "/features") {
+        let at = m.log_time;
+        let f: StepFeatures =
+            serde_json::from_slice(&m.data).map_err(|e| corrupt(format!("/features message at {at} ns: {e}")))?;
+        let ep = episodes
+            .get_mut(&f.episode)
+            .ok_or_else(|| corrupt(format!("/features at {at} ns names episode {}, which has no record", f.episode)))?;
+        let scan = scans.get(&at).ok_or_else(|| corrupt(format!("no /scan message at {at} ns, beside /features")))?;
+        let scan: ScanIn =
+            serde_json::from_slice(scan).map_err(|e| corrupt(format!("/scan message at {at} ns: {e}")))?;
+        let tf = tfs.get(&at).ok_or_else(|| corrupt(format!("no /tf message at {at} ns, beside /features")))?;
+        let tf: TfIn = serde_json::from_slice(tf).map_err(|e| corrupt(format!("/tf message at {at} ns: {e}")))?;
+        if tf.translation.x != f.pose.x || tf.translation.y != f.pose.y {
+            return Err(corrupt(format!(
+                "/tf at {at} ns puts the robot at ({}, {}) but /features says ({}, {})",
+                tf.translation.x, tf.translation.y, f.pose.x, f.pose.y
+            )));
+        }
+        ep.steps.push(LoggedStep {
+            step: f.step,
+            pose: f.pose,
+            scan: scan.ranges,
+            features: f.features.to_array(),
+            action: (f.action.v, f.action.omega),
+            decision_ns: f.decision_ns,
+        });
+    }
+    for ep in episodes.values() {
+        let want: Option<usize> = ep.get("steps").and_then(|v| v.parse().ok());
+        if want != Some(ep.steps.len()) {
+            return Err(corrupt(format!(
+                "episode {} promises {} steps but /features holds {}",
+                ep.index,
+                ep.get("steps").unwrap_or("?"),
+                ep.steps.len()
+            )));
+        }
+    }
+    Ok(Log { meta: meta.clone(), episodes: episodes.into_values().collect(), channels, schemas })
+}
+
+fn channel_counts(file: &McapIn) -> (BTreeMap<String, usize>, BTreeMap<String, String>) {
+    let mut counts = BTreeMap::new();
+    let mut schemas = BTreeMap::new();
+    for m in &file.messages {
+        *counts.entry(m.topic.clone()).or_insert(0) += 1;
+        schemas.entry(m.topic.clone()).or_insert_with(|| m.schema.clone());
+    }
+    (counts, schemas)
+}
