@@ -290,7 +290,7 @@ pub struct RunArgs {
     #[arg(long, value_name = "FILE|NAME")]
     pub map: PathBuf,
     /// Controller to drive the robot (see `--help` of the controller list below).
-    #[arg(long, default_value = "seek", value_name = "NAME", help = crate::controllers::HELP)]
+    #[arg(long, default_value = "seek", value_name = "NAME", help = ftrnav_controllers::CONTROLLER_HELP)]
     pub controller: String,
     /// Global planning: `astar` puts the controller behind A* on the known
     /// map (NAME+global), which hands it a carrot 3 m along the path and

@@ -10,7 +10,6 @@ use clap::Parser;
 
 mod args;
 mod commands;
-mod controllers;
 mod hints;
 mod maps;
 mod output;

@@ -96,6 +96,19 @@ pub fn run(args: EvaluateArgs) -> Result<ExitCode> {
             rayon::current_num_threads()
         );
     }
+    write_outputs(&args, &prepared, &report, &paths, log, plots)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The log, the JSON report and the figures, where asked for.
+fn write_outputs(
+    args: &EvaluateArgs,
+    prepared: &Prepared,
+    report: &ftrnav_eval::Report,
+    paths: &Paths,
+    log: Option<LogWriter>,
+    plots: Option<&Path>,
+) -> Result<()> {
     if let (Some(log), Some(path)) = (log, &args.record) {
         log.finish_to(path).with_context(|| format!("{}: cannot write the log", path.display()))?;
     }
@@ -103,13 +116,13 @@ pub fn run(args: EvaluateArgs) -> Result<ExitCode> {
         write_atomic(path, report.to_json()?.as_bytes())?;
     }
     if let Some(dir) = plots {
-        let written = draw(dir, &args.plot_format, &prepared.suites, &prepared.specs, &report, &paths)?;
+        let written = draw(dir, &args.plot_format, &prepared.suites, &prepared.specs, report, paths)?;
         #[allow(clippy::print_stderr)]
         {
             eprintln!("wrote {written} figures to {}", dir.display());
         }
     }
-    Ok(ExitCode::SUCCESS)
+    Ok(())
 }
 
 /// The evaluation the arguments ask for.

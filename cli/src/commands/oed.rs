@@ -1,33 +1,16 @@
 //! `ftrnav pretrain --oed`: the orthogonal-array study of §4.4 (Tables 4–5).
 
-use std::fmt::Write as _;
 use std::process::ExitCode;
 
 use anyhow::{Result, bail};
 use ftrnav_data::{Dataset, Sequence, Split};
 use ftrnav_lstm::{Arch, FastPlanner, Metrics, TrainConfig, train};
-use ftrnav_oed::{L25, anova};
+use ftrnav_oed::{BATCH, EPOCHS, Fit, HIDDEN, L25, LR, StudyRun, StudySetup, study_csv, study_markdown};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::args::PretrainArgs;
 use crate::output::{check_writable_dir, write_atomic};
 use crate::success::success_rate;
-
-/// The paper's factor levels, in Table 4's order.
-const LR: [f64; 5] = [0.1, 0.05, 0.01, 0.005, 0.001];
-const BATCH: [usize; 5] = [10, 20, 50, 100, 150];
-const EPOCHS: [usize; 5] = [200, 300, 400, 500, 600];
-const HIDDEN: [&str; 5] = ["L128", "L150", "L100F50", "L128F64", "L100L50"];
-
-struct Run {
-    lr: f64,
-    batch: usize,
-    epochs: usize,
-    hidden: &'static str,
-    train: Metrics,
-    test: Metrics,
-    success: f64,
-}
 
 /// Runs the 25 trainings, then writes the Table 4 and Table 5 layouts.
 pub fn run(args: &PretrainArgs) -> Result<ExitCode> {
@@ -51,126 +34,19 @@ pub fn run(args: &PretrainArgs) -> Result<ExitCode> {
     );
     let mut runs = Vec::with_capacity(L25.len());
     for (k, levels) in L25.iter().enumerate() {
-        let epochs = ((EPOCHS[levels[2]] as f64 * args.epoch_scale).round() as usize).max(1);
-        let hidden = HIDDEN[levels[3]];
-        let mut config = TrainConfig {
-            learning_rate: LR[levels[0]],
-            batch_size: BATCH[levels[1]],
-            epochs,
-            seed: args.seed,
-            dataset_digest: ds.digest(),
-            ..TrainConfig::default()
-        };
-        config.model.arch = hidden.parse::<Arch>()?;
-        bar.set_message(format!("lr {} batch {} epochs {epochs} {hidden}", config.learning_rate, config.batch_size));
-        let out = train(&config, &train_set, &test_set, &mut |r| {
-            bar.set_message(format!("{hidden} epoch {}/{} loss {:.5}", r.epoch, r.epochs, r.loss));
-        })?;
-        let success = match &map {
-            Some(m) => {
-                let model = &out.model;
-                let rep = success_rate(m, args.success_pairs, |_| Box::new(FastPlanner::new(model, "lstm")))?;
-                rep.reached as f64 / rep.total.max(1) as f64
-            }
-            None => f64::NAN,
-        };
-        runs.push(Run {
-            lr: config.learning_rate,
-            batch: config.batch_size,
-            epochs,
-            hidden,
-            train: out.train,
-            test: out.test,
-            success,
-        });
+        runs.push(train_run(args, &ds, (&train_set, &test_set), *levels, map.as_ref(), &bar)?);
         bar.set_position(k as u64 + 1);
     }
     bar.finish_and_clear();
 
-    let mut csv = String::from(
-        "no,lr,batch,epochs,hidden,train_r2,train_rmse,train_loss,test_r2,test_rmse,test_loss,success_rate\n",
-    );
-    let mut md = format!(
-        "# Orthogonal experimental design (L25(5^4))\n\nData: `{}` ({} train / {} test sequences); epochs × {}; seed {}; \
-         success rate on {} pairs of `{}`.\n\n## Runs (Table 4 layout)\n\n\
-         | No. | LR | BS | TT | HL | train R² | train RMSE | train loss | test R² | test RMSE | test loss | success |\n\
-         |---|---|---|---|---|---|---|---|---|---|---|---|\n",
-        args.data.display(),
-        train_set.len(),
-        test_set.len(),
-        args.epoch_scale,
-        args.seed,
-        args.success_pairs,
-        args.success_map
-    );
-    for (i, r) in runs.iter().enumerate() {
-        let _ = writeln!(
-            csv,
-            "{},{},{},{},{},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.4}",
-            i + 1,
-            r.lr,
-            r.batch,
-            r.epochs,
-            r.hidden,
-            r.train.r2,
-            r.train.rmse,
-            r.train.loss,
-            r.test.r2,
-            r.test.rmse,
-            r.test.loss,
-            r.success
-        );
-        let _ = writeln!(
-            md,
-            "| {} | {} | {} | {} | {} | {:.4} | {:.4} | {:.5} | {:.4} | {:.4} | {:.5} | {:.0} % |",
-            i + 1,
-            r.lr,
-            r.batch,
-            r.epochs,
-            r.hidden,
-            r.train.r2,
-            r.train.rmse,
-            r.train.loss,
-            r.test.r2,
-            r.test.rmse,
-            r.test.loss,
-            100.0 * r.success
-        );
-    }
-    let responses: [(&str, Vec<f64>); 2] = [
-        ("success rate", runs.iter().map(|r| r.success).collect()),
-        ("test R²", runs.iter().map(|r| r.test.r2).collect()),
-    ];
-    for (name, y) in &responses {
-        let _ = writeln!(md, "\n## ANOVA of the {name} (Table 5 layout)\n");
-        match anova(y, 0.05) {
-            None => {
-                let _ = writeln!(md, "Not computed: some runs gave no finite {name}.");
-            }
-            Some(t) => {
-                let _ = writeln!(md, "| Source | SS | df | F | F₀.₀₅ | F (paper's form) | F₀.₀₅(4, 16) | best level |");
-                let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
-                let names = ["LR", "BS", "TT", "HL"];
-                for (k, row) in t.rows.iter().enumerate() {
-                    let best = row.level_means.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).map_or(0, |b| b.0);
-                    let best = match k {
-                        0 => LR[best].to_string(),
-                        1 => BATCH[best].to_string(),
-                        2 => EPOCHS[best].to_string(),
-                        _ => HIDDEN[best].to_string(),
-                    };
-                    let (pf, pcrit) = t.paper_f(k);
-                    let _ = writeln!(
-                        md,
-                        "| {} | {:.4} | {} | {:.3} | {:.3} | {:.3} | {:.3} | {} |",
-                        names[k], row.ss, row.df, row.f, row.f_critical, pf, pcrit, best
-                    );
-                }
-                let _ = writeln!(md, "| Error | {:.4} | {} | | | | | |", t.ss_error, t.df_error);
-                let _ = writeln!(md, "| Total | {:.4} | 24 | | | | | |", t.ss_total);
-            }
-        }
-    }
+    let setup = StudySetup {
+        data: args.data.display().to_string(),
+        sequences: (train_set.len(), test_set.len()),
+        epoch_scale: args.epoch_scale,
+        seed: args.seed,
+        success: (args.success_pairs, args.success_map.clone()),
+    };
+    let (csv, md) = (study_csv(&runs), study_markdown(&setup, &runs));
     write_atomic(&args.out.join("oed.csv"), csv.as_bytes())?;
     write_atomic(&args.out.join("oed.md"), md.as_bytes())?;
     #[allow(clippy::print_stdout)]
@@ -179,4 +55,48 @@ pub fn run(args: &PretrainArgs) -> Result<ExitCode> {
         println!("\nwrote {} and {}", args.out.join("oed.md").display(), args.out.join("oed.csv").display());
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// One run of the study: trains at the factor levels `levels`, then (with
+/// a success map) measures the planner's success rate.
+fn train_run(
+    args: &PretrainArgs,
+    ds: &Dataset,
+    (train_set, test_set): (&[Sequence], &[Sequence]),
+    levels: [usize; 4],
+    map: Option<&ftrnav_map::Map>,
+    bar: &ProgressBar,
+) -> Result<StudyRun> {
+    let epochs = ((EPOCHS[levels[2]] as f64 * args.epoch_scale).round() as usize).max(1);
+    let hidden = HIDDEN[levels[3]];
+    let mut config = TrainConfig {
+        learning_rate: LR[levels[0]],
+        batch_size: BATCH[levels[1]],
+        epochs,
+        seed: args.seed,
+        dataset_digest: ds.digest(),
+        ..TrainConfig::default()
+    };
+    config.model.arch = hidden.parse::<Arch>()?;
+    bar.set_message(format!("lr {} batch {} epochs {epochs} {hidden}", config.learning_rate, config.batch_size));
+    let out = train(&config, train_set, test_set, &mut |r| {
+        bar.set_message(format!("{hidden} epoch {}/{} loss {:.5}", r.epoch, r.epochs, r.loss));
+    })?;
+    let success = match map {
+        Some(m) => {
+            let model = &out.model;
+            success_rate(m, args.success_pairs, || Box::new(FastPlanner::new(model, "lstm")))?.rate()
+        }
+        None => f64::NAN,
+    };
+    let fit = |m: &Metrics| Fit { r2: m.r2, rmse: m.rmse, loss: m.loss };
+    Ok(StudyRun {
+        lr: config.learning_rate,
+        batch: config.batch_size,
+        epochs,
+        hidden,
+        train: fit(&out.train),
+        test: fit(&out.test),
+        success,
+    })
 }

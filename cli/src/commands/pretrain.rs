@@ -8,7 +8,7 @@ use ftrnav_lstm::{Arch, FastPlanner, TrainConfig, train};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::args::PretrainArgs;
-use crate::success::{SuccessReport, success_rate};
+use crate::success::success_rate;
 
 /// Trains, saves the model and prints the Table 7-style report.
 pub fn run(args: PretrainArgs) -> Result<ExitCode> {
@@ -55,7 +55,10 @@ pub fn run(args: PretrainArgs) -> Result<ExitCode> {
     } else {
         let map = ftrnav_map::load_named(&args.success_map, None)?;
         let model = &out.model;
-        Some(success_rate(&map, args.success_pairs, |_| Box::new(FastPlanner::new(model, "lstm-ft")))?)
+        Some((
+            map.name.clone(),
+            success_rate(&map, args.success_pairs, || Box::new(FastPlanner::new(model, "lstm-ft")))?,
+        ))
     };
     let last = out.history.last().map(|h| h.elapsed_s).unwrap_or_default();
     let mut lines = vec![
@@ -71,12 +74,15 @@ pub fn run(args: PretrainArgs) -> Result<ExitCode> {
         format!("| train | {:.4} | {:.4} | {:.6} |", out.train.r2, out.train.rmse, out.train.loss),
         format!("| test  | {:.4} | {:.4} | {:.6} |", out.test.r2, out.test.rmse, out.test.loss),
     ];
-    if let Some(SuccessReport { map, reached, total, path_length_mean }) = &success {
+    if let Some((map, stats)) = &success {
+        let path = stats.mean_path_length.map_or("none reached".into(), |m| format!("{m:.2} m"));
         lines.push(String::new());
         lines.push(format!(
-            "success     {reached}/{total} = {:.0} % on {map} (seeded pairs, like Table 6's last column); \
-             mean path of the successful ones {path_length_mean:.2} m",
-            100.0 * *reached as f64 / (*total).max(1) as f64
+            "success     {}/{} = {:.0} % on {map} (seeded pairs, like Table 6's last column); \
+             mean path of the successful ones {path}",
+            stats.reached,
+            stats.total,
+            100.0 * stats.rate()
         ));
     }
     lines.push(format!("digest      {}", out.model.digest()));

@@ -12,7 +12,7 @@ use ftrnav_data::LogWriter;
 use ftrnav_lstm::{EpochReport, Model};
 use ftrnav_map::Map;
 use ftrnav_refine::{
-    CurvePoint, IterationReport, LearningMap, Observer, RefineConfig, RefineMaps, RefineState, Refiner,
+    CurvePoint, IterationReport, LearningMap, Observer, RefineConfig, RefineMaps, RefineState, RefineSummary, Refiner,
     RolloutProgress, RunOptions,
 };
 use indicatif::{MultiProgress, ProgressBar, ProgressStyle};
@@ -25,36 +25,9 @@ const FIG17: &str = "fig17-path-length";
 
 /// Runs (or resumes) the refinement and prints the learning curve.
 pub fn run(args: RefineArgs) -> Result<ExitCode> {
-    let config = RefineConfig {
-        seed: args.seed,
-        epsilon: args.epsilon,
-        exploration_start: args.exploration_start,
-        exploration_step: args.exploration_step,
-        exploration_end: args.exploration_end,
-        rounds: args.rounds,
-        paths_per_pair: args.paths,
-        attempts_per_pair: args.attempts,
-        max_steps: args.max_steps,
-        dense_pairs: args.dense_pairs,
-        mixed_pairs: args.mixed_pairs,
-        fl_sequences: args.fl_sequences,
-        fl_pool: args.fl_pool,
-        mirror: !args.no_mirror,
-        learning_rate: args.lr,
-        epochs: args.epochs,
-        batch_size: args.batch,
-        grad_clip: args.grad_clip,
-        test_pairs: args.test_pairs,
-    };
+    let config = config(&args);
     config.validate()?;
-    let load = |name: &str| -> Result<Map> { Ok(ftrnav_map::load_named(name, None)?) };
-    let maps = RefineMaps {
-        dense: load(&args.dense_map)?,
-        mixed: load(&args.mixed_map)?,
-        fl: if args.fl_sequences == 0 { Vec::new() } else { crate::maps::load_list(&args.fl_maps, None)? },
-        test: load(&args.test_map)?,
-        validation: validation_maps(&args)?,
-    };
+    let maps = load_maps(&args)?;
     let learned_from: Vec<Map> =
         [&maps.dense, &maps.mixed, &maps.test].into_iter().chain(&maps.fl).chain(&maps.validation).cloned().collect();
     crate::maps::guard_learning(&learned_from, &[], "refine", args.allow_test_maps)?;
@@ -82,50 +55,80 @@ pub fn run(args: RefineArgs) -> Result<ExitCode> {
     if let (Some(path), Some(log)) = (&args.record, observer.log.take()) {
         log.finish_to(path)?;
     }
+    #[allow(clippy::print_stdout)]
+    for l in summary_lines(&args, &refiner, &summary, started.elapsed().as_secs_f64()) {
+        println!("{l}");
+    }
+    Ok(ExitCode::SUCCESS)
+}
 
+/// The refinement settings the arguments give.
+fn config(args: &RefineArgs) -> RefineConfig {
+    RefineConfig {
+        seed: args.seed,
+        epsilon: args.epsilon,
+        exploration_start: args.exploration_start,
+        exploration_step: args.exploration_step,
+        exploration_end: args.exploration_end,
+        rounds: args.rounds,
+        paths_per_pair: args.paths,
+        attempts_per_pair: args.attempts,
+        max_steps: args.max_steps,
+        dense_pairs: args.dense_pairs,
+        mixed_pairs: args.mixed_pairs,
+        fl_sequences: args.fl_sequences,
+        fl_pool: args.fl_pool,
+        mirror: !args.no_mirror,
+        learning_rate: args.lr,
+        epochs: args.epochs,
+        batch_size: args.batch,
+        grad_clip: args.grad_clip,
+        test_pairs: args.test_pairs,
+    }
+}
+
+/// The maps the arguments name.
+fn load_maps(args: &RefineArgs) -> Result<RefineMaps> {
+    let load = |name: &str| -> Result<Map> { Ok(ftrnav_map::load_named(name, None)?) };
+    Ok(RefineMaps {
+        dense: load(&args.dense_map)?,
+        mixed: load(&args.mixed_map)?,
+        fl: if args.fl_sequences == 0 { Vec::new() } else { crate::maps::load_list(&args.fl_maps, None)? },
+        test: load(&args.test_map)?,
+        validation: validation_maps(args)?,
+    })
+}
+
+/// What the command prints at the end: the run, the learning curve, the
+/// best iteration and where everything was written.
+fn summary_lines(args: &RefineArgs, refiner: &Refiner, summary: &RefineSummary, elapsed_s: f64) -> Vec<String> {
     let s = &summary.state;
     let mut lines = vec![
         format!(
-            "refined     {} → {} ({} iterations run now, {} of {} done, {:.1} s)",
+            "refined     {} → {} ({} iterations run now, {} of {} done, {elapsed_s:.1} s)",
             args.model.display(),
             args.out.display(),
             summary.ran,
             s.last_iteration,
             refiner.config().iterations(),
-            started.elapsed().as_secs_f64()
         ),
         String::new(),
-        "| iter | round |   e | success | mean path (m) | rollouts | seqs | wall (s) |".into(),
-        "|-----:|------:|----:|--------:|--------------:|---------:|-----:|---------:|".into(),
     ];
-    for p in &s.curve {
-        lines.push(format!(
-            "| {:>4} | {:>5} | {} | {:>6.0} % | {} | {:>8} | {:>4} | {:>8.1} |{}",
-            p.iteration,
-            p.round,
-            p.exploration.map_or("  -".to_string(), |e| format!("{e:.1}")),
-            100.0 * p.success.rate(),
-            p.success.mean_path_length.map_or(format!("{:>13}", "-"), |l| format!("{l:>13.2}")),
-            p.rollouts,
-            p.sequences,
-            p.wall_s,
-            if Some(p.iteration) == s.best_iteration { " ← best" } else { "" }
-        ));
-    }
+    lines.extend(ftrnav_refine::to_markdown(&s.curve, s.best_iteration).lines().map(str::to_string));
     lines.push(String::new());
     if let Some(b) = s.best_point() {
+        let on = if s.maps.validation.is_empty() {
+            s.maps.test.clone()
+        } else {
+            format!("{} + {} validation maps", s.maps.test, s.maps.validation.len())
+        };
         lines.push(format!(
-            "best        iteration {} (round {}): {}/{} = {:.0} % on {}, mean path {} → {}",
+            "best        iteration {} (round {}): {}/{} = {:.0} % on {on}, mean path {} → {}",
             b.iteration,
             b.round,
             b.success.reached,
             b.success.total,
             100.0 * b.success.rate(),
-            if s.maps.validation.is_empty() {
-                s.maps.test.clone()
-            } else {
-                format!("{} + {} validation maps", s.maps.test, s.maps.validation.len())
-            },
             b.success.mean_path_length.map_or("-".into(), |l| format!("{l:.2} m")),
             args.out.join(ftrnav_refine::checkpoint::BEST_DIR).display()
         ));
@@ -143,11 +146,7 @@ pub fn run(args: RefineArgs) -> Result<ExitCode> {
     if !summary.complete {
         lines.push(format!("stopped     after iteration {}; continue with --resume", s.last_iteration));
     }
-    #[allow(clippy::print_stdout)]
-    for l in lines {
-        println!("{l}");
-    }
-    Ok(ExitCode::SUCCESS)
+    lines
 }
 
 /// Figs. 16–17: success rate and mean path length per iteration (iteration

@@ -7,7 +7,6 @@ use ftrnav_map::{StartGoal, TaskChoice};
 use ftrnav_world::{World, run_episode};
 
 use crate::args::RunArgs;
-use crate::controllers;
 use crate::output::{parse_numbers, write_atomic};
 
 /// Runs one episode.
@@ -17,7 +16,7 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
         Some(_) => ftrnav_controllers::with_global(&args.controller)?,
         None => args.controller.clone(),
     };
-    let mut controller = controllers::make_with(&name, args.model.as_deref())?;
+    let mut controller = ftrnav_controllers::controller(&name, args.model.as_deref())?.make();
     // The command line takes the heading in degrees; `choose` radians.
     let choice = match (&args.start, &args.goal) {
         (Some(s), Some(g)) => {

@@ -19,8 +19,10 @@ fn run_prints_the_outcome_and_writes_plot_and_json() {
         json.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let out = stdout(&o);
-    assert!(out.contains("outcome      reached"), "{out}");
+    // Everything but the wall-clock decision time is a function of the seed.
+    insta::with_settings!({ filters => vec![(r"decision     [0-9.]+ µs mean", "decision     [t] µs mean")] }, {
+        insta::assert_snapshot!(stdout(&o));
+    });
     assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
     let rec: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
     assert_eq!(rec["outcome"], "reached");
@@ -86,16 +88,30 @@ fn run_behind_the_global_planner_draws_its_plan_and_refuses_what_it_cannot_plan(
 
 #[test]
 fn map_info_reads_every_format() {
-    let data = root().join("data");
-    for (file, expect) in [
-        (root().join("maps/home.toml"), "pairs        100"),
-        (data.join("barn/grid/grid_1.txt"), "pairs        1"),
-        (data.join("rosmaps/depot.yaml"), "30.2 × 15.35"),
-        (data.join("movingai/scen/random-32-32-10-random-1.scen"), "32 × 32 m"),
-    ] {
-        let o = ftrnav(&["map", "info", file.to_str().unwrap()]);
-        assert!(o.status.success(), "{}: {}", file.display(), stderr(&o));
-        assert!(stdout(&o).contains(expect), "{}: {}", file.display(), stdout(&o));
+    // Every shipped map, and one file of each imported format.
+    let mut files: Vec<String> = std::fs::read_dir(root().join("maps"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .map(|p| format!("maps/{}", p.file_name().unwrap().to_string_lossy()))
+        .collect();
+    files.sort();
+    files.extend(
+        [
+            "data/barn/grid/grid_1.txt",
+            "data/rosmaps/depot.yaml",
+            "data/rosmaps/turtlebot3_map.yaml",
+            "data/movingai/maps/maze-32-32-4.map",
+            "data/movingai/scen/random-32-32-10-random-1.scen",
+        ]
+        .map(String::from),
+    );
+    assert!(files.len() > 15, "{files:?}");
+    for file in &files {
+        let o = ftrnav(&["map", "info", file]);
+        assert!(o.status.success(), "{file}: {}", stderr(&o));
+        let name = file.replace(['/', '.'], "_");
+        insta::assert_snapshot!(format!("map_info__{name}"), stdout(&o));
     }
 }
 

@@ -525,3 +525,25 @@ fn a_fixed_pair_no_path_joins_is_named_in_the_notes() {
         suite.notes
     );
 }
+
+/// The report's markdown for the paper's maps and a few home pairs, with
+/// every wall-clock decision time set to fixed numbers (they differ run to
+/// run; everything else is a pure function of the seed).
+#[test]
+fn the_report_markdown_is_stable() {
+    let request = ftrnav_eval::NamedEvaluation {
+        suites: vec!["paper-static".into(), "home".into()],
+        controllers: vec!["fl".into(), "dwa".into(), "lstm-ftr".into()],
+        options: ftrnav_eval::suites::SuiteOptions { pairs: Some(4), ..Default::default() },
+        ..Default::default()
+    };
+    let mut report = request.prepare().unwrap().run(&mut |_| {}).unwrap();
+    for r in &mut report.results {
+        (r.decision_us_mean, r.decision_us_p50, r.decision_us_p99) = (1.0, 1.0, 2.0);
+        r.decision_time_saved_vs_fl_pct = r.decision_time_saved_vs_fl_pct.map(|_| 0.0);
+        for e in &mut r.per_episode {
+            e.decision_us_mean = 1.0;
+        }
+    }
+    insta::assert_snapshot!(report.markdown());
+}

@@ -177,7 +177,7 @@ impl ImitateConfig {
             }
             if !matches!(self.teacher_name.as_str(), "astar" | "astar-seen") {
                 return bad(
-                    "carrots come from the A* teacher's path: use --teacher astar or astar-seen, or --views goal",
+                    "carrots come from the A* teacher's path: use the teacher astar or astar-seen, or only the goal view",
                 );
             }
         }

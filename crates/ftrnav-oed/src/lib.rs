@@ -18,6 +18,10 @@
 //! F₀.₀₅(4, 16); [`AnovaTable::paper_f`] gives that variant, and the tests
 //! reproduce Table 5 from Table 4's success rates with it.)
 //!
+//! [`study_markdown`] and [`study_csv`] lay out the paper's own study of
+//! the LSTM's training settings (factor levels [`LR`], [`BATCH`],
+//! [`EPOCHS`], [`HIDDEN`]) as Tables 4 and 5 do.
+//!
 //! ```
 //! use ftrnav_oed::{L25, anova};
 //! // A response driven by factor 0 only.
@@ -27,8 +31,11 @@
 //! assert!(t.rows[1].ss < 1e-9);
 //! ```
 
+mod study;
+
 use serde::{Deserialize, Serialize};
 use statrs::distribution::{ContinuousCDF, FisherSnedecor};
+pub use study::{BATCH, EPOCHS, Fit, HIDDEN, LR, StudyRun, StudySetup, study_csv, study_markdown};
 
 /// Number of factors.
 pub const FACTORS: usize = 4;

@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::SuccessStats;
+use ftrnav_world::SuccessStats;
 
 /// One iteration of the learning curve. Iteration 0 is the starting
 /// model (LSTM_FT), measured before any refinement.
@@ -62,6 +62,30 @@ pub fn to_csv(curve: &[CurvePoint]) -> String {
     out
 }
 
+/// The curve as a markdown table, one row per point; `best` (an
+/// iteration) is marked `← best`.
+pub fn to_markdown(curve: &[CurvePoint], best: Option<usize>) -> String {
+    let mut out = String::from(
+        "| iter | round |   e | success | mean path (m) | rollouts | seqs | wall (s) |\n\
+         |-----:|------:|----:|--------:|--------------:|---------:|-----:|---------:|\n",
+    );
+    for p in curve {
+        out.push_str(&format!(
+            "| {:>4} | {:>5} | {} | {:>6.0} % | {} | {:>8} | {:>4} | {:>8.1} |{}\n",
+            p.iteration,
+            p.round,
+            p.exploration.map_or("  -".to_string(), |e| format!("{e:.1}")),
+            100.0 * p.success.rate(),
+            p.success.mean_path_length.map_or(format!("{:>13}", "-"), |l| format!("{l:>13.2}")),
+            p.rollouts,
+            p.sequences,
+            p.wall_s,
+            if Some(p.iteration) == best { " ← best" } else { "" }
+        ));
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -85,5 +109,26 @@ mod tests {
         assert_eq!(lines.len(), 2);
         assert_eq!(lines[1], "0,0,,0.9,20.5,0,0,1.235,9,10,0,,ab");
         assert_eq!(lines[0].split(',').count(), lines[1].split(',').count());
+    }
+
+    #[test]
+    fn the_markdown_table_marks_the_best_iteration() {
+        let point = |iteration: usize, reached: usize| CurvePoint {
+            iteration,
+            round: iteration,
+            exploration: (iteration > 0).then_some(0.5),
+            success: SuccessStats { reached, total: 10, mean_path_length: (reached > 0).then_some(30.0) },
+            rollouts: 100,
+            sequences: 20,
+            pairs_with_paths: 5,
+            train_loss: None,
+            wall_s: 2.0,
+            model_digest: "d".into(),
+        };
+        let md = to_markdown(&[point(0, 0), point(1, 7)], Some(1));
+        let rows: Vec<&str> = md.lines().collect();
+        assert_eq!(rows.len(), 4, "{md}");
+        assert!(rows[2].contains("   0 % |             - |") && !rows[2].ends_with("best"), "{md}");
+        assert!(rows[3].contains("| 0.5 |") && rows[3].contains("70 %") && rows[3].ends_with("← best"), "{md}");
     }
 }

@@ -57,12 +57,12 @@ mod score;
 
 pub use checkpoint::{RefineState, RefineSummary, RunOptions, iteration_dir};
 pub use config::{MapNames, RefineConfig, RefineMaps};
-pub use curve::{CSV_HEADER, CurvePoint, to_csv};
+pub use curve::{CSV_HEADER, CurvePoint, to_csv, to_markdown};
 pub use error::RefineError;
 pub use explore::{Choice, EXPLORER_NAME, ExploringPlanner, perturbed, roulette};
 pub use observer::{IterationReport, Observer};
 pub use refiner::{
-    ChosenPath, IterationOutput, LearningMap, PairSummary, PairTask, Refiner, RolloutProgress, Rollouts, SuccessStats,
-    success_rate,
+    ChosenPath, IterationOutput, LearningMap, PairSummary, PairTask, Refiner, RolloutProgress, Rollouts, success_rate,
+    success_rate_on,
 };
 pub use score::{best_path, min_max, rewards};

@@ -8,7 +8,7 @@ use ftrnav_data::{CollectConfig, Dataset, DatasetInfo, Sequence, SequenceMeta, S
 use ftrnav_lstm::{EpochReport, FastPlanner, FineTuneConfig, Model, fine_tune};
 use ftrnav_map::mix_seed;
 use ftrnav_map::{Map, Sampler, StartGoal};
-use ftrnav_world::{EpisodeRecord, Job, Outcome, World, run_batch};
+use ftrnav_world::{EpisodeRecord, Job, Outcome, SuccessStats, World, run_batch};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -110,32 +110,6 @@ pub struct RolloutProgress {
     pub episodes: usize,
     /// The most episodes the iteration may run (pairs × attempt cap).
     pub max_episodes: usize,
-}
-
-/// Success test result (§4.4): outcome counts over the test pairs.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct SuccessStats {
-    /// Episodes that reached the goal.
-    pub reached: usize,
-    /// Episodes run.
-    pub total: usize,
-    /// Mean path length of the successful ones (m); none when none succeeded.
-    pub mean_path_length: Option<f64>,
-}
-
-impl SuccessStats {
-    /// `reached / total`.
-    pub fn rate(&self) -> f64 {
-        self.reached as f64 / self.total.max(1) as f64
-    }
-
-    /// The selection order of §5.4: a higher success rate first, then a
-    /// shorter mean path.
-    pub fn better_than(&self, other: &SuccessStats) -> bool {
-        let len = |s: &SuccessStats| s.mean_path_length.unwrap_or(f64::INFINITY);
-        let (a, b) = (self.rate(), other.rate());
-        a > b || (a == b && len(self) < len(other))
-    }
 }
 
 /// Everything an iteration produced.
@@ -492,24 +466,12 @@ pub fn success_rate(world: &World, tasks: &[StartGoal], model: &Model) -> Result
 }
 
 /// The success test of `model` on `(world, task)` pairs over `worlds`
-/// (in parallel, noise seed = the task's index in `tasks`).
+/// (in parallel, noise seed = the task's index in `tasks`;
+/// [`ftrnav_world::success_rate`]).
 pub fn success_rate_on(
     worlds: &[World],
     tasks: &[(usize, StartGoal)],
     model: &Model,
 ) -> Result<SuccessStats, RefineError> {
-    let jobs: Vec<Job> = tasks
-        .iter()
-        .enumerate()
-        .map(|(i, (w, t))| Job { world: *w, task: t.clone(), seed: i as u64, tag: 0 })
-        .collect();
-    let (mut reached, mut length) = (0, 0.0);
-    for r in run_batch(worlds, &jobs, |_| Box::new(FastPlanner::new(model, "lstm-ftr"))) {
-        let r = r?;
-        if r.outcome == Outcome::Reached {
-            reached += 1;
-            length += f64::from(r.summary.path_length);
-        }
-    }
-    Ok(SuccessStats { reached, total: jobs.len(), mean_path_length: (reached > 0).then(|| length / reached as f64) })
+    Ok(ftrnav_world::success_rate(worlds, tasks, || Box::new(FastPlanner::new(model, "lstm-ftr")))?)
 }

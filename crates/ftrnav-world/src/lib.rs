@@ -38,7 +38,7 @@ mod kinematics;
 mod shield;
 mod world;
 
-pub use batch::{Job, run_batch};
+pub use batch::{Job, SuccessStats, run_batch, success_rate};
 pub use controller::{Action, Controller, ControllerError, EpisodeSetup, MakeController, Observation, Seek};
 pub use costfield::{CostField, FieldConfig, SeenMap};
 pub use episode::{Episode, EpisodeRecord, Outcome, StepRecord, Summary, run_episode};
