@@ -34,6 +34,20 @@ pub fn missing(m: &Missing) -> String {
     }
 }
 
+/// Setting names the libraries quote in their messages (`` `keep_failures` ``)
+/// and the flags that set them.
+const QUOTED_SETTINGS: [(&str, &str); 4] = [
+    ("`keep_failures`", "--keep-failures"),
+    ("`attempts_per_episode`", "--attempts-per-episode"),
+    ("`allow_test_maps`", "--allow-test-maps"),
+    ("`barn_k`", "--barn-k"),
+];
+
+/// A library message with each quoted setting shown as its flag.
+fn with_flags(message: String) -> String {
+    QUOTED_SETTINGS.iter().fold(message, |m, (setting, flag)| m.replace(setting, flag))
+}
+
 /// The whole error chain on one line, each setting shown as its flag.
 pub fn describe(err: &anyhow::Error) -> String {
     err.chain()
@@ -45,7 +59,7 @@ pub fn describe(err: &anyhow::Error) -> String {
             Some(EvalError::NoData { suite, looked_for, setting }) => {
                 format!("suite {suite}: no data at {looked_for}; give {}", flag(setting))
             }
-            _ => cause.to_string(),
+            _ => with_flags(cause.to_string()),
         })
         .collect::<Vec<_>>()
         .join(": ")
@@ -63,5 +77,7 @@ mod tests {
         assert_eq!(describe(&e.context("evaluate")), "evaluate: --barn-scale: must be > 0");
         assert_eq!(model_flag("lstm-ftr+shield#2"), Some("--model-ftr DIR"));
         assert_eq!(model_flag("dwa"), None);
+        let e = anyhow::anyhow!("home is in the test split: allow test maps (`allow_test_maps`) to use them");
+        assert_eq!(describe(&e), "home is in the test split: allow test maps (--allow-test-maps) to use them");
     }
 }

@@ -119,7 +119,7 @@ pub fn collect<'py>(
     let names = maps.unwrap_or_else(|| ftrnav_data::DEFAULT_COLLECT_MAPS.split(',').map(str::to_string).collect());
     let maps = names.iter().map(|n| crate::map::load_arg(n, None)).collect::<PyResult<Vec<_>>>()?;
     ftrnav_map::check_learning_use(&maps, "collect", allow_test_maps)
-        .map_err(|e| bad(e.to_string().replace("--allow-test-maps", "allow_test_maps=True")))?;
+        .map_err(|e| bad(e.to_string().replace("`allow_test_maps`", "allow_test_maps=True")))?;
     let defaults = CollectConfig::default();
     let config = CollectConfig {
         episodes,

@@ -65,7 +65,7 @@ pub enum CollectError {
     /// Too many episodes failed.
     #[error(
         "only {kept} of {wanted} {split} episodes succeeded in {attempts} attempts; \
-         use --keep-failures, other maps, or a larger attempt budget"
+         keep the failures (`keep_failures`), use other maps, or allow more attempts (`attempts_per_episode`)"
     )]
     TooFewSuccesses {
         /// "training" or "test".

@@ -649,7 +649,7 @@ impl Suite {
         if saturated > 0 {
             notes.push(format!(
                 "on {saturated} of {n} worlds k·T_opt is at least the {}-step budget, so any success there scores \
-                 exactly 1/k = {:.3}; a smaller --barn-k makes the score rank speed",
+                 exactly 1/k = {:.3}; a smaller k (`barn_k`) makes the score rank speed",
                 ftrnav_map::RobotProfile::default().max_steps,
                 1.0 / settings.k
             ));

@@ -62,7 +62,7 @@ pub enum MapError {
     /// [`crate::split`]).
     #[error(
         "{} {} the test split: `{command}` does not learn from test maps (they are for reported results only); \
-         pass --allow-test-maps to use them anyway",
+         allow test maps (`allow_test_maps`) to use them anyway",
         .maps.join(", "),
         if .maps.len() == 1 { "is in" } else { "are in" }
     )]

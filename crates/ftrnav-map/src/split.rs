@@ -157,7 +157,7 @@ mod tests {
         let empty = crate::shipped::load("empty").unwrap();
         let e = check_learning_use(&[empty.clone(), home.clone()], "collect", false).unwrap_err();
         let msg = e.to_string();
-        assert!(msg.contains("home") && msg.contains("collect") && msg.contains("--allow-test-maps"), "{msg}");
+        assert!(msg.contains("home") && msg.contains("collect") && msg.contains("allow_test_maps"), "{msg}");
         assert_eq!(check_learning_use(&[empty.clone(), home], "collect", true).unwrap(), ["home"]);
         assert!(check_learning_use(&[empty], "collect", false).unwrap().is_empty());
         let e = check_learning_use_by_name(&["grid_5".into(), "mine".into()], "pretrain", false).unwrap_err();
