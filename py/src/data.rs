@@ -130,12 +130,7 @@ pub fn collect<'py>(
         mirror,
         ..defaults
     };
-    let makers = config
-        .controllers
-        .iter()
-        .map(|n| ftrnav_controllers::controller(n, None))
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(to_py)?;
+    let makers = ftrnav_controllers::controllers(&config.controllers).map_err(to_py)?;
     let ds = py
         .detach(|| {
             let ds = ftrnav_data::collect(&maps, &config, &makers, &mut |_| {})?;

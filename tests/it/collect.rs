@@ -108,3 +108,14 @@ fn a_mirrored_episode_replayed_in_the_mirrored_map_gives_the_mirrored_path() {
         }
     }
 }
+
+#[test]
+fn collect_refuses_makers_that_do_not_match_its_names() {
+    let maps = collection_maps();
+    let config = CollectConfig { episodes: 1, test_episodes: 0, ..Default::default() };
+    let left = ftrnav_fuzzy::by_name("fl-left").expect("fl-left");
+    let e = collect(&maps, &config, std::slice::from_ref(&left), &mut |_| {}).unwrap_err();
+    assert!(e.to_string().contains("1 controller makers for 2 controller names"), "{e}");
+    let e = collect(&maps, &config, &[left.clone(), left], &mut |_| {}).unwrap_err();
+    assert!(e.to_string().contains("the maker for `fl-right` makes `fl-left`"), "{e}");
+}

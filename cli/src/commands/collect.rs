@@ -19,7 +19,7 @@ pub fn run(args: CollectArgs) -> Result<ExitCode> {
     maps::guard_learning(&maps, &[], "collect", args.allow_test_maps)?;
     let names: Vec<String> =
         args.controllers.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect();
-    let makers = names.iter().map(|n| ftrnav_controllers::controller(n, None)).collect::<Result<Vec<_>, _>>()?;
+    let makers = ftrnav_controllers::controllers(&names)?;
     check_writable(&args.out)?;
     let config = CollectConfig {
         episodes: args.episodes,

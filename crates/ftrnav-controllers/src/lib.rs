@@ -306,6 +306,13 @@ pub fn controller(name: &str, model: Option<&Path>) -> Result<ControllerFactory,
     Ok(ControllerFactory(Kind::Named(name.to_string(), maker), Layers::default()))
 }
 
+/// Every controller of `names`, in order, each through [`controller`] on
+/// its shipped model: what `collect` runs (from the command line and from
+/// Python). Fails on the first name [`controller`] refuses.
+pub fn controllers(names: &[String]) -> Result<Vec<ControllerFactory>, ControllersError> {
+    names.iter().map(|n| controller(n, None)).collect()
+}
+
 /// Model folders for the shipped LSTM planners; `None` uses
 /// [`shipped_model_dir`].
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
