@@ -7,7 +7,7 @@
 
 use std::hint::black_box;
 
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, criterion_group};
 use ftrnav_benches::{barn_map, shipped_map};
 use ftrnav_map::Map;
 use ftrnav_world::{Controller, EpisodeSetup, Observation, Seek, World, run_episode};
@@ -36,31 +36,58 @@ fn scans(c: &mut Criterion) {
     bench_scan(c, "barn_1 at 1 m per cell", &barn);
 }
 
+/// An FL episode recorded on a map's first pair, whose observations the
+/// decision benches replay (so branches and caches see realistic inputs).
+struct Recorded {
+    world: World,
+    task: ftrnav_map::StartGoal,
+    rec: ftrnav_world::EpisodeRecord,
+    profile: ftrnav_map::RobotProfile,
+    lidar: ftrnav_world::Lidar,
+    goal: ftrnav_geom::Vec2,
+}
+
+impl Recorded {
+    fn new(map: &Map) -> Recorded {
+        let world = World::new(map).expect("world");
+        let task = map.pairs(&map.robot_profile()).expect("pairs")[0].clone();
+        let rec =
+            run_episode(&mut world.clone(), &task, &mut ftrnav_fuzzy::by_name("fl").expect("fl"), 0).expect("episode");
+        let (profile, lidar) = (world.profile().clone(), world.lidar().clone());
+        let goal = ftrnav_geom::Vec2::from(task.goal);
+        Recorded { world, task, rec, profile, lidar, goal }
+    }
+
+    fn len(&self) -> usize {
+        self.rec.steps.len()
+    }
+
+    /// What the robot saw before step `i`.
+    fn observation(&self, i: usize) -> Observation<'_> {
+        let s = &self.rec.steps[i];
+        Observation {
+            step: s.step as usize,
+            pose: s.pose,
+            goal: self.goal,
+            scan: &s.scan,
+            features: s.features,
+            profile: &self.profile,
+            lidar: &self.lidar,
+        }
+    }
+}
+
 /// One decision of `ctl`, cycling through the observations of a recorded
-/// episode (so branches and caches see realistic inputs).
+/// episode.
 fn bench_decision(c: &mut Criterion, label: &str, map: &Map, ctl: &mut dyn Controller) {
-    let world = World::new(map).expect("world");
-    let task = map.pairs(&map.robot_profile()).expect("pairs")[0].clone();
-    let rec =
-        run_episode(&mut world.clone(), &task, &mut ftrnav_fuzzy::by_name("fl").expect("fl"), 0).expect("episode");
-    let (profile, lidar) = (world.profile().clone(), world.lidar().clone());
-    let goal = ftrnav_geom::Vec2::from(task.goal);
-    ctl.reset(&EpisodeSetup { start: task.start, goal, profile: &profile, lidar: &lidar, scene: Some(world.scene()) });
+    let r = Recorded::new(map);
+    let scene = Some(r.world.scene());
+    ctl.reset(&EpisodeSetup { start: r.task.start, goal: r.goal, profile: &r.profile, lidar: &r.lidar, scene });
     let mut i = 0;
     c.bench_function(&format!("decision/{label}"), |b| {
         b.iter(|| {
-            let s = &rec.steps[i];
-            i = (i + 1) % rec.steps.len();
-            let obs = Observation {
-                step: s.step as usize,
-                pose: s.pose,
-                goal,
-                scan: &s.scan,
-                features: s.features,
-                profile: &profile,
-                lidar: &lidar,
-            };
-            black_box(ctl.decide(black_box(&obs)).expect("decides"))
+            i = (i + 1) % r.len();
+            black_box(ctl.decide(black_box(&r.observation(i))).expect("decides"))
         })
     });
 }
@@ -135,5 +162,151 @@ fn plans(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, scans, decisions, episodes, plans);
-criterion_main!(benches);
+/// The raw input rows of `model` along a recorded FL episode on the multi-U
+/// map (what the decision benches feed, as rows), and the planner.
+fn lstm_rows(name: &str) -> (ftrnav_lstm::FastPlanner, Vec<f32>) {
+    let model =
+        ftrnav_lstm::Model::load(&ftrnav_benches::repo_root().join("models").join(name)).expect("shipped model");
+    let planner = ftrnav_lstm::FastPlanner::new(&model, name);
+    let r = Recorded::new(&shipped_map("fig19e-multi-u"));
+    let w = planner.input().width();
+    let mut rows = vec![0.0; r.len() * w];
+    for (i, row) in rows.chunks_exact_mut(w).enumerate() {
+        ftrnav_lstm::encode(planner.input(), &r.observation(i), row).expect("encodes");
+    }
+    (planner, rows)
+}
+
+/// One lockstep step of `lanes` lanes, each fed its own recorded row
+/// (lane `l` at step `i` reads row `i + 7l`).
+fn lockstep_step(
+    p: &mut ftrnav_lstm::LockstepPlanner,
+    rows: &[f32],
+    w: usize,
+    i: usize,
+    x: &mut [f32],
+    out: &mut [f32],
+) {
+    let n = rows.len() / w;
+    let lanes: Vec<usize> = (0..out.len()).collect();
+    for (l, row) in x.chunks_exact_mut(w).enumerate() {
+        row.copy_from_slice(&rows[((i + 7 * l) % n) * w..][..w]);
+    }
+    p.predict(&lanes, x, out);
+}
+
+/// The LSTM kernel: the memory floor (streaming the packed weights once),
+/// one decision alone, and decisions in lockstep batches of B = 1, 8, 32
+/// and 128 on one thread and on two (time per decision), for the paper's
+/// LSTM_FT (`L128F64`) and lstm-nav (`L64F32`, 45 inputs).
+fn lstm(c: &mut Criterion) {
+    for name in ["lstm-ft", "lstm-nav"] {
+        let (mut planner, rows) = lstm_rows(name);
+        let w = planner.input().width();
+        let kb = planner.weight_bytes() as f64 / 1000.0;
+        c.bench_function(&format!("lstm/floor/{name}/stream {kb:.0} KB of weights"), |b| {
+            b.iter(|| black_box(&planner).stream_weights())
+        });
+        let n = rows.len() / w;
+        let mut i = 0;
+        c.bench_function(&format!("lstm/alone/{name}/one decision"), |b| {
+            b.iter(|| {
+                i = (i + 1) % n;
+                black_box(planner.predict(black_box(&rows[i * w..][..w])))
+            })
+        });
+        for threads in [1, 2] {
+            for lanes in [1, 8, 32, 128] {
+                let id = format!("lstm/lockstep/{name}/B={lanes}, {threads} thread(s)/per decision");
+                c.bench_function(&id, |b| {
+                    b.iter_custom(|iters| {
+                        let run = || {
+                            let mut p = ftrnav_lstm::LockstepPlanner::new(&planner, lanes);
+                            let (mut x, mut out) = (vec![0.0; lanes * w], vec![0.0; lanes]);
+                            let t0 = std::time::Instant::now();
+                            for i in 0..iters as usize {
+                                lockstep_step(&mut p, &rows, w, i, &mut x, &mut out);
+                                black_box(&out);
+                            }
+                            t0.elapsed()
+                        };
+                        let wall = std::thread::scope(|s| {
+                            let handles: Vec<_> = (0..threads).map(|_| s.spawn(run)).collect();
+                            handles.into_iter().map(|h| h.join().expect("bench thread")).max().expect("a thread")
+                        });
+                        wall / (lanes * threads) as u32
+                    })
+                });
+            }
+        }
+        planner.reset_state();
+    }
+}
+
+/// After the criterion groups: each LSTM bench as a multiple of the memory
+/// floor measured in the same run, interleaved so that both see the same
+/// machine state (absolute times move 20–40 % between runs here).
+#[allow(clippy::print_stdout)] // the bench's own report, beside criterion's
+fn floor_ratios() {
+    println!("\nLSTM decisions against the memory floor of the same run (medians of 41 interleaved rounds):\n");
+    println!("| model | floor | one decision | × floor | lockstep B=32, 1 thread, per decision | × floor |");
+    println!("|---|---|---|---|---|---|");
+    for name in ["lstm-ft", "lstm-nav"] {
+        let (mut planner, rows) = lstm_rows(name);
+        let w = planner.input().width();
+        let n = rows.len() / w;
+        let mut lock = ftrnav_lstm::LockstepPlanner::new(&planner, 32);
+        let (mut x, mut out) = (vec![0.0; 32 * w], vec![0.0; 32]);
+        let time = |f: &mut dyn FnMut(usize), reps: usize| {
+            let t0 = std::time::Instant::now();
+            for i in 0..reps {
+                f(i);
+            }
+            t0.elapsed().as_nanos() as f64 / reps as f64
+        };
+        let (mut floor, mut alone, mut batch) = (Vec::new(), Vec::new(), Vec::new());
+        for _ in 0..41 {
+            floor.push(time(
+                &mut |_| {
+                    black_box(planner.stream_weights());
+                },
+                2000,
+            ));
+            alone.push(time(
+                &mut |i| {
+                    black_box(planner.predict(&rows[(i % n) * w..][..w]));
+                },
+                2000,
+            ));
+            batch.push(time(&mut |i| lockstep_step(&mut lock, &rows, w, i, &mut x, &mut out), 100) / 32.0);
+        }
+        let median = |v: &mut Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        };
+        let (f, a, b) = (median(&mut floor), median(&mut alone), median(&mut batch));
+        println!(
+            "| {name} | {:.2} µs | {:.2} µs | {:.2} | {:.2} µs | {:.2} |",
+            f / 1e3,
+            a / 1e3,
+            a / f,
+            b / 1e3,
+            b / f
+        );
+    }
+}
+
+criterion_group!(benches, scans, decisions, episodes, plans, lstm);
+
+fn main() {
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+    // The ratio table goes with the LSTM benches: printed when they ran
+    // (no filter, or one naming them), not in `cargo test`'s quick pass.
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let filter = args.iter().find(|a| !a.starts_with('-'));
+    let listing = args.iter().any(|a| a == "--list" || a == "--test");
+    if !listing && filter.is_none_or(|f| f.starts_with("lstm")) {
+        floor_ratios();
+    }
+}

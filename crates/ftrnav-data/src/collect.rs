@@ -3,7 +3,7 @@
 //! training and test sequences.
 
 use ftrnav_map::{Map, Sampler, StartGoal, mix_seed};
-use ftrnav_world::{EngineError, Job, MakeController, Outcome, World, run_batch};
+use ftrnav_world::{EngineError, Job, MakeController, Outcome, World, run_kinds};
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
@@ -169,7 +169,7 @@ pub fn collect<M: MakeController>(
                     }
                 })
                 .collect();
-            let results = run_batch(&worlds, &jobs, |job| makers[job.tag].make());
+            let results = run_kinds(&worlds, &jobs, makers.len(), |job| job.tag, |k| makers[k].make());
             for (k, res) in results.into_iter().enumerate() {
                 let rec = res?;
                 let a = next + k;

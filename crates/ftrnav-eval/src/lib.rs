@@ -12,7 +12,7 @@
 //!   shortest path on the known map inflated by the robot radius, computed
 //!   once and shared by every controller.
 //! - **Running** ([`evaluate`]): every controller on every task, episodes
-//!   in parallel through [`ftrnav_world::run_batch`]; the results do not
+//!   in parallel through [`ftrnav_world::run_kinds`] (LSTM episodes in lockstep groups); the results do not
 //!   depend on the thread count. Progress (and every full episode record,
 //!   for logging or plotting) is handed to a callback; the library never
 //!   prints.

@@ -1,7 +1,7 @@
 //! Running every controller on every task of every suite.
 
 use ftrnav_controllers::ControllerSpec;
-use ftrnav_world::{Controller, EpisodeRecord, Job, World, run_batch};
+use ftrnav_world::{Controller, EpisodeRecord, Job, World, run_kinds};
 
 use crate::EvalError;
 use crate::metrics::{Aggregator, EpisodeRow};
@@ -48,7 +48,8 @@ struct Slot {
 ///
 /// `make(i)` builds a fresh controller `controllers[i]` (one per episode).
 /// Episodes run in parallel on the current rayon pool through
-/// [`run_batch`], in chunks so that `on_episode` can report progress;
+/// [`ftrnav_world::run_kinds`] (so an LSTM's episodes run in lockstep groups), in chunks
+/// of up to 64 tasks per controller so that `on_episode` can report progress;
 /// each episode is a pure function of its task, seed and controller, so
 /// the report (decision times aside, which are wall-clock) is identical
 /// on any number of threads.
@@ -84,12 +85,12 @@ where
     }
     let mut aggs: Vec<Vec<Aggregator>> = suites.iter().map(|_| vec![Aggregator::new(); controllers.len()]).collect();
     let total = jobs.len();
-    // Big enough to keep every thread busy (episodes differ in length),
-    // small enough for a live progress bar.
-    let chunk = 64.max(8 * rayon::current_num_threads());
+    // Big enough to keep every thread busy (episodes differ in length) and
+    // to fill lockstep groups, small enough for a live progress bar.
+    let chunk = 64.max(8 * rayon::current_num_threads()) * controllers.len();
     let mut done = 0;
     for batch in jobs.chunks(chunk) {
-        let results = run_batch(&worlds, batch, |job| make(slots[job.tag].controller));
+        let results = run_kinds(&worlds, batch, controllers.len(), |job| slots[job.tag].controller, &make);
         for (job, result) in batch.iter().zip(results) {
             let slot = slots[job.tag];
             let suite = &suites[slot.suite];

@@ -49,8 +49,11 @@ use crate::cell::cell_row;
 use crate::model::INPUTS;
 use crate::model::{Model, Normalization, OMEGA_LIMIT};
 
+mod lockstep;
 #[cfg(target_arch = "x86_64")]
 mod x86;
+
+pub(crate) use lockstep::Lockstep;
 
 /// Outputs of one packed row block of the portable kernel; the AVX and
 /// AVX-512 kernels pack blocks up to 2 and 4 times as wide.
@@ -152,6 +155,23 @@ impl Packed {
             }
         }
         Packed { rows, k, lines, w, b }
+    }
+
+    /// The weight of row `r`, input `j`.
+    fn weight(&self, r: usize, j: usize) -> f32 {
+        let width = self.lines * LINE;
+        let (blk, lane) = (r / width, r % width);
+        self.w[(blk * self.k + j) * self.lines + lane / LINE].0[lane % LINE]
+    }
+
+    /// The bias of row `r`.
+    fn bias(&self, r: usize) -> f32 {
+        self.b[r / LINE].0[r % LINE]
+    }
+
+    /// The same matrix packed in blocks of at most `max_lines` lines.
+    fn repacked(&self, max_lines: usize) -> Packed {
+        Packed::new(max_lines, self.rows, self.k, |r, j| self.weight(r, j), |r| self.bias(r))
     }
 
     /// Outputs including the padding.
@@ -381,6 +401,63 @@ impl Kernel {
     pub(crate) fn step(&mut self, x: &[f32]) -> f32 {
         self.step_raw(x).clamp(-OMEGA_LIMIT, OMEGA_LIMIT)
     }
+
+    /// Bytes of packed weights and biases one step reads.
+    pub(crate) fn weight_bytes(&self) -> usize {
+        self.matrices().map(|p| (p.w.len() + p.b.len()) * size_of::<Line>()).sum()
+    }
+
+    /// Reads every packed weight and bias once, in memory order, and
+    /// returns their sum: the memory floor of one step, for benchmarks.
+    pub(crate) fn stream(&self) -> f32 {
+        #[cfg(target_arch = "x86_64")]
+        if self.isa != Isa::Portable {
+            #[allow(unsafe_code)]
+            // SAFETY: `stream_avx` needs only AVX, which every level but
+            // `Portable` includes, and `self.isa` is a level this CPU has.
+            unsafe {
+                return self.stream_avx();
+            }
+        }
+        self.stream_with()
+    }
+
+    /// [`Kernel::stream`] compiled for AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn stream_avx(&self) -> f32 {
+        self.stream_with()
+    }
+
+    /// The sum of [`Kernel::stream`] into four lines of independent
+    /// accumulators (so that the adds overlap and memory sets the pace).
+    #[inline(always)]
+    fn stream_with(&self) -> f32 {
+        let mut acc = [[0.0f32; LINE]; 4];
+        for p in self.matrices() {
+            for lines in [&p.w, &p.b] {
+                let (chunks, rest) = lines.as_chunks::<4>();
+                for c in chunks {
+                    for (a, l) in acc.iter_mut().zip(c) {
+                        for (a, &w) in a.iter_mut().zip(&l.0) {
+                            *a += w;
+                        }
+                    }
+                }
+                for (a, l) in acc.iter_mut().zip(rest) {
+                    for (a, &w) in a.iter_mut().zip(&l.0) {
+                        *a += w;
+                    }
+                }
+            }
+        }
+        acc.iter().flatten().sum()
+    }
+
+    /// Every packed matrix: the layers' gates, then the FC layers.
+    fn matrices(&self) -> impl Iterator<Item = &Packed> {
+        self.layers.iter().map(|l| &l.gates).chain(&self.dense)
+    }
 }
 
 #[cfg(test)]
@@ -440,6 +517,75 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The golden tests' model of `spec`, with weights large enough that
+    /// the gates sometimes saturate.
+    fn scaled_model(spec: &str) -> Model {
+        let mut m = Model::new(spec.parse().expect("arch"), Normalization::default(), 3);
+        for b in m.weights.buffers_mut() {
+            for v in b.iter_mut() {
+                *v *= 1.5;
+            }
+        }
+        m
+    }
+
+    /// Every lane of a lockstep batch gives the very bits of its own
+    /// one-episode kernel, on every copy this CPU runs, whichever lanes
+    /// step together and in whatever order: a changing, shuffled subset
+    /// steps each time (the last group smaller), one lane is reset
+    /// midway, and the lanes' `h` and `c` match at the end too.
+    #[test]
+    fn lockstep_lanes_give_the_bits_of_single_steps() {
+        use rand::seq::SliceRandom;
+        for spec in ["L128F64", "L100L50", "L7L3F5F2", "L33F17F9"] {
+            let m = scaled_model(spec);
+            for isa in Isa::ALL {
+                let Some(kernel) = Kernel::with_isa(&m, isa) else { continue };
+                let lanes = 11;
+                let mut batch = Lockstep::new(&kernel, lanes);
+                let mut single = vec![kernel.clone(); lanes];
+                let mut rng = ChaCha8Rng::seed_from_u64(9);
+                let mut out = vec![0.0; lanes];
+                for t in 0..150 {
+                    let mut active: Vec<usize> = (0..lanes).filter(|_| rng.random_bool(0.7)).collect();
+                    active.shuffle(&mut rng);
+                    if t == 70 {
+                        batch.reset(3);
+                        single[3].reset();
+                    }
+                    let scale = if t % 50 < 10 { 6.0 } else { 1.0 };
+                    let rows: Vec<f32> =
+                        (0..active.len() * INPUTS).map(|_| rng.random_range(-3.0f32..3.0) * scale).collect();
+                    batch.step(&active, &rows, &mut out);
+                    for (n, &l) in active.iter().enumerate() {
+                        let want = single[l].step(&rows[n * INPUTS..][..INPUTS]);
+                        assert_eq!(out[n].to_bits(), want.to_bits(), "{spec} on {isa:?}, step {t}, lane {l}");
+                    }
+                }
+                for (l, k) in single.iter().enumerate() {
+                    for (bl, sl) in batch.layers.iter().zip(&k.layers) {
+                        let w = sl.v.len();
+                        assert_eq!(&bl.v[l * w..][..w], &sl.v[..], "{spec} on {isa:?}: lane {l}'s h");
+                        assert_eq!(&bl.c[l * sl.hidden..][..sl.hidden], &sl.c[..], "{spec} on {isa:?}: lane {l}'s c");
+                    }
+                }
+            }
+        }
+    }
+
+    /// The floor reads every packed weight: its sum is the weights' sum.
+    #[test]
+    fn the_floor_streams_every_weight() {
+        let m = scaled_model("L33F17F9");
+        let k = Kernel::new(&m);
+        let all = || k.matrices().flat_map(|p| p.w.iter().chain(&p.b)).flat_map(|l| l.0).map(f64::from);
+        let (want, size): (f64, f64) = (all().sum(), all().map(f64::abs).sum());
+        assert!(size > 1.0, "the weights are not all zero");
+        assert!((f64::from(k.stream()) - want).abs() < 1e-5 * size, "{} vs {want}", k.stream());
+        let lines: usize = k.matrices().map(|p| p.w.len() + p.b.len()).sum();
+        assert_eq!(k.weight_bytes(), lines * 64);
     }
 
     /// The same for the shipped LSTM_FT model.

@@ -43,6 +43,14 @@
 //!   copies picked at run time; they give bit-identical results (no fused
 //!   multiply–add, every output summed in the same order), so a model
 //!   behaves the same on every x86-64 machine.
+//! - **Lockstep inference** ([`LockstepPlanner`], the [`Lockstep`](ftrnav_world::Lockstep) form
+//!   of [`FastPlanner`] that `ftrnav_world::run_alike` runs): many
+//!   episodes of one model advanced together by a matrix–matrix product,
+//!   each weight line loaded once per group of four episodes instead of
+//!   once per decision. Each lane gives the very bits the one-episode
+//!   kernel would, so `evaluate`, `collect`, the success tests and the
+//!   refinement's rollouts (`ftrnav_refine::LockstepExplorer`) give the
+//!   same results as before, only sooner.
 //!
 //! ## How training is made fast
 //! Each LSTM layer runs over a whole mini-batch as one candle op with
@@ -119,7 +127,7 @@ pub use kernel::BLOCK;
 pub use model::{
     DenseWeights, INPUTS, LstmWeights, Model, Normalization, OMEGA_LIMIT, StageKind, TrainingStage, Weights,
 };
-pub use planner::{CandlePlanner, FastPlanner, encode};
+pub use planner::{CandlePlanner, FastPlanner, LockstepPlanner, encode};
 pub use track::Track;
 pub use train::{
     EpochReport, FineTuneConfig, Metrics, ModelConfig, TrainConfig, TrainOutcome, evaluate, evaluate_tracks, fine_tune,

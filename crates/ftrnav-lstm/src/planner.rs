@@ -1,10 +1,10 @@
 //! The LSTM planner as an engine controller, on the fast kernel.
 
 use candle_core::{DType, Tensor};
-use ftrnav_world::{Action, Controller, ControllerError, EpisodeSetup, InputKind, Observation, SpeedLaw};
+use ftrnav_world::{Action, Controller, ControllerError, EpisodeSetup, InputKind, Lockstep, Observation, SpeedLaw};
 
 use crate::LstmError;
-use crate::kernel::Kernel;
+use crate::kernel::{self, Kernel};
 use crate::model::{Model, Normalization, OMEGA_LIMIT};
 use crate::net::Net;
 
@@ -75,6 +75,112 @@ impl FastPlanner {
     pub fn reset_state(&mut self) {
         self.kernel.reset();
     }
+
+    /// Bytes of packed weights one decision streams (~310 KB for
+    /// `L128F64`).
+    pub fn weight_bytes(&self) -> usize {
+        self.kernel.weight_bytes()
+    }
+
+    /// Reads those weight bytes once, in memory order, and returns their
+    /// sum: the memory floor of one decision, which the benchmarks report
+    /// each LSTM decision against.
+    pub fn stream_weights(&self) -> f32 {
+        self.kernel.stream()
+    }
+}
+
+/// [`FastPlanner`] for many episodes at once, the lanes of a lockstep
+/// batch ([`Lockstep`]; made by [`Controller::lockstep`]): one call
+/// advances every given lane's LSTM by a step with a matrix–matrix
+/// product, so each weight is loaded once per group of lanes, not once per
+/// decision. Each lane gives the very bits a [`FastPlanner`] would.
+#[derive(Debug, Clone)]
+pub struct LockstepPlanner {
+    name: String,
+    kernel: kernel::Lockstep,
+    input: InputKind,
+    speed: SpeedLaw,
+    unblock: f32,
+    /// The encoded input rows of the lanes being stepped.
+    rows: Vec<f32>,
+    /// The lanes whose rows encoded, and their ω.
+    ok: Vec<usize>,
+    omega: Vec<f32>,
+}
+
+impl LockstepPlanner {
+    /// `lanes` episodes of `planner`'s model, all reset.
+    pub fn new(planner: &FastPlanner, lanes: usize) -> LockstepPlanner {
+        let width = planner.input.width();
+        LockstepPlanner {
+            name: planner.name.clone(),
+            kernel: kernel::Lockstep::new(&planner.kernel, lanes),
+            input: planner.input,
+            speed: planner.speed,
+            unblock: planner.unblock,
+            rows: vec![0.0; lanes * width],
+            ok: Vec::with_capacity(lanes),
+            omega: vec![0.0; lanes],
+        }
+    }
+
+    /// One step of each lane of `lanes` (distinct, each below
+    /// [`Lockstep::lanes`]) on its raw input row, `rows` holding one after
+    /// another; writes each ω, clamped to ±π/2, to `out`. Panics on a
+    /// lane out of range or rows of the wrong width.
+    pub fn predict(&mut self, lanes: &[usize], rows: &[f32], out: &mut [f32]) {
+        self.kernel.step(lanes, rows, out);
+    }
+
+    /// Zeroes lane `lane`'s hidden state.
+    pub fn reset_lane(&mut self, lane: usize) {
+        self.kernel.reset(lane);
+    }
+}
+
+impl Lockstep for LockstepPlanner {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn lanes(&self) -> usize {
+        self.kernel.lanes()
+    }
+
+    fn reset(&mut self, lane: usize, _setup: &EpisodeSetup<'_>) {
+        self.kernel.reset(lane);
+    }
+
+    fn decide(&mut self, lanes: &[usize], obs: &[Observation<'_>], out: &mut Vec<Result<Action, ControllerError>>) {
+        let w = self.input.width();
+        out.clear();
+        self.ok.clear();
+        let mut failed = Vec::new();
+        for (&lane, o) in lanes.iter().zip(obs) {
+            let n = self.ok.len();
+            match encode(self.input, o, &mut self.rows[n * w..][..w]) {
+                Ok(()) => self.ok.push(lane),
+                Err(e) => failed.push((lane, format!("{}: {e}", self.name))),
+            }
+        }
+        let n = self.ok.len();
+        self.kernel.step(&self.ok, &self.rows[..n * w], &mut self.omega[..n]);
+        let mut stepped = self.ok.iter().zip(&self.omega);
+        for (&lane, o) in lanes.iter().zip(obs) {
+            if let Some(i) = failed.iter().position(|(l, _)| *l == lane) {
+                out.push(Err(failed.swap_remove(i).1.into()));
+                continue;
+            }
+            let (_, &omega) = stepped.next().expect("a step per encoded lane");
+            out.push(if omega.is_finite() {
+                let omega = unblocked(self.speed, self.unblock, o, omega);
+                Ok(Action { v: o.speed_by(self.speed, omega), omega })
+            } else {
+                Err(format!("{}: the network output is not finite (features {:?})", self.name, o.features).into())
+            });
+        }
+    }
 }
 
 impl Controller for FastPlanner {
@@ -94,6 +200,10 @@ impl Controller for FastPlanner {
         }
         let omega = unblocked(self.speed, self.unblock, obs, omega);
         Ok(Action { v: obs.speed_by(self.speed, omega), omega })
+    }
+
+    fn lockstep(&self, lanes: usize) -> Option<Box<dyn Lockstep>> {
+        Some(Box::new(LockstepPlanner::new(self, lanes)))
     }
 }
 

@@ -11,7 +11,7 @@ use ftrnav_lstm::{
     WEIGHTS_FILE, evaluate, fine_tune, train,
 };
 use ftrnav_map::{Map, StartGoal};
-use ftrnav_world::{Controller, World, run_episode};
+use ftrnav_world::{Controller, Job, World, run_alike, run_batch, run_episode};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -235,5 +235,43 @@ fn planner_drives_the_engine_and_resets_per_episode() {
     for s in &a.steps {
         let omega = candle.predict(&s.features.to_array()).unwrap();
         assert!((s.action.omega - omega).abs() < 1e-5, "{} vs {omega}", s.action.omega);
+    }
+}
+
+/// Episodes run in lockstep groups (`run_alike`) are the very episodes
+/// each model drives alone (`run_batch`): same digests, outcomes and
+/// errors, for the paper's LSTM_FT and for lstm-nav (scan input, clearance
+/// speed law), with episodes of different lengths leaving their groups.
+#[test]
+fn lockstep_episodes_are_the_episodes_run_alone() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let map = ftrnav_map::load(&root.join("maps/home.toml"), None).expect("shipped map");
+    let worlds = [World::new(&map).unwrap()];
+    let pairs = map.pairs(&map.robot_profile()).expect("pairs");
+    let mut jobs: Vec<Job> =
+        (0..40).map(|i| Job { world: 0, task: pairs[i % pairs.len()].clone(), seed: i as u64, tag: i }).collect();
+    // A start inside a wall (the hall's south wall) fails alike on both.
+    jobs[7].task = StartGoal::facing_goal([10.0, 13.15], jobs[7].task.goal);
+    for name in ["lstm-ft", "lstm-nav"] {
+        let model = Model::load(&root.join("models").join(name)).expect("shipped model");
+        let planner = FastPlanner::new(&model, name);
+        assert!(planner.lockstep(4).is_some(), "{name} has a lockstep form");
+        let alone = run_batch(&worlds, &jobs, |_| Box::new(planner.clone()));
+        let make = || Box::new(planner.clone()) as Box<dyn Controller>;
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap();
+        let together = pool.install(|| run_alike(&worlds, &jobs, &make));
+        let mut lengths = std::collections::BTreeSet::new();
+        for (i, (a, b)) in alone.iter().zip(&together).enumerate() {
+            match (a, b) {
+                (Ok(a), Ok(b)) => {
+                    assert_eq!(a.digest(), b.digest(), "{name}, job {i}");
+                    lengths.insert(a.steps.len());
+                }
+                (Err(a), Err(b)) => assert_eq!(a.to_string(), b.to_string(), "{name}, job {i}"),
+                _ => panic!("{name}, job {i}: {a:?} alone, {b:?} in lockstep"),
+            }
+        }
+        assert!(alone[7].is_err(), "the start in a wall is refused");
+        assert!(lengths.len() > 3, "{name}: episodes of several lengths ({lengths:?})");
     }
 }

@@ -1,8 +1,8 @@
 //! Action selection of §5.2: the network's ω and two perturbed actions,
 //! chosen by roulette, eq. (14).
 
-use ftrnav_lstm::{FastPlanner, Model, OMEGA_LIMIT};
-use ftrnav_world::{Action, Controller, ControllerError, EpisodeSetup, Observation};
+use ftrnav_lstm::{FastPlanner, LockstepPlanner, Model, OMEGA_LIMIT};
+use ftrnav_world::{Action, Controller, ControllerError, EpisodeSetup, Lockstep, Observation};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -107,9 +107,93 @@ impl Controller for ExploringPlanner {
     }
 }
 
+/// [`ExploringPlanner`]s in lockstep, one per lane, each with its own
+/// roulette stream: lane `i` decides exactly as
+/// `ExploringPlanner::new(model, exploration, epsilon, seeds[i])` would,
+/// bit for bit, while the network steps every lane at once
+/// ([`LockstepPlanner`]). The refinement's rollouts run on it.
+#[derive(Debug, Clone)]
+pub struct LockstepExplorer {
+    planner: LockstepPlanner,
+    exploration: f64,
+    epsilon: f32,
+    rngs: Vec<ChaCha8Rng>,
+    rows: Vec<f32>,
+    omega: Vec<f32>,
+}
+
+impl LockstepExplorer {
+    /// Explorers over `model`, one lane per seed of `seeds`.
+    pub fn new(model: &Model, exploration: f64, epsilon: f32, seeds: &[u64]) -> LockstepExplorer {
+        let lanes = seeds.len();
+        LockstepExplorer {
+            planner: LockstepPlanner::new(&FastPlanner::new(model, EXPLORER_NAME), lanes),
+            exploration,
+            epsilon,
+            rngs: seeds.iter().map(|&s| ChaCha8Rng::seed_from_u64(s)).collect(),
+            rows: Vec::with_capacity(lanes * 7),
+            omega: vec![0.0; lanes],
+        }
+    }
+}
+
+impl Lockstep for LockstepExplorer {
+    fn name(&self) -> &str {
+        EXPLORER_NAME
+    }
+
+    fn lanes(&self) -> usize {
+        self.rngs.len()
+    }
+
+    fn reset(&mut self, lane: usize, _setup: &EpisodeSetup<'_>) {
+        self.planner.reset_lane(lane);
+    }
+
+    fn decide(&mut self, lanes: &[usize], obs: &[Observation<'_>], out: &mut Vec<Result<Action, ControllerError>>) {
+        self.rows.clear();
+        self.rows.extend(obs.iter().flat_map(|o| o.features.to_array()));
+        self.planner.predict(lanes, &self.rows, &mut self.omega[..lanes.len()]);
+        out.clear();
+        for ((&lane, o), &omega) in lanes.iter().zip(obs).zip(&self.omega) {
+            let choice = roulette(self.exploration, self.rngs[lane].random::<f64>());
+            let omega = perturbed(omega, choice, self.epsilon);
+            out.push(Ok(Action { v: o.speed_for(omega), omega }));
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Lockstep explorers drive the very episodes that explorers alone
+    /// do, each lane with its own seed, with groups of several sizes.
+    #[test]
+    fn lockstep_explorers_are_explorers_alone() {
+        use ftrnav_world::{Job, World, run_batch, run_groups};
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let model = Model::load(&root.join("models/lstm-ft")).expect("shipped model");
+        let map = ftrnav_map::load(&root.join("maps/fig10-success-test.toml"), None).expect("shipped map");
+        let worlds = [World::new(&map).expect("world")];
+        let pairs = map.pairs(&map.robot_profile()).expect("pairs");
+        let jobs: Vec<Job> =
+            (0..23).map(|i| Job { world: 0, task: pairs[i % pairs.len()].clone(), seed: 0, tag: i }).collect();
+        let seed = |job: &Job| 1000 + job.tag as u64;
+        let alone = run_batch(&worlds, &jobs, |job| Box::new(ExploringPlanner::new(&model, 0.5, 0.05, seed(job))));
+        for lanes in [1, 5, 8] {
+            let together = run_groups(&worlds, &jobs, lanes, |group| {
+                Box::new(LockstepExplorer::new(&model, 0.5, 0.05, &group.iter().map(seed).collect::<Vec<_>>()))
+            });
+            for (i, (a, b)) in alone.iter().zip(&together).enumerate() {
+                let (a, b) = (a.as_ref().expect("episode"), b.as_ref().expect("episode"));
+                assert_eq!(a.digest(), b.digest(), "job {i} in groups of {lanes}");
+            }
+        }
+        let paths: std::collections::BTreeSet<_> =
+            alone.iter().map(|r| r.as_ref().expect("episode").digest()).collect();
+        assert_eq!(paths.len(), jobs.len(), "every seed explores its own way");
+    }
 
     #[test]
     fn roulette_boundaries_follow_eq_14() {

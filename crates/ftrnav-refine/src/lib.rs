@@ -5,7 +5,8 @@
 //!
 //! - **Actions** (§5.2, eq. 14): the network's ω and `ω ± ε`, chosen by
 //!   roulette with probabilities `[e/2, 1 − e, e/2]` ([`roulette`],
-//!   [`ExploringPlanner`]); ε = 0.05 rad by default
+//!   [`ExploringPlanner`]; the rollouts run its lockstep form,
+//!   [`LockstepExplorer`], with the same bits); ε = 0.05 rad by default
 //!   ([`RefineConfig::epsilon`] says why). The executed command (clamped ±π/2, speed
 //!   from eq. (9) for the chosen ω) is what is recorded and trained on.
 //! - **Reward** (§5.3, eq. 15): for each start–goal pair, rollouts until 20
@@ -59,7 +60,7 @@ pub use checkpoint::{RefineState, RefineSummary, RunOptions, iteration_dir};
 pub use config::{MapNames, RefineConfig, RefineMaps};
 pub use curve::{CSV_HEADER, CurvePoint, to_csv, to_markdown};
 pub use error::RefineError;
-pub use explore::{Choice, EXPLORER_NAME, ExploringPlanner, perturbed, roulette};
+pub use explore::{Choice, EXPLORER_NAME, ExploringPlanner, LockstepExplorer, perturbed, roulette};
 pub use observer::{IterationReport, Observer};
 pub use refiner::{
     ChosenPath, IterationOutput, LearningMap, PairSummary, PairTask, Refiner, RolloutProgress, Rollouts, success_rate,

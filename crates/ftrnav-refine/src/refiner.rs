@@ -8,12 +8,12 @@ use ftrnav_data::{CollectConfig, Dataset, DatasetInfo, Sequence, SequenceMeta, S
 use ftrnav_lstm::{EpochReport, FastPlanner, FineTuneConfig, Model, fine_tune};
 use ftrnav_map::mix_seed;
 use ftrnav_map::{Map, Sampler, StartGoal};
-use ftrnav_world::{EpisodeRecord, Job, Outcome, SuccessStats, World, run_batch};
+use ftrnav_world::{EpisodeRecord, Job, Outcome, SuccessStats, World, lockstep_lanes, run_groups};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::explore::{EXPLORER_NAME, ExploringPlanner};
+use crate::explore::{EXPLORER_NAME, LockstepExplorer};
 use crate::score::{best_path, rewards};
 use crate::{CurvePoint, Observer, RefineConfig, RefineError, RefineMaps};
 
@@ -306,10 +306,17 @@ impl Refiner {
             if jobs.is_empty() {
                 break;
             }
-            let results = run_batch(&self.worlds, &jobs, |job| {
-                let (p, a) = keys[job.tag];
-                let seed = mix_seed(&[c.seed, iteration as u64, p as u64, a as u64]);
-                Box::new(ExploringPlanner::new(model, e, c.epsilon, seed))
+            // In lockstep groups; lane i explores as `ExploringPlanner`
+            // with its episode's seed would.
+            let results = run_groups(&self.worlds, &jobs, lockstep_lanes(jobs.len()), |group| {
+                let seeds: Vec<u64> = group
+                    .iter()
+                    .map(|job| {
+                        let (p, a) = keys[job.tag];
+                        mix_seed(&[c.seed, iteration as u64, p as u64, a as u64])
+                    })
+                    .collect();
+                Box::new(LockstepExplorer::new(model, e, c.epsilon, &seeds))
             });
             episodes += jobs.len();
             for (job, res) in jobs.iter().zip(results) {

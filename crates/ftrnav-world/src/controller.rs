@@ -142,6 +142,32 @@ pub trait Controller: Send {
     fn plans(&self) -> Option<usize> {
         None
     }
+    /// The lockstep form of this controller for `lanes` episodes at once
+    /// ([`Lockstep`]), where it has one (the LSTM planners); `None` for the
+    /// rest. Each lane must decide exactly as a fresh clone of this
+    /// controller would, bit for bit: the runners take one for the other
+    /// ([`crate::run_alike`]).
+    fn lockstep(&self, lanes: usize) -> Option<Box<dyn Lockstep>> {
+        let _ = lanes;
+        None
+    }
+}
+
+/// Many episodes of one controller decided together: one call decides a
+/// step for every running episode, so work they share (streaming a
+/// network's weights) is done once per step rather than once per episode.
+/// Made by [`Controller::lockstep`]; run by [`crate::run_alike`].
+pub trait Lockstep: Send {
+    /// The controller's name.
+    fn name(&self) -> &str;
+    /// Episodes it holds: lanes `0..lanes()`.
+    fn lanes(&self) -> usize;
+    /// Called before the first step of the episode in `lane`.
+    fn reset(&mut self, lane: usize, setup: &EpisodeSetup<'_>);
+    /// Decides a step for each lane of `lanes` (distinct), whose
+    /// observations are `obs` in the same order; `out` is cleared, then
+    /// gets one result per lane, in that order.
+    fn decide(&mut self, lanes: &[usize], obs: &[Observation<'_>], out: &mut Vec<Result<Action, ControllerError>>);
 }
 
 /// Makes a fresh controller for each episode. Resolved once per run (a

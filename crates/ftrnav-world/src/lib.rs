@@ -38,8 +38,8 @@ mod kinematics;
 mod shield;
 mod world;
 
-pub use batch::{Job, SuccessStats, run_batch, success_rate};
-pub use controller::{Action, Controller, ControllerError, EpisodeSetup, MakeController, Observation, Seek};
+pub use batch::{Job, LANES, SuccessStats, lockstep_lanes, run_alike, run_batch, run_groups, run_kinds, success_rate};
+pub use controller::{Action, Controller, ControllerError, EpisodeSetup, Lockstep, MakeController, Observation, Seek};
 pub use costfield::{CostField, FieldConfig, SeenMap};
 pub use episode::{Episode, EpisodeRecord, Outcome, StepRecord, Summary, run_episode};
 pub use error::EngineError;

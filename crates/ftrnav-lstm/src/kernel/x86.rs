@@ -128,3 +128,39 @@ fn store16(out: &mut [f32; LINE], v: __m512) {
         _mm512_storeu_ps(out.as_mut_ptr(), v);
     }
 }
+
+/// The AVX block product of the lockstep kernel: for each lane `i` of a
+/// group of up to four, `acc[i] = b + Σ_j w_j · t[j][i]` in order of `j`,
+/// a separate multiply and add, like every other copy. Two 256-bit
+/// accumulators per lane take each weight line once.
+#[target_feature(enable = "avx")]
+pub(super) fn lanes_avx(wb: &[Line], b: &[Line], t: &[f32], acc: &mut [[f32; LINE]]) {
+    match acc.len() {
+        1 => lanes_avx_n::<1>(wb, b, t, acc),
+        2 => lanes_avx_n::<2>(wb, b, t, acc),
+        3 => lanes_avx_n::<3>(wb, b, t, acc),
+        _ => lanes_avx_n::<4>(wb, b, t, acc),
+    }
+}
+
+/// [`lanes_avx`] for a group of `G` lanes.
+#[target_feature(enable = "avx")]
+fn lanes_avx_n<const G: usize>(wb: &[Line], b: &[Line], t: &[f32], acc: &mut [[f32; LINE]]) {
+    let acc: &mut [[f32; LINE]; G] = acc.try_into().expect("a group of G lanes");
+    let bias = [load8(half(&b[0], 0)), load8(half(&b[0], 1))];
+    let mut r: [[__m256; 2]; G] = [bias; G];
+    let (t, _) = t.as_chunks::<G>();
+    for (w, x) in wb.iter().zip(t) {
+        let (w0, w1) = (load8(half(w, 0)), load8(half(w, 1)));
+        for (r, &x) in r.iter_mut().zip(x) {
+            let x = _mm256_set1_ps(x);
+            r[0] = _mm256_add_ps(r[0], _mm256_mul_ps(w0, x));
+            r[1] = _mm256_add_ps(r[1], _mm256_mul_ps(w1, x));
+        }
+    }
+    for (o, r) in acc.iter_mut().zip(&r) {
+        let (o, _) = o.as_chunks_mut::<HALF>();
+        store8(&mut o[0], r[0]);
+        store8(&mut o[1], r[1]);
+    }
+}

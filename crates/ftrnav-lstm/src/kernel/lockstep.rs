@@ -1,0 +1,290 @@
+//! Many episodes of one model advanced together: the lockstep form of
+//! [`super::Kernel`].
+//!
+//! A single decision streams the whole weight matrix from L2 for 77k
+//! multiply–adds, so it is bound by how fast L2 feeds the core. Here the
+//! step of `n` episodes is a matrix–matrix product: each weight line is
+//! loaded once and multiplied into [`Isa::group`] episodes' accumulators
+//! held in registers, and a block's weights (16 outputs × `k` inputs,
+//! ~9 KB) stay in L1 while every group of episodes passes over them. The
+//! inputs of a group are interleaved first (`[j][lane]`), so the inner
+//! loop reads both operands strictly in order.
+//!
+//! **Bit-identical to the one-episode kernel.** Each output of each lane
+//! starts from its bias and adds `w_j·x_j` for `j = 0, 1, …, k − 1` in that
+//! order, a separate multiply and add each, exactly as
+//! [`super::Packed::matvec_portable`] does; the cell and the FC head are
+//! the same code. So an episode gives the same bits whether it runs alone
+//! or in a batch of any size, beside any other episodes (test
+//! `lockstep_lanes_give_the_bits_of_single_steps`).
+//!
+//! Copies: portable, and AVX (also on AVX-512 machines: the batch is bound
+//! by arithmetic, not by L2, and an AVX-512 copy would need its own
+//! hardware to be tested on).
+
+use super::{Isa, LINE, Line, Packed};
+use crate::cell::cell_row;
+use crate::model::{Normalization, OMEGA_LIMIT};
+
+/// One LSTM layer of every lane.
+#[derive(Debug, Clone)]
+pub(super) struct Layer {
+    hidden: usize,
+    input: usize,
+    /// The gates, packed one line (16 outputs) per block.
+    gates: Packed,
+    /// `[lane][input + hidden]`: each lane's `[x; h_{t−1}]`.
+    pub(super) v: Vec<f32>,
+    /// `[lane][hidden]`: each lane's cell state.
+    pub(super) c: Vec<f32>,
+}
+
+/// The lockstep kernel of `lanes` episodes.
+#[derive(Debug, Clone)]
+pub(crate) struct Lockstep {
+    isa: Isa,
+    norm: Normalization,
+    lanes: usize,
+    pub(super) layers: Vec<Layer>,
+    dense: Vec<Packed>,
+    /// `[lane][zs]`: the products' outputs.
+    z: Vec<f32>,
+    zs: usize,
+    /// `[lane][ws]`: FC activations, ping-pong between `a` and `b`.
+    a: Vec<f32>,
+    b: Vec<f32>,
+    ws: usize,
+    /// A group's inputs interleaved, `[j][lane of the group]`.
+    t: Vec<f32>,
+    c_prev: Vec<f32>,
+}
+
+impl Lockstep {
+    /// The lockstep form of `kernel` for `lanes` episodes, all reset.
+    pub(crate) fn new(kernel: &super::Kernel, lanes: usize) -> Lockstep {
+        let isa = match kernel.isa {
+            Isa::Portable => Isa::Portable,
+            Isa::Avx | Isa::Avx512 => Isa::Avx,
+        };
+        let layers: Vec<Layer> = kernel
+            .layers
+            .iter()
+            .map(|l| Layer {
+                hidden: l.hidden,
+                input: l.input,
+                gates: l.gates.repacked(1),
+                v: vec![0.0; lanes * (l.input + l.hidden)],
+                c: vec![0.0; lanes * l.hidden],
+            })
+            .collect();
+        let dense: Vec<Packed> = kernel.dense.iter().map(|d| d.repacked(1)).collect();
+        let zs = layers.iter().map(|l| l.gates.padded()).chain(dense.iter().map(Packed::padded)).max().unwrap_or(0);
+        let ws = kernel.a.len();
+        let kmax = layers.iter().map(|l| l.gates.k).chain(dense.iter().map(|d| d.k)).max().unwrap_or(0);
+        let c_prev = vec![0.0; layers.iter().map(|l| l.hidden).max().unwrap_or(0)];
+        Lockstep {
+            isa,
+            norm: kernel.norm.clone(),
+            lanes,
+            layers,
+            dense,
+            z: vec![0.0; lanes * zs],
+            zs,
+            a: vec![0.0; lanes * ws],
+            b: vec![0.0; lanes * ws],
+            ws,
+            t: vec![0.0; kmax * Isa::Avx.group().max(Isa::Portable.group())],
+            c_prev,
+        }
+    }
+
+    /// Episodes it holds.
+    pub(crate) fn lanes(&self) -> usize {
+        self.lanes
+    }
+
+    /// Inputs per step and lane.
+    pub(crate) fn width(&self) -> usize {
+        self.norm.width()
+    }
+
+    /// Zeroes lane `lane`'s recurrent state (start of its episode).
+    pub(crate) fn reset(&mut self, lane: usize) {
+        for l in &mut self.layers {
+            let k = l.input + l.hidden;
+            l.v[lane * k..][..k].fill(0.0);
+            l.c[lane * l.hidden..][..l.hidden].fill(0.0);
+        }
+    }
+
+    /// One step of the lanes `lanes` (distinct, each `< self.lanes()`) on
+    /// their raw input rows `x` (`lanes.len()` rows in that order); writes
+    /// each lane's ω, clamped to ±π/2, to `out`. The other lanes keep
+    /// their state.
+    pub(crate) fn step(&mut self, lanes: &[usize], x: &[f32], out: &mut [f32]) {
+        let w = self.width();
+        assert_eq!(x.len(), lanes.len() * w, "input rows of {w} per lane");
+        assert!(out.len() >= lanes.len(), "an output per lane");
+        assert!(lanes.iter().all(|&l| l < self.lanes), "lane out of range");
+        #[cfg(target_arch = "x86_64")]
+        if self.isa == Isa::Avx {
+            #[allow(unsafe_code)]
+            // SAFETY: `step_avx` needs only AVX, and `self.isa` is `Avx`
+            // only when the kernel it was made from ran a copy this CPU
+            // supports that includes AVX (AVX or AVX-512F).
+            unsafe {
+                return self.step_avx(lanes, x, out);
+            }
+        }
+        self.step_with(lanes, x, out, Isa::Portable.group(), lanes_portable);
+    }
+
+    /// The step compiled for AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn step_avx(&mut self, lanes: &[usize], x: &[f32], out: &mut [f32]) {
+        self.step_with(lanes, x, out, Isa::Avx.group(), |p, t, blk, o| super::x86::lanes_avx(p, t, blk, o));
+    }
+
+    /// One step, each group's block products by `product` (see
+    /// [`lanes_portable`]); inlined into each compiled copy.
+    #[inline(always)]
+    fn step_with(
+        &mut self,
+        lanes: &[usize],
+        x: &[f32],
+        out: &mut [f32],
+        group: usize,
+        product: impl Fn(&[Line], &[Line], &[f32], &mut [[f32; LINE]]) + Copy,
+    ) {
+        let w = self.norm.width();
+        for li in 0..self.layers.len() {
+            let (lo, hi) = self.layers.split_at_mut(li);
+            let layer = &mut hi[0];
+            let k = layer.input + layer.hidden;
+            for (n, &s) in lanes.iter().enumerate() {
+                let v = &mut layer.v[s * k..][..layer.input];
+                match lo.last() {
+                    None => self.norm.apply_into(&x[n * w..][..w], v),
+                    Some(below) => {
+                        let bk = below.input + below.hidden;
+                        v.copy_from_slice(&below.v[s * bk + below.input..][..below.hidden]);
+                    }
+                }
+            }
+            matmul(&layer.gates, &layer.v, k, lanes, &mut self.z, self.zs, &mut self.t, group, product);
+            let h = layer.hidden;
+            for &s in lanes {
+                self.c_prev[..h].copy_from_slice(&layer.c[s * h..][..h]);
+                let c = &mut layer.c[s * h..][..h];
+                let hv = &mut layer.v[s * k + layer.input..][..h];
+                cell_row(&mut self.z[s * self.zs..][..4 * h], &self.c_prev[..h], c, hv); // eqs. (2)–(7)
+            }
+        }
+        let ws = self.ws;
+        let mut width = 0;
+        if let Some(l) = self.layers.last() {
+            let k = l.input + l.hidden;
+            for &s in lanes {
+                self.a[s * ws..][..l.hidden].copy_from_slice(&l.v[s * k + l.input..][..l.hidden]);
+            }
+            width = l.hidden;
+        }
+        let n_dense = self.dense.len();
+        for (i, d) in self.dense.iter().enumerate() {
+            debug_assert_eq!(d.k, width, "FC input width");
+            matmul(d, &self.a, ws, lanes, &mut self.z, self.zs, &mut self.t, group, product);
+            let hidden = i + 1 < n_dense;
+            for &s in lanes {
+                for (o, &y) in self.b[s * ws..][..d.rows].iter_mut().zip(&self.z[s * self.zs..][..d.rows]) {
+                    *o = if hidden { y.max(0.0) } else { y }; // ReLU on hidden FC layers
+                }
+            }
+            std::mem::swap(&mut self.a, &mut self.b);
+            width = d.rows;
+        }
+        for (o, &s) in out.iter_mut().zip(lanes) {
+            *o = self.norm.decode(self.a[s * ws]).clamp(-OMEGA_LIMIT, OMEGA_LIMIT);
+        }
+    }
+}
+
+/// `z[s] = W·v[s] + b` for every lane `s` of `lanes`, where lane `s`'s
+/// input is `v[s·vs ..][..k]` and its output `z[s·zs ..][..padded]`.
+/// Lanes go in groups of `group` (the last one smaller). `product`
+/// multiplies one block `(weights [k], bias [1])` into a group's
+/// interleaved inputs `t` (`[k][m]` for a group of `m`), one line of
+/// outputs per lane of the group.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn matmul(
+    p: &Packed,
+    v: &[f32],
+    vs: usize,
+    lanes: &[usize],
+    z: &mut [f32],
+    zs: usize,
+    t: &mut [f32],
+    group: usize,
+    product: impl Fn(&[Line], &[Line], &[f32], &mut [[f32; LINE]]),
+) {
+    debug_assert_eq!(p.lines, 1, "lockstep matrices are packed one line wide");
+    let k = p.k;
+    let mut acc = [[0.0f32; LINE]; MAX_GROUP];
+    for g in lanes.chunks(group) {
+        let m = g.len();
+        let t = &mut t[..k * m];
+        for (j, tj) in t.chunks_exact_mut(m).enumerate() {
+            for (x, &s) in tj.iter_mut().zip(g) {
+                *x = v[s * vs + j];
+            }
+        }
+        let acc = &mut acc[..m];
+        for (blk, (wb, b)) in p.blocks().enumerate() {
+            product(wb, b, t, acc);
+            for (a, &s) in acc.iter().zip(g) {
+                z[s * zs + blk * LINE..][..LINE].copy_from_slice(a);
+            }
+        }
+    }
+}
+
+/// The widest group any copy uses.
+pub(super) const MAX_GROUP: usize = 4;
+
+/// The portable block product: for each lane `i` of the group,
+/// `acc[i] = b + Σ_j w_j · t[j][i]`, in order of `j`.
+#[inline(always)]
+fn lanes_portable(wb: &[Line], b: &[Line], t: &[f32], acc: &mut [[f32; LINE]]) {
+    match acc.len() {
+        1 => product_n::<1>(wb, b, t, acc),
+        _ => product_n::<2>(wb, b, t, acc),
+    }
+}
+
+/// [`lanes_portable`] for a group of `G` lanes; the compiler vectorises
+/// along the outputs of the line.
+#[inline(always)]
+fn product_n<const G: usize>(wb: &[Line], b: &[Line], t: &[f32], acc: &mut [[f32; LINE]]) {
+    let acc: &mut [[f32; LINE]; G] = acc.try_into().expect("a group of G lanes");
+    *acc = [b[0].0; G];
+    let (t, _) = t.as_chunks::<G>();
+    for (w, x) in wb.iter().zip(t) {
+        for (a, &x) in acc.iter_mut().zip(x) {
+            for (a, &w) in a.iter_mut().zip(&w.0) {
+                *a += w * x;
+            }
+        }
+    }
+}
+
+impl Isa {
+    /// Lanes per group of the lockstep copy: as many accumulator lines as
+    /// fit the registers beside a weight line and a broadcast.
+    pub(crate) const fn group(self) -> usize {
+        match self {
+            Isa::Portable => 2,
+            Isa::Avx | Isa::Avx512 => 4,
+        }
+    }
+}
