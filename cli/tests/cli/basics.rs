@@ -143,6 +143,12 @@ fn bad_input_fails_cleanly() {
         (vec!["run", "--map", "maps/nope.toml"], "nope.toml"),
         (vec!["run", "--map", "maps/home.toml", "--controller", "magic"], "unknown controller `magic`"),
         (vec!["run", "--map", "maps/home.toml", "--start", "16,23", "--goal", "25,25"], "inside an obstacle"),
+        // Outside the map: refused, not a planner grid of 40 GB.
+        (
+            vec!["run", "--map", "maps/home.toml", "--controller", "astar", "--start", "2,2", "--goal", "10000,10000"],
+            "goal [10000.0, 10000.0]: outside the map (x 0..30, y 0..30 m)",
+        ),
+        (vec!["run", "--map", "maps/home.toml", "--start", "-3,2", "--goal", "5,5"], "outside the map"),
         (vec!["run", "--map", "maps/home.toml", "--start", "1,x", "--goal", "5,5"], "--start"),
         (vec!["run", "--map", "maps/home.toml", "--pair", "500"], "--pair 500"),
         (vec!["collect", "--out", out_s, "--episodes", "0"], "--episodes"),

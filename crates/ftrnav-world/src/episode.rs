@@ -187,7 +187,8 @@ impl Episode {
     /// when the lidar has noise); `controller` names whoever drives it in
     /// the record and in errors.
     ///
-    /// Errors: a start or goal that is not free or not finite.
+    /// Errors: a start or goal that is not free, not finite or outside
+    /// the map.
     pub fn start(world: &mut World, task: &StartGoal, seed: u64, controller: &str) -> Result<Episode, EngineError> {
         world.set_time(0);
         let goal = Vec2::from(task.goal);
@@ -203,6 +204,9 @@ impl Episode {
         }
         if !(goal.x.is_finite() && goal.y.is_finite()) {
             return Err(EngineError::BadTask { which: "goal", at: task.goal, reason: "not a finite point".into() });
+        }
+        if let Some(reason) = world.outside(goal) {
+            return Err(EngineError::BadTask { which: "goal", at: task.goal, reason });
         }
         if world.scene().distance_to_point(goal) <= 0.0 {
             return Err(EngineError::BadTask { which: "goal", at: task.goal, reason: "inside an obstacle".into() });

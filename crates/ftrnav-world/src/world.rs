@@ -69,6 +69,8 @@ pub struct World {
     /// The collision world has been brought up to date at least once.
     time_set: bool,
     map_name: String,
+    /// The map's rectangle `(min, max)`.
+    bounds: ([f32; 2], [f32; 2]),
 }
 
 impl World {
@@ -131,6 +133,7 @@ impl World {
             time: 0,
             time_set: false,
             map_name: map.name.clone(),
+            bounds: (map.bounds.min, map.bounds.max),
         };
         world.set_time(0);
         Ok(world)
@@ -215,6 +218,9 @@ impl World {
 
     /// Why the robot's disc cannot stand at `p` now, if it cannot.
     pub fn blocked(&self, p: Vec2) -> Option<String> {
+        if let Some(reason) = self.outside(p) {
+            return Some(reason);
+        }
         let r = self.profile.radius;
         let d = self.scene.distance_to_point(p);
         if d < r {
@@ -230,6 +236,15 @@ impl World {
             }
         }
         None
+    }
+
+    /// Why `p` is not inside the map's rectangle, or `None` when it is.
+    /// Nothing outside it can be reached, and a planner's grid spans the
+    /// map and the task, so a far-away point would make it unboundedly big.
+    pub fn outside(&self, p: Vec2) -> Option<String> {
+        let ([x0, y0], [x1, y1]) = self.bounds;
+        (!(x0..=x1).contains(&p.x) || !(y0..=y1).contains(&p.y))
+            .then(|| format!("outside the map (x {x0}..{x1}, y {y0}..{y1} m)"))
     }
 
     /// Moves the robot from `pose` by `v` along its heading and turns it by
