@@ -209,3 +209,42 @@ def test_check_env_passes_with_a_global_planner():
         warnings.simplefilter("error")
         warnings.filterwarnings("ignore", message=".*symmetric and normalized")
         check_env(env)
+
+
+@pytest.mark.parametrize(
+    ("action", "problem"),
+    [
+        (np.array([np.nan], dtype=np.float32), "finite"),
+        (np.array([np.inf], dtype=np.float32), "finite"),
+        (np.array([0.1, 0.2], dtype=np.float32), "shape"),
+        (np.zeros((1, 1, 2), dtype=np.float32), "shape"),
+        (np.array(["left"]), "numbers"),
+        (np.array([0.1], dtype=object), "numbers"),
+    ],
+)
+def test_bad_actions_are_refused_and_the_episode_goes_on(action, problem):
+    env = NavEnv(maps=["empty"])
+    env.reset(seed=0, options=EASTWARD)
+    with pytest.raises(ValueError, match=problem):
+        env.step(action)
+    _, _, terminated, truncated, info = env.step(np.array([0.0], dtype=np.float32))
+    assert info["step"] == 1 and not terminated and not truncated
+
+
+def test_bad_v_omega_actions_are_refused():
+    env = NavEnv(maps=["empty"], action="v_omega")
+    env.reset(seed=0, options=EASTWARD)
+    for action, problem in [(np.array([0.5]), "shape"), (np.array([0.5, -np.inf]), "finite")]:
+        with pytest.raises(ValueError, match=problem):
+            env.step(action)
+    assert env.step(np.array([0.5, 0.0]))[4]["step"] == 1
+
+
+def test_step_after_the_episode_ended_raises():
+    env = NavEnv(maps=["empty"])
+    env.reset(seed=0, options=INTO_WALL)
+    terminated = truncated = False
+    while not (terminated or truncated):
+        _, _, terminated, truncated, _ = env.step(np.array([0.0], dtype=np.float32))
+    with pytest.raises(ftrnav.FtrnavError, match="over"):
+        env.step(np.array([0.0], dtype=np.float32))

@@ -164,3 +164,30 @@ def test_simulator_profile_and_map(home):
     sim = ftrnav.Simulator(home)
     assert sim.profile == home.profile
     assert sim.map.name == "home"
+
+
+@pytest.mark.parametrize("bad", [float("nan"), float("inf"), float("-inf")])
+def test_non_finite_commands_are_refused_and_the_episode_goes_on(empty, bad):
+    sim = ftrnav.Simulator(empty)
+    sim.reset(start=[5.0, 15.0, 0.0], goal=[25.0, 15.0])
+    sim.step(0.5, 0.0)
+    for v, omega in [(bad, 0.0), (0.5, bad)]:
+        with pytest.raises(ftrnav.FtrnavError, match="not finite|finite"):
+            sim.step(v, omega)
+        assert sim.steps == 1 and sim.outcome is None
+    assert sim.step(0.5, 0.0)["outcome"] is None and sim.steps == 2
+
+
+@pytest.mark.parametrize("bad", ["fast", None, [0.5], (0.5, 0.1)])
+def test_commands_that_are_not_numbers_are_refused(empty, bad):
+    sim = ftrnav.Simulator(empty)
+    sim.reset(start=[5.0, 15.0, 0.0], goal=[25.0, 15.0])
+    with pytest.raises(TypeError):
+        sim.step(bad, 0.0)
+    assert sim.steps == 0 and sim.step(0.5, 0.0)["outcome"] is None
+
+
+def test_a_goal_outside_the_map_is_refused(empty):
+    sim = ftrnav.Simulator(empty)
+    with pytest.raises(ftrnav.FtrnavError, match="outside the map"):
+        sim.reset(start=[5.0, 15.0, 0.0], goal=[1e4, 1e4])

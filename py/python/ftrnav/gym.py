@@ -219,7 +219,7 @@ class NavEnv(gymnasium.Env):
     def step(self, action: Any) -> tuple:
         if self._sim is None:
             raise RuntimeError("call reset() before step()")
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
+        a = self._check_action(action)
         if self.action_mode == "omega":
             omega = float(a[0])
             v = self._sim.speed_for(omega)
@@ -243,6 +243,20 @@ class NavEnv(gymnasium.Env):
         terminated = outcome in ("reached", "collision")
         truncated = outcome == "timeout"
         return self._observe(o), float(reward), terminated, truncated, info
+
+    def _check_action(self, action: Any) -> np.ndarray:
+        """The action as a flat float array, or ValueError naming what is
+        wrong with it (checked before the episode moves, so it goes on)."""
+        a = np.asarray(action)
+        if a.dtype.kind not in "fiu":
+            raise ValueError(f"action must be numbers, got an array of dtype {a.dtype}")
+        a = a.astype(np.float64)
+        if a.size != self.action_space.shape[0] or (a.ndim > 1 and a.shape != self.action_space.shape):
+            raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
+        a = a.reshape(-1)
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be finite, got {a.tolist()}")
+        return a
 
     def render(self) -> Optional[np.ndarray]:
         """``rgb_array``: the map at 0.1 m per pixel (obstacles dark), the
