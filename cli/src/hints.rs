@@ -50,19 +50,29 @@ fn with_flags(message: String) -> String {
 
 /// The whole error chain on one line, each setting shown as its flag.
 pub fn describe(err: &anyhow::Error) -> String {
-    err.chain()
-        .map(|cause| match cause.downcast_ref::<EvalError>() {
-            Some(EvalError::BadSetting { name, reason }) => format!("{}: {reason}", flag(name)),
-            Some(EvalError::NothingToRun { missing: why }) => {
-                format!("no controller can run: {}", why.iter().map(missing).collect::<Vec<_>>().join("; "))
-            }
-            Some(EvalError::NoData { suite, looked_for, setting }) => {
-                format!("suite {suite}: no data at {looked_for}; give {}", flag(setting))
-            }
-            _ => with_flags(cause.to_string()),
-        })
-        .collect::<Vec<_>>()
-        .join(": ")
+    let causes = err.chain().map(|cause| match cause.downcast_ref::<EvalError>() {
+        Some(EvalError::BadSetting { name, reason }) => format!("{}: {reason}", flag(name)),
+        Some(EvalError::NothingToRun { missing: why }) => {
+            format!("no controller can run: {}", why.iter().map(missing).collect::<Vec<_>>().join("; "))
+        }
+        Some(EvalError::NoData { suite, looked_for, setting }) => {
+            format!("suite {suite}: no data at {looked_for}; give {}", flag(setting))
+        }
+        _ => with_flags(cause.to_string()),
+    });
+    // An error whose message already quotes its cause (`FILE: No space
+    // left on device`) is not followed by that cause again.
+    let mut out = String::new();
+    for text in causes {
+        if out.contains(&text) {
+            continue;
+        }
+        if !out.is_empty() {
+            out.push_str(": ");
+        }
+        out.push_str(&text);
+    }
+    out
 }
 
 #[cfg(test)]
@@ -79,5 +89,18 @@ mod tests {
         assert_eq!(model_flag("dwa"), None);
         let e = anyhow::anyhow!("home is in the test split: allow test maps (`allow_test_maps`) to use them");
         assert_eq!(describe(&e), "home is in the test split: allow test maps (--allow-test-maps) to use them");
+    }
+
+    /// A cause the message already quotes is not repeated; one it does
+    /// not quote is added.
+    #[test]
+    fn a_quoted_cause_is_said_once() {
+        let io = || std::io::Error::from_raw_os_error(28);
+        let e = anyhow::Error::new(ftrnav_map::MapError::Io { path: "out/d.mcap".into(), source: io() });
+        assert_eq!(describe(&e), "out/d.mcap: No space left on device (os error 28)");
+        assert_eq!(
+            describe(&anyhow::Error::new(io()).context("collect")),
+            "collect: No space left on device (os error 28)"
+        );
     }
 }

@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 mod basics;
+mod disk;
 mod evaluate;
 mod imitate;
 mod refine;

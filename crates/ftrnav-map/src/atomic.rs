@@ -14,9 +14,12 @@ use crate::MapError;
 /// this.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let mut tmp = tempfile::Builder::new().prefix(".ftrnav-").suffix(".tmp").tempfile_in(dir)?;
-    tmp.write_all(bytes)?;
-    tmp.flush()?;
+    let mut tmp = tempfile::Builder::new().prefix(".ftrnav-").suffix(".tmp").tempfile_in(dir).map_err(bare)?;
+    // Through the bare file: the caller names `path`, and the temporary
+    // file's name (which tempfile would add to every error) means nothing
+    // to a user.
+    tmp.as_file_mut().write_all(bytes)?;
+    tmp.as_file_mut().flush()?;
     #[cfg(unix)]
     {
         use std::os::unix::fs::PermissionsExt;
@@ -24,6 +27,20 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
     }
     tmp.persist(path).map_err(|e| e.error)?;
     Ok(())
+}
+
+/// The operating system's error without tempfile's "at path" of the
+/// temporary file, whose name means nothing to a user (the caller names
+/// the file it was writing).
+fn bare(e: std::io::Error) -> std::io::Error {
+    if e.raw_os_error().is_some() {
+        return e;
+    }
+    let text = e.to_string();
+    match text.split_once(" at path ") {
+        Some((cause, _)) => std::io::Error::new(e.kind(), cause.to_string()),
+        None => e,
+    }
 }
 
 /// Checks, before minutes of work are spent, that a file can be written at
@@ -37,11 +54,22 @@ pub fn check_writable(path: &Path) -> Result<(), MapError> {
     })
 }
 
-/// [`check_writable`] for a folder that will hold the outputs.
+/// [`check_writable`] for a folder that will hold the outputs: a byte is
+/// written to a temporary file there, so a full disk is found before the
+/// work, not after. Folders it creates are removed again when the check
+/// fails, so a failed check leaves nothing behind.
 pub fn check_writable_dir(dir: &Path) -> Result<(), MapError> {
     let io = |source| MapError::Io { path: dir.to_path_buf(), source };
+    // The folders about to be created, deepest first.
+    let created: Vec<&Path> = dir.ancestors().take_while(|p| !p.as_os_str().is_empty() && !p.exists()).collect();
     std::fs::create_dir_all(dir).map_err(io)?;
-    tempfile::NamedTempFile::new_in(dir).map(drop).map_err(io)
+    let probe = || tempfile::NamedTempFile::new_in(dir)?.as_file_mut().write_all(b"\n");
+    probe().map_err(|e| {
+        for p in &created {
+            let _ = std::fs::remove_dir(p);
+        }
+        io(e)
+    })
 }
 
 #[cfg(test)]
