@@ -172,7 +172,7 @@ fn run_lockstep(worlds: &[World], jobs: &[Job], ctl: &mut dyn Lockstep) -> Vec<R
         let ns = t0.elapsed().as_nanos() as u64 / lanes.len() as u64;
         assert_eq!(decided.len(), lanes.len(), "{}: one decision per lane", ctl.name());
         for (&i, command) in lanes.iter().zip(decided.drain(..)) {
-            let Some(ep) = running[i].as_mut() else { continue };
+            let ep = running[i].as_mut().expect("only running lanes decide");
             let step = ep.steps().len();
             let applied = command
                 .map_err(|source| EngineError::Controller { name: ctl.name().to_string(), step, source })
