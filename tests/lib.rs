@@ -1,4 +1,7 @@
-//! Shared helpers for ftrnav's integration tests (`tests/it`).
+//! Shared helpers for ftrnav's integration tests (`tests/it`), and the
+//! bodies of the fuzz targets ([`fuzz`]).
+
+pub mod fuzz;
 
 use std::path::PathBuf;
 

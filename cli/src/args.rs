@@ -637,6 +637,44 @@ pub struct ImitateArgs {
     /// planner hands carrots 3 m ahead.
     #[arg(long, default_value_t = ftrnav_baselines::CARROT_LOOKAHEAD, value_name = "M")]
     pub carrot: f32,
+    /// Start from this student instead of training round 0: the teacher's
+    /// rollouts still build the aggregate, the model is validated as round
+    /// 0, and the DAgger and best-of rounds fine-tune it (e.g.
+    /// `--init models/lstm-nav --rounds 0 --best-of-rounds 2`).
+    #[arg(long, value_name = "DIR")]
+    pub init: Option<PathBuf>,
+    /// Best-of-N rounds after the DAgger rounds: the student explores every
+    /// training task --best-of times with a correlated turn disturbance, the
+    /// best attempt that reached the goal (eq. 15 plus near-collision and
+    /// loop penalties) is added with the turns it executed, and the student
+    /// is fine-tuned. 0: none.
+    #[arg(long, default_value_t = 0, value_name = "N")]
+    pub best_of_rounds: usize,
+    /// Attempts per training task in a best-of round.
+    #[arg(long = "best-of", default_value_t = 8, value_name = "N")]
+    pub best_of: usize,
+    /// Stationary deviation of the best-of turn disturbance (rad/step).
+    #[arg(long, default_value_t = 0.3, value_name = "RAD")]
+    pub explore_noise: f32,
+    /// Step-to-step correlation of that disturbance, in [0, 1) (0: white
+    /// noise; 0.9: swerves that last about ten steps).
+    #[arg(long, default_value_t = 0.9, value_name = "RHO")]
+    pub explore_correlation: f32,
+    /// Score weight of the share of steps with a lidar hit within 0.1 m of
+    /// the robot's disc.
+    #[arg(long, default_value_t = 1.0, value_name = "W")]
+    pub near_weight: f64,
+    /// Score weight of the share of steps on ground crossed 20 or more
+    /// steps before.
+    #[arg(long, default_value_t = 1.0, value_name = "W")]
+    pub loop_weight: f64,
+    /// Epochs of each best-of round's fine-tuning.
+    #[arg(long, default_value_t = 8, value_name = "N")]
+    pub best_of_epochs: usize,
+    /// Also save every round's student as OUT/round-K (for ablations; the
+    /// best one is OUT itself).
+    #[arg(long)]
+    pub keep_rounds: bool,
     /// Seeds the pairs, the noise, the weights and the shuffles.
     #[arg(long, default_value_t = 0, value_name = "N")]
     pub seed: u64,

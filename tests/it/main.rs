@@ -3,4 +3,5 @@
 mod collect;
 mod determinism;
 mod engine;
+mod fuzz;
 mod maps;

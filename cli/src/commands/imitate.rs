@@ -4,8 +4,8 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
 use ftrnav_eval::suites::{SuiteOptions, build_suites};
-use ftrnav_imitate::{ImitateConfig, Progress, Task, Tasks};
-use ftrnav_lstm::{Arch, InputKind};
+use ftrnav_imitate::{BestOf, ImitateConfig, Progress, RoundKind, Task, Tasks};
+use ftrnav_lstm::{Arch, InputKind, Model};
 use ftrnav_map::{Sampler, Split};
 use ftrnav_world::World;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -44,15 +44,29 @@ pub fn run(args: ImitateArgs) -> Result<ExitCode> {
         both_views: args.views == "both",
         seed: args.seed,
         teacher_name: args.teacher.clone(),
+        best_of: BestOf {
+            rounds: args.best_of_rounds,
+            attempts: args.best_of,
+            noise: args.explore_noise,
+            correlation: args.explore_correlation,
+            near_weight: args.near_weight,
+            loop_weight: args.loop_weight,
+            epochs: args.best_of_epochs,
+            ..BestOf::default()
+        },
         ..ImitateConfig::default()
     };
-    let bar = ProgressBar::new((args.rounds + 1) as u64);
+    let given = match &args.init {
+        Some(dir) => Some(Model::load(dir).with_context(|| format!("--init {}", dir.display()))?),
+        None => None,
+    };
+    let bar = ProgressBar::new((args.rounds + args.best_of_rounds + 1) as u64);
     bar.set_style(
         ProgressStyle::with_template("imitate [{bar:30}] round {pos}/{len} {msg} ({elapsed})")
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
     );
-    let outcome = ftrnav_imitate::run(&config, &tasks, &mut |p| match p {
+    let outcome = ftrnav_imitate::run_from(&config, &tasks, given.as_ref(), &mut |p| match p {
         Progress::Rollouts { round, tasks } => bar.set_message(format!("round {round}: {tasks} rollouts")),
         Progress::Epoch { round, report } => {
             bar.set_message(format!("round {round}: epoch {}/{} loss {:.5}", report.epoch, report.epochs, report.loss))
@@ -60,8 +74,9 @@ pub fn run(args: ImitateArgs) -> Result<ExitCode> {
         Progress::Round(r) => {
             bar.inc(1);
             let line = format!(
-                "round {}: rollouts reached {:.0} %, {} tracks / {} steps, loss {:.5}, validation {:.1} % (collisions {:.1} %), {:.0} s",
+                "round {} ({}): rollouts reached {:.0} %, {} tracks / {} steps, loss {:.5}, validation {:.1} % (collisions {:.1} %), {:.0} s",
                 r.round,
+                kind_label(r.kind),
                 100.0 * r.rollout_success,
                 r.tracks,
                 r.steps,
@@ -82,11 +97,17 @@ pub fn run(args: ImitateArgs) -> Result<ExitCode> {
     })?;
     bar.finish_and_clear();
     outcome.best.save(&args.out)?;
+    if args.keep_rounds {
+        for (k, student) in outcome.students.iter().enumerate() {
+            student.save(&args.out.join(format!("round-{k}")))?;
+        }
+    }
     let report = serde_json::json!({
         "config": config,
         "train_tasks": tasks.train.len(),
         "validation_tasks": tasks.validation.len(),
         "best_round": outcome.best_round,
+        "init": args.init,
         "rounds": outcome.rounds,
         "weights_digest": outcome.best.digest(),
     });
@@ -96,13 +117,14 @@ pub fn run(args: ImitateArgs) -> Result<ExitCode> {
     ftrnav_map::write_atomic(&path, text.as_bytes()).with_context(|| format!("writing {}", path.display()))?;
     #[allow(clippy::print_stdout)]
     {
-        println!("| round | rollouts reached | steps | loss | validation success | validation collisions |");
-        println!("|---|---|---|---|---|---|");
+        println!("| round | kind | rollouts reached | steps | loss | validation success | validation collisions |");
+        println!("|---|---|---|---|---|---|---|");
         for r in &outcome.rounds {
             println!(
-                "| {}{} | {:.1} % | {} | {:.5} | {:.1} % | {:.1} % |",
+                "| {}{} | {} | {:.1} % | {} | {:.5} | {:.1} % | {:.1} % |",
                 r.round,
                 if r.round == outcome.best_round { " (best)" } else { "" },
+                kind_label(r.kind),
                 100.0 * r.rollout_success,
                 r.steps,
                 r.loss,
@@ -120,6 +142,16 @@ pub fn run(args: ImitateArgs) -> Result<ExitCode> {
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// How the round table names a round's kind.
+fn kind_label(kind: RoundKind) -> &'static str {
+    match kind {
+        RoundKind::Teacher => "teacher",
+        RoundKind::Given => "given",
+        RoundKind::Dagger => "DAgger",
+        RoundKind::BestOf => "best-of",
+    }
 }
 
 /// The training tasks (seeded pairs on the training maps, the train

@@ -38,8 +38,21 @@
 //!   collected in task order, so the thread count does not change the
 //!   result.
 //!
+//! - **Best-of-N rounds** (optional, [`ImitateConfig::best_of`]): the
+//!   student explores every training task N times with a correlated turn
+//!   disturbance, the best attempt that reached the goal (eq. 15 with a
+//!   near-collision and a loop penalty) joins the aggregate labelled with
+//!   the turns it executed, and the student is fine-tuned (see
+//!   [`best_of`]). Validation scores these rounds like the others.
+//! - **From a given student** ([`run_from`]): round 0's teacher rollouts
+//!   still build the aggregate, but the given model replaces round 0's
+//!   training (to refine a shipped model without retraining it).
+//!
 //! The library never prints: progress goes to the `progress` callback.
 
+pub mod best_of;
+
+pub use best_of::BestOf;
 use ftrnav_baselines::{AStarTeacher, CARROT_LOOKAHEAD, Carrot, Knowledge, TeacherParams};
 use ftrnav_geom::Vec2;
 use ftrnav_lstm::{
@@ -126,6 +139,9 @@ pub struct ImitateConfig {
     /// success alone and behind the planner.
     #[serde(default)]
     pub both_views: bool,
+    /// The best-of-N rounds after the DAgger rounds (none by default).
+    #[serde(default)]
+    pub best_of: BestOf,
     /// Seeds everything.
     pub seed: u64,
 }
@@ -148,6 +164,7 @@ impl Default for ImitateConfig {
             teacher: TeacherParams::default(),
             carrot: Some(CARROT_LOOKAHEAD),
             both_views: true,
+            best_of: BestOf::default(),
             seed: 0,
         }
     }
@@ -171,6 +188,7 @@ impl ImitateConfig {
         if self.first_epochs == 0 {
             return bad("round 0 needs at least one epoch");
         }
+        self.best_of.validate()?;
         if let Some(d) = self.carrot {
             if !(d.is_finite() && d > 0.0) {
                 return bad("the carrot look-ahead must be > 0");
@@ -214,13 +232,32 @@ pub struct Tasks {
     pub validation: Vec<Task>,
 }
 
+/// What a round trains on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RoundKind {
+    /// Round 0: the noised teacher's tracks (behaviour cloning).
+    Teacher,
+    /// Round 0 of [`run_from`]: the given student, not trained.
+    Given,
+    /// A DAgger round: the student's states, the teacher's labels.
+    Dagger,
+    /// A best-of-N round: the student's best attempts, its own turns.
+    BestOf,
+}
+
 /// What one round did.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct RoundReport {
-    /// 0 for the teacher's round, then the DAgger rounds.
+    /// 0 for the teacher's round, then the DAgger rounds, then the best-of
+    /// rounds.
     pub round: usize,
+    /// What the round trained on.
+    #[serde(default = "dagger")]
+    pub kind: RoundKind,
     /// Share of the training rollouts that reached the goal (the teacher's
-    /// in round 0, the student's after).
+    /// in round 0, the student's after; in a best-of round, of all its
+    /// attempts).
     pub rollout_success: f64,
     /// Tracks in the aggregate (mirror images included).
     pub tracks: usize,
@@ -266,6 +303,8 @@ pub struct ImitateOutcome {
     pub best_round: usize,
     /// One report per round.
     pub rounds: Vec<RoundReport>,
+    /// Every round's student, as validated (for ablations).
+    pub students: Vec<Model>,
 }
 
 /// Who labels the states.
@@ -524,13 +563,39 @@ fn aggregate(all: &mut Vec<Track>, tracks: Vec<Track>, config: &ImitateConfig) {
     }
 }
 
-/// Runs round 0 and the DAgger rounds (see the crate docs).
+fn dagger() -> RoundKind {
+    RoundKind::Dagger
+}
+
+/// Runs round 0, the DAgger rounds and the best-of rounds (see the crate
+/// docs).
 pub fn run(
     config: &ImitateConfig,
     tasks: &Tasks,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<ImitateOutcome, ImitateError> {
+    run_from(config, tasks, None, progress)
+}
+
+/// [`run`], with `given` in place of round 0's training when it is
+/// `Some`: the teacher's rollouts still build the aggregate, and the given
+/// student is validated as round 0 (its input must be the config's).
+pub fn run_from(
+    config: &ImitateConfig,
+    tasks: &Tasks,
+    given: Option<&Model>,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<ImitateOutcome, ImitateError> {
     config.validate()?;
+    if let Some(m) = given
+        && m.input() != config.input
+    {
+        return Err(ImitateError::Config(format!(
+            "the given model reads {} input, the settings say {}",
+            m.input().label(),
+            config.input.label()
+        )));
+    }
     if tasks.train.is_empty() {
         return Err(ImitateError::Config("no training tasks".into()));
     }
@@ -542,13 +607,35 @@ pub fn run(
     let mut reports: Vec<RoundReport> = Vec::new();
     let mut best: Option<(Model, usize, (f64, f64))> = None;
     let mut model: Option<Model> = None;
-    for round in 0..=config.rounds {
-        progress(Progress::Rollouts { round, tasks: tasks.train.len() });
-        let (tracks, outcomes) = rollouts(config, &tasks.worlds, &tasks.train, model.as_ref(), round)?;
-        aggregate(&mut all, tracks, config);
+    let mut students = Vec::new();
+    for round in 0..=config.rounds + config.best_of.rounds {
+        let kind = match (round, given) {
+            (0, None) => RoundKind::Teacher,
+            (0, Some(_)) => RoundKind::Given,
+            (r, _) if r <= config.rounds => RoundKind::Dagger,
+            _ => RoundKind::BestOf,
+        };
+        let rollout_success = match (kind, &model) {
+            (RoundKind::BestOf, Some(m)) => {
+                let n = tasks.train.len() * config.best_of.attempts;
+                progress(Progress::Rollouts { round, tasks: n });
+                let attempts = best_of::explore(m, &config.best_of, &tasks.worlds, &tasks.train, config.seed, round)?;
+                let (kept, share) = best_of::keep_best(attempts, &config.best_of);
+                aggregate(&mut all, kept, config);
+                share
+            }
+            _ => {
+                progress(Progress::Rollouts { round, tasks: tasks.train.len() });
+                let student = if kind == RoundKind::Dagger { model.as_ref() } else { None };
+                let (tracks, outcomes) = rollouts(config, &tasks.worlds, &tasks.train, student, round)?;
+                aggregate(&mut all, tracks, config);
+                rate(&outcomes)
+            }
+        };
         let mut on_epoch = |report: EpochReport| progress(Progress::Epoch { round, report });
-        let outcome = match &model {
-            None => {
+        let (trained, loss) = match (&model, given) {
+            (None, Some(g)) => (g.clone(), f64::NAN),
+            (None, None) => {
                 let train = TrainConfig {
                     model: ModelConfig { arch: config.arch.clone(), scale_target: false, input: config.input },
                     learning_rate: config.learning_rate,
@@ -558,23 +645,28 @@ pub fn run(
                     grad_clip: config.grad_clip,
                     dataset_digest: format!("imitate:seed={}:round=0", config.seed),
                 };
-                train_tracks(&train, &all, &[], &mut on_epoch)?
+                let o = train_tracks(&train, &all, &[], &mut on_epoch)?;
+                let loss = o.history.last().map_or(f64::NAN, |h| h.loss);
+                (o.model, loss)
             }
-            Some(m) => {
+            (Some(m), _) => {
+                let epochs = if kind == RoundKind::BestOf { config.best_of.epochs } else { config.round_epochs };
                 let tune = FineTuneConfig {
                     learning_rate: config.learning_rate,
                     batch_size: config.batch_size,
-                    epochs: config.round_epochs,
+                    epochs,
                     seed: mix_seed(&[config.seed, round as u64]),
                     grad_clip: config.grad_clip,
                     dataset_digest: format!("imitate:seed={}:round={round}", config.seed),
                 };
-                fine_tune_tracks(m, &tune, &all, &[], &mut on_epoch)?
+                let o = fine_tune_tracks(m, &tune, &all, &[], &mut on_epoch)?;
+                let loss = o.history.last().map_or(f64::NAN, |h| h.loss);
+                (o.model, loss)
             }
         };
         // The student as it is deployed: clearance law, and its turn
         // unblocked by the teacher's own rule.
-        let student = outcome.model.with_speed_law(SpeedLaw::Clearance).with_unblock(config.teacher.unblock);
+        let student = trained.with_speed_law(SpeedLaw::Clearance).with_unblock(config.teacher.unblock);
         let (success, collisions) = if config.both_views && config.carrot.is_some() {
             let (s0, c0) = validate(&student, None, &tasks.worlds, &tasks.validation)?;
             let (s1, c1) = validate(&student, config.carrot, &tasks.worlds, &tasks.validation)?;
@@ -584,10 +676,11 @@ pub fn run(
         };
         let report = RoundReport {
             round,
-            rollout_success: rate(&outcomes),
+            kind,
+            rollout_success,
             tracks: all.len(),
             steps: all.iter().map(Track::len).sum(),
-            loss: outcome.history.last().map_or(f64::NAN, |h| h.loss),
+            loss,
             validation_success: success,
             validation_collisions: collisions,
             elapsed_s: start.elapsed().as_secs_f64(),
@@ -598,10 +691,11 @@ pub fn run(
         if better {
             best = Some((student.clone(), round, (success, collisions)));
         }
+        students.push(student.clone());
         model = Some(student);
     }
     let (best, best_round, _) = best.ok_or_else(|| ImitateError::Config("no round ran".into()))?;
-    Ok(ImitateOutcome { best, best_round, rounds: reports })
+    Ok(ImitateOutcome { best, best_round, rounds: reports, students })
 }
 
 #[cfg(test)]
@@ -663,6 +757,52 @@ mod tests {
         assert_eq!(a.best.unblock(), ftrnav_baselines::UNBLOCK_TRAVEL);
         let other = run(&ImitateConfig { seed: 9, ..small() }, &tasks, &mut |_| {}).unwrap();
         assert_ne!(other.best.digest(), a.best.digest());
+    }
+
+    #[test]
+    fn best_of_rounds_add_the_students_own_turns_and_are_seeded() {
+        let tasks = tasks();
+        let config = ImitateConfig {
+            rounds: 0,
+            best_of: BestOf { rounds: 1, attempts: 3, epochs: 2, ..BestOf::default() },
+            ..small()
+        };
+        let a = run(&config, &tasks, &mut |_| {}).unwrap();
+        let (r0, r1) = (a.rounds[0], a.rounds[1]);
+        assert_eq!((r0.kind, r1.kind), (RoundKind::Teacher, RoundKind::BestOf));
+        // At most one kept track per reachable task, mirrored.
+        let added = r1.tracks - r0.tracks;
+        assert!(added <= 2 * 3 && added % 2 == 0, "{added} tracks added");
+        assert_eq!(added > 0, r1.rollout_success > 0.0);
+        let b = run(&config, &tasks, &mut |_| {}).unwrap();
+        assert_eq!(a.best.digest(), b.best.digest());
+        assert_eq!(a.rounds[1].steps, b.rounds[1].steps);
+        // The kept labels are the executed turns: every attempt's track
+        // holds one row and one turn per step, within the turn limit.
+        let student = a.best.clone();
+        let attempts = best_of::explore(&student, &config.best_of, &tasks.worlds, &tasks.train, 0, 1).unwrap();
+        assert_eq!(attempts.len(), 4 * 3);
+        for t in &attempts {
+            assert_eq!(t.track.len(), t.steps);
+            assert!(t.track.omega.iter().all(|w| w.abs() <= std::f32::consts::FRAC_PI_2));
+        }
+        // The disturbance is seeded by the attempt: attempts differ.
+        assert_ne!(attempts[0].track.omega, attempts[1].track.omega);
+    }
+
+    #[test]
+    fn a_given_student_replaces_round_0_and_must_read_the_same_input() {
+        let tasks = tasks();
+        let trained = run(&ImitateConfig { rounds: 0, ..small() }, &tasks, &mut |_| {}).unwrap();
+        let again =
+            run_from(&ImitateConfig { rounds: 0, ..small() }, &tasks, Some(&trained.best), &mut |_| {}).unwrap();
+        assert_eq!(again.rounds[0].kind, RoundKind::Given);
+        assert_eq!(again.best.digest(), trained.best.digest());
+        assert_eq!(again.rounds[0].validation_success, trained.rounds[0].validation_success);
+        assert_eq!(again.rounds[0].tracks, trained.rounds[0].tracks);
+        let paper = ImitateConfig { input: InputKind::Paper, rounds: 0, ..small() };
+        let e = run_from(&paper, &tasks, Some(&trained.best), &mut |_| {}).unwrap_err().to_string();
+        assert!(e.contains("the given model reads"), "{e}");
     }
 
     #[test]
