@@ -11,6 +11,7 @@ mod basics;
 mod disk;
 mod evaluate;
 mod imitate;
+mod kill;
 mod refine;
 
 /// Runs the built `ftrnav` from the repository root with `threads` worker threads.

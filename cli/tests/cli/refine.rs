@@ -39,7 +39,7 @@ fn test_maps_are_refused_for_learning_unless_allowed() {
 }
 
 /// A small `L8F4` planner pretrained on a few FL episodes.
-fn tiny_model(dir: &Path) -> PathBuf {
+pub(crate) fn tiny_model(dir: &Path) -> PathBuf {
     let data = dir.join("fl.mcap");
     let model = dir.join("lstm-ft");
     ok(&["collect", "--out", s(&data), "--maps", "empty", "--episodes", "6", "--test-episodes", "0"], "2");
@@ -67,7 +67,7 @@ fn tiny_model(dir: &Path) -> PathBuf {
 }
 
 /// 3 iterations (e = 0.5, 0.3, 0.1) of 1 + 1 pairs and 2 FL sequences.
-fn refine_args<'a>(model: &'a Path, out: &'a Path, extra: &[&'a str]) -> Vec<&'a str> {
+pub(crate) fn refine_args<'a>(model: &'a Path, out: &'a Path, extra: &[&'a str]) -> Vec<&'a str> {
     let mut v = vec![
         "refine",
         "--model",

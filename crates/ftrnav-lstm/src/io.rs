@@ -63,9 +63,13 @@ fn bad(path: &Path, reason: impl Into<String>) -> LstmError {
 }
 
 impl Model {
-    /// Writes the model into directory `dir` (created if needed): first
-    /// `model.safetensors`, then `model.json`, each atomically (temporary
-    /// file + rename), so a reader never sees a half-written file. Tensor
+    /// Writes the model into directory `dir` (created if needed):
+    /// `model.safetensors` and `model.json` as one set
+    /// ([`ftrnav_map::write_atomic_set`]), so a reader never sees a
+    /// half-written file, and a process killed at any instant never leaves
+    /// a `model.json` beside other weights than those it names: an older
+    /// model stays whole until both new files are written, and is then
+    /// replaced (without a `model.json` between the two renames). Tensor
     /// names and layouts are those of [`Weights`] (PyTorch's LSTM
     /// convention), all f32.
     pub fn save(&self, dir: &Path) -> Result<(), LstmError> {
@@ -83,7 +87,6 @@ impl Model {
             .map_err(|e| bad(&weights_path, format!("cannot encode tensors: {e}")))?;
         let st = safetensors::serialize(views, None)
             .map_err(|e| bad(&weights_path, format!("cannot encode tensors: {e}")))?;
-        ftrnav_map::write_atomic(&weights_path, &st).map_err(io_err(&weights_path))?;
 
         let json = ModelJson {
             format: FORMAT_NAME.into(),
@@ -104,8 +107,8 @@ impl Model {
         let config_path = dir.join(CONFIG_FILE);
         let mut text = serde_json::to_string_pretty(&json).map_err(|e| bad(&config_path, e.to_string()))?;
         text.push('\n');
-        ftrnav_map::write_atomic(&config_path, text.as_bytes()).map_err(io_err(&config_path))?;
-        Ok(())
+        ftrnav_map::write_atomic_set(&[(&weights_path, &st), (&config_path, text.as_bytes())])
+            .map_err(|(path, e)| io_err(path)(e))
     }
 
     /// Reads a model written by [`Model::save`]. Its outputs are bit for

@@ -11,8 +11,40 @@ use crate::MapError;
 /// (a bare temporary file would be owner-only).
 ///
 /// Every ftrnav output — maps, datasets, models, reports — goes through
-/// this.
+/// this (or [`write_atomic_set`]). Temporary names start with `.ftrnav-`.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    stage(path, bytes)?.persist(path).map_err(|e| e.error)?;
+    Ok(())
+}
+
+/// Writes files that belong together, such as a model's weights and the
+/// `model.json` that names their digest: `files` in order, the last one
+/// the file a reader opens first. All are written to temporary files
+/// before any is renamed, so a failure (a full disk) changes nothing; then
+/// the last one's older version is removed and each is renamed into place
+/// in order. A process killed at any instant so leaves the older set, the
+/// newer set, or the others without the last one — never the last one
+/// beside other versions of the others. The error names the file that
+/// failed.
+pub fn write_atomic_set<'a>(files: &[(&'a Path, &[u8])]) -> Result<(), (&'a Path, std::io::Error)> {
+    let staged = files
+        .iter()
+        .map(|&(path, bytes)| stage(path, bytes).map(|t| (path, t)).map_err(|e| (path, e)))
+        .collect::<Result<Vec<_>, _>>()?;
+    if let Some(&(last, _)) = files.last() {
+        match std::fs::remove_file(last) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => return Err((last, e)),
+            _ => {}
+        }
+    }
+    for (path, tmp) in staged {
+        tmp.persist(path).map_err(|e| (path, e.error))?;
+    }
+    Ok(())
+}
+
+/// `bytes` in a temporary file beside `path`, ready to be renamed there.
+fn stage(path: &Path, bytes: &[u8]) -> std::io::Result<tempfile::NamedTempFile> {
     let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let mut tmp = tempfile::Builder::new().prefix(".ftrnav-").suffix(".tmp").tempfile_in(dir).map_err(bare)?;
     // Through the bare file: the caller names `path`, and the temporary
@@ -25,8 +57,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         use std::os::unix::fs::PermissionsExt;
         tmp.as_file().set_permissions(std::fs::Permissions::from_mode(0o644))?;
     }
-    tmp.persist(path).map_err(|e| e.error)?;
-    Ok(())
+    Ok(tmp)
 }
 
 /// The operating system's error without tempfile's "at path" of the
@@ -63,7 +94,10 @@ pub fn check_writable_dir(dir: &Path) -> Result<(), MapError> {
     // The folders about to be created, deepest first.
     let created: Vec<&Path> = dir.ancestors().take_while(|p| !p.as_os_str().is_empty() && !p.exists()).collect();
     std::fs::create_dir_all(dir).map_err(io)?;
-    let probe = || tempfile::NamedTempFile::new_in(dir)?.as_file_mut().write_all(b"\n");
+    // Named like every temporary file of ftrnav's, so one left by a kill
+    // is recognisably ours; its name is kept out of the error.
+    let probe =
+        || tempfile::Builder::new().prefix(".ftrnav-").tempfile_in(dir).map_err(bare)?.as_file_mut().write_all(b"\n");
     probe().map_err(|e| {
         for p in &created {
             let _ = std::fs::remove_dir(p);
@@ -94,5 +128,30 @@ mod tests {
             use std::os::unix::fs::PermissionsExt;
             assert_eq!(std::fs::metadata(&p).unwrap().permissions().mode() & 0o777, 0o644);
         }
+    }
+
+    #[test]
+    fn a_set_replaces_every_file_or_none() {
+        let dir = tempfile::tempdir().unwrap();
+        let (data, index) = (dir.path().join("data.bin"), dir.path().join("index.json"));
+        write_atomic_set(&[(&data, b"old data"), (&index, b"old index")]).unwrap();
+        write_atomic_set(&[(&data, b"new data"), (&index, b"new index")]).unwrap();
+        assert_eq!(std::fs::read(&data).unwrap(), b"new data");
+        assert_eq!(std::fs::read(&index).unwrap(), b"new index");
+        // A file that cannot be staged (its folder is missing): the error
+        // names it, and neither file changes.
+        let lost = dir.path().join("missing").join("index.json");
+        let (path, _) = write_atomic_set(&[(&data, b"newer"), (&lost, b"newer")]).unwrap_err();
+        assert_eq!(path, lost);
+        assert_eq!(std::fs::read(&data).unwrap(), b"new data");
+        let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(names.len(), 2, "no temporary file left: {names:?}");
+        // A rename that fails once all is staged (a folder where the first
+        // file goes): the last file's older version is gone first, so it
+        // never sits beside a newer version of the others.
+        std::fs::remove_file(&data).unwrap();
+        std::fs::create_dir(&data).unwrap();
+        assert!(write_atomic_set(&[(&data, b"newer"), (&index, b"newer")]).is_err());
+        assert!(!index.exists());
     }
 }

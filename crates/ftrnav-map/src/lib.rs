@@ -51,7 +51,7 @@ pub mod split;
 pub mod import;
 pub mod shipped;
 
-pub use atomic::{check_writable, check_writable_dir, write_atomic};
+pub use atomic::{check_writable, check_writable_dir, write_atomic, write_atomic_set};
 pub use error::MapError;
 pub use ftrnav_geom::Shape;
 pub use generate::{

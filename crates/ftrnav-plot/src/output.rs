@@ -1,8 +1,9 @@
 //! Picking the backend from the file name and writing atomically.
 
-use std::io::Write;
 use std::path::Path;
 
+use image::codecs::png::PngEncoder;
+use image::{ColorType, ImageEncoder};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -22,15 +23,6 @@ impl Format {
             Some("svg") => Ok(Format::Svg),
             Some("png") => Ok(Format::Png),
             _ => Err(PlotError::UnsupportedFormat { path: path.to_path_buf() }),
-        }
-    }
-
-    /// The temporary file keeps the extension: the PNG encoder picks its
-    /// format from it.
-    fn suffix(self) -> &'static str {
-        match self {
-            Format::Svg => ".svg",
-            Format::Png => ".png",
         }
     }
 }
@@ -54,21 +46,19 @@ pub(crate) trait Figure {
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), DrawFailure>;
 }
 
-/// Renders `fig` to `out` (format by extension) through a temporary file in
-/// the same folder, renamed into place only when complete, so a failure
-/// never leaves a partial figure (and never clobbers an older one).
+/// Renders `fig` to `out` (format by extension): drawn and encoded in
+/// memory, then written through a temporary file in the same folder and
+/// renamed into place ([`ftrnav_map::write_atomic`]), so a failure never
+/// leaves a partial figure (and never clobbers an older one), and a
+/// process killed while drawing leaves no temporary file.
 pub(crate) fn write_figure<F: Figure>(fig: &F, out: &Path) -> Result<(), PlotError> {
     let format = Format::of(out)?;
     if !font::ensure_registered() {
         return Err(PlotError::Draw { path: out.to_path_buf(), message: "the embedded font is unreadable".into() });
     }
-    let io = |source| PlotError::Io { path: out.to_path_buf(), source };
     let draw_err = |e: DrawFailure| PlotError::Draw { path: out.to_path_buf(), message: e.0 };
-    let dir = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let mut tmp =
-        tempfile::Builder::new().prefix(".ftrnav-plot-").suffix(format.suffix()).tempfile_in(dir).map_err(io)?;
     let size = fig.size();
-    match format {
+    let bytes = match format {
         Format::Svg => {
             let mut text = String::new();
             {
@@ -76,26 +66,24 @@ pub(crate) fn write_figure<F: Figure>(fig: &F, out: &Path) -> Result<(), PlotErr
                 fig.draw(&root).map_err(draw_err)?;
                 root.present().map_err(|e| draw_err(e.into()))?;
             }
-            tmp.write_all(text.as_bytes()).map_err(io)?;
-            tmp.flush().map_err(io)?;
+            text.into_bytes()
         }
         Format::Png => {
-            // The bitmap backend writes the file itself on `present`. On an
-            // early return it is dropped (and writes) before `tmp`, which
-            // then deletes the file.
-            let root = BitMapBackend::new(tmp.path(), size).into_drawing_area();
-            fig.draw(&root).map_err(draw_err)?;
-            root.present().map_err(|e| draw_err(e.into()))?;
+            let (w, h) = size;
+            let mut rgb = vec![0; w as usize * h as usize * 3];
+            {
+                let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+                fig.draw(&root).map_err(draw_err)?;
+                root.present().map_err(|e| draw_err(e.into()))?;
+            }
+            let mut png = Vec::new();
+            PngEncoder::new(&mut png)
+                .write_image(&rgb, w, h, ColorType::Rgb8)
+                .map_err(|e| draw_err(DrawFailure(format!("encoding the PNG: {e}"))))?;
+            png
         }
-    }
-    // Temporary files are created owner-only; a figure is an ordinary file.
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        std::fs::set_permissions(tmp.path(), std::fs::Permissions::from_mode(0o644)).map_err(io)?;
-    }
-    tmp.persist(out).map_err(|e| io(e.error))?;
-    Ok(())
+    };
+    ftrnav_map::write_atomic(out, &bytes).map_err(|source| PlotError::Io { path: out.to_path_buf(), source })
 }
 
 #[cfg(test)]

@@ -11,7 +11,8 @@
 //! | `curve.csv` | the learning curve ([`to_csv`](crate::to_csv())) |
 //!
 //! Each `iter-NNN/` is written into a temporary folder and renamed into
-//! place; `state.json` is written atomically after it and is the commit
+//! place (an older one renamed aside first, never removed in place);
+//! `state.json` is written atomically after it and is the commit
 //! point: a run killed at any moment resumes from the iteration
 //! `state.json` names, and everything derived (`best/`, `curve.csv`) is
 //! rewritten on resume. An iteration's randomness depends only on (seed,
@@ -144,22 +145,32 @@ fn write_json<T: Serialize>(path: &Path, value: &T) -> Result<(), RefineError> {
     ftrnav_map::write_atomic(path, &bytes).map_err(RefineError::io(path))
 }
 
-/// Writes a folder by filling `<parent>/.<name>.partial` and renaming it
-/// over `dir`, so `dir` is either the old or the complete new content
-/// (apart from the instant between removing the old and the rename).
+/// Writes a folder by filling `<parent>/.ftrnav-<name>.partial` and
+/// renaming it to `dir`. An older `dir` is first renamed aside to
+/// `.ftrnav-<name>.old` and removed after, so `dir` is at every instant
+/// either the old or the complete new content (or, between the two
+/// renames, absent) — never half removed. Leftovers of a killed run are
+/// removed here the next time.
 fn write_dir(dir: &Path, fill: impl FnOnce(&Path) -> Result<(), RefineError>) -> Result<(), RefineError> {
     let parent = dir.parent().unwrap_or(Path::new("."));
     let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = parent.join(format!(".{name}.partial"));
-    if tmp.exists() {
-        std::fs::remove_dir_all(&tmp).map_err(RefineError::io(&tmp))?;
+    let tmp = parent.join(format!(".ftrnav-{name}.partial"));
+    let old = parent.join(format!(".ftrnav-{name}.old"));
+    for stale in [&tmp, &old] {
+        if stale.exists() {
+            std::fs::remove_dir_all(stale).map_err(RefineError::io(stale))?;
+        }
     }
     std::fs::create_dir_all(&tmp).map_err(RefineError::io(&tmp))?;
     fill(&tmp)?;
     if dir.exists() {
-        std::fs::remove_dir_all(dir).map_err(RefineError::io(dir))?;
+        std::fs::rename(dir, &old).map_err(RefineError::io(dir))?;
     }
-    std::fs::rename(&tmp, dir).map_err(RefineError::io(dir))
+    std::fs::rename(&tmp, dir).map_err(RefineError::io(dir))?;
+    if old.exists() {
+        std::fs::remove_dir_all(&old).map_err(RefineError::io(&old))?;
+    }
+    Ok(())
 }
 
 fn load_checked(dir: &Path, digest: &str) -> Result<Model, RefineError> {

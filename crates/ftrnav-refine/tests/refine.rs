@@ -219,7 +219,8 @@ fn kill_and_resume_ends_with_the_same_models_as_a_straight_run() {
     assert_eq!(part.state.last_iteration, 1);
     // … in the middle of writing iteration 2: a half-filled temporary folder
     // and a corrupt iter-002 that state.json does not name yet.
-    std::fs::create_dir_all(b.join(".iter-002.partial")).unwrap();
+    std::fs::create_dir_all(b.join(".ftrnav-iter-002.partial")).unwrap();
+    std::fs::create_dir_all(b.join(".ftrnav-iter-002.old")).unwrap();
     std::fs::create_dir_all(iteration_dir(&b, 2)).unwrap();
     std::fs::write(iteration_dir(&b, 2).join("model.json"), b"{").unwrap();
     std::fs::remove_dir_all(b.join("best")).unwrap();
@@ -238,7 +239,7 @@ fn kill_and_resume_ends_with_the_same_models_as_a_straight_run() {
     assert_eq!(resumed.ran, 2);
     assert_eq!(resumed.current.digest(), straight.current.digest());
     assert_eq!(final_digests(&a), final_digests(&b));
-    assert!(!b.join(".iter-002.partial").exists());
+    assert!(!b.join(".ftrnav-iter-002.partial").exists() && !b.join(".ftrnav-iter-002.old").exists());
 
     // Resuming a finished run does nothing; more rounds extend it.
     let again = r.run(model, &b, RunOptions { resume: true, stop_after: None }, &mut ()).unwrap();
