@@ -1,8 +1,8 @@
 //! The bodies of the fuzz targets (`fuzz/`, `cargo +nightly fuzz`): one
 //! function per entry point that takes outside bytes. The same functions
-//! replay the kept findings and the minimised corpora in an ordinary
-//! `cargo test` (`tests/it/fuzz.rs`), so every past finding stays checked
-//! on the stable toolchain.
+//! replay the seeds and the kept findings in an ordinary `cargo test`
+//! (`tests/it/fuzz.rs`), so every past finding stays checked on the
+//! stable toolchain.
 //!
 //! A body may return early on any error the reader reports (that is the
 //! reader doing its job); it panics only where ftrnav is wrong: a panic
@@ -20,7 +20,8 @@ use ftrnav_world::{World, run_episode};
 pub type Body = fn(&[u8]) -> bool;
 
 /// Every target: its name (the file in `fuzz/fuzz_targets/` and the
-/// folders under `fuzz/corpus/` and `fuzz/regressions/`) and its body.
+/// folders under `fuzz/seeds/`, `fuzz/corpus/` and `fuzz/regressions/`)
+/// and its body.
 pub const TARGETS: &[(&str, Body)] = &[
     ("map_toml", map_toml),
     ("map_structured", map_structured),

@@ -1,7 +1,8 @@
-//! Replays every fuzz target's corpus (`fuzz/corpus/TARGET/`) and kept
-//! findings (`fuzz/regressions/TARGET/`) through the same bodies the fuzzer
-//! runs (`ftrnav_tests::fuzz`), on the stable toolchain: a past finding that
-//! comes back fails here.
+//! Replays every fuzz target's seeds (`fuzz/seeds/TARGET/`), kept findings
+//! (`fuzz/regressions/TARGET/`) and, where `scripts/fuzz` has grown one
+//! here, its corpus (`fuzz/corpus/TARGET/`, not in git) through the same
+//! bodies the fuzzer runs (`ftrnav_tests::fuzz`), on the stable toolchain:
+//! a past finding that comes back fails here.
 
 use std::path::Path;
 
@@ -18,7 +19,7 @@ fn inputs(dir: &Path) -> Vec<std::path::PathBuf> {
 }
 
 #[test]
-fn every_target_has_a_fuzz_target_file_and_a_seed_corpus() {
+fn every_target_has_a_fuzz_target_file_and_seeds() {
     let fuzz = repo_root().join("fuzz");
     for (name, _) in TARGETS {
         let target = fuzz.join("fuzz_targets").join(format!("{name}.rs"));
@@ -28,7 +29,7 @@ fn every_target_has_a_fuzz_target_file_and_a_seed_corpus() {
             "{} does not call its body",
             target.display()
         );
-        assert!(!inputs(&fuzz.join("corpus").join(name)).is_empty(), "fuzz/corpus/{name} is empty");
+        assert!(!inputs(&fuzz.join("seeds").join(name)).is_empty(), "fuzz/seeds/{name} is empty");
     }
     // And no target file without a body.
     let files = inputs(&fuzz.join("fuzz_targets"));
@@ -40,9 +41,9 @@ fn corpora_and_kept_findings_replay_without_a_panic() {
     let fuzz = repo_root().join("fuzz");
     for (name, body) in TARGETS {
         let mut accepted = 0;
-        for place in ["corpus", "regressions"] {
+        for place in ["seeds", "regressions", "corpus"] {
             for file in inputs(&fuzz.join(place).join(name)) {
-                let data = std::fs::read(&file).unwrap();
+                let data = std::fs::read(&file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
                 let run = std::panic::catch_unwind(|| body(&data));
                 assert!(run.is_ok(), "{name}: {} panics", file.display());
                 accepted += usize::from(run.unwrap_or(false));
@@ -50,6 +51,6 @@ fn corpora_and_kept_findings_replay_without_a_panic() {
         }
         // The seeds are real inputs: the fuzzer starts past the readers'
         // first checks.
-        assert!(accepted > 0, "{name}: the reader accepts none of its corpus");
+        assert!(accepted > 0, "{name}: the reader accepts none of its seeds");
     }
 }

@@ -5,7 +5,8 @@ use std::collections::BTreeMap;
 use std::io::Cursor;
 use std::path::Path;
 
-use mcap::records::Record;
+use mcap::records::{Record, op};
+use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use serde::Serialize;
 
 use crate::DataError;
@@ -129,12 +130,31 @@ pub fn read_mcap(path: &Path) -> Result<McapIn, DataError> {
         return Err(corrupt("truncated MCAP file (no end magic: the file was cut short)".into()));
     }
     mcap::read::footer(&bytes).map_err(|e| corrupt(format!("truncated or corrupt MCAP footer: {e}")))?;
+    check_chunks(&bytes).map_err(|e| corrupt(format!("corrupt MCAP chunk: {e}")))?;
     let mut out = McapIn::default();
     let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
     let mut channels: BTreeMap<u16, (String, u16)> = BTreeMap::new();
-    let reader = mcap::read::ChunkFlattener::new(&bytes).map_err(|e| corrupt(format!("corrupt MCAP: {e}")))?;
-    for rec in reader {
-        match rec.map_err(|e| corrupt(format!("corrupt MCAP: {e}")))? {
+    let options = LinearReaderOptions::default().with_record_length_limit(RECORD_LIMIT);
+    let mut reader = LinearReader::new_with_options(options);
+    let mut rest: &[u8] = &bytes;
+    while let Some(event) = reader.next_event() {
+        let (opcode, body) = match event.map_err(|e| corrupt(format!("corrupt MCAP: {e}")))? {
+            LinearReadEvent::ReadRequest(n) => {
+                let k = n.min(rest.len());
+                reader.insert(k).copy_from_slice(&rest[..k]);
+                reader.notify_read(k);
+                rest = &rest[k..];
+                continue;
+            }
+            LinearReadEvent::Record { opcode, data } => (opcode, data),
+        };
+        // Only the records ftrnav reads are parsed, and their lengths are
+        // checked first (see `check_lengths`).
+        if ![op::HEADER, op::SCHEMA, op::CHANNEL, op::MESSAGE, op::METADATA].contains(&opcode) {
+            continue;
+        }
+        check_lengths(opcode, body).map_err(|e| corrupt(format!("corrupt MCAP record 0x{opcode:02x}: {e}")))?;
+        match mcap::parse_record(opcode, body).map_err(|e| corrupt(format!("corrupt MCAP: {e}")))? {
             Record::Header(h) => out.profile = h.profile,
             Record::Schema { header, .. } => {
                 schemas.insert(header.id, header.name);
@@ -159,4 +179,144 @@ pub fn read_mcap(path: &Path) -> Result<McapIn, DataError> {
         }
     }
     Ok(out)
+}
+
+/// The longest record a file may hold (64 MiB; an ftrnav file's chunks
+/// hold about 1 MiB). mcap reserves a record's claimed length before reading it, so a
+/// corrupt length asked for exabytes and aborted the process.
+const RECORD_LIMIT: usize = 64 << 20;
+
+/// A little-endian `u64` at `at`, if the bytes are there.
+fn u64_at(bytes: &[u8], at: usize) -> Option<u64> {
+    Some(u64::from_le_bytes(bytes.get(at..at.checked_add(8)?)?.try_into().ok()?))
+}
+
+/// Checks that every top-level record fits in the file and every record
+/// inside an uncompressed chunk fits in its chunk: mcap 0.26 streams a
+/// chunk before it has all of it and subtracts the inner records' lengths
+/// from what is left of the chunk unchecked, which panics on a corrupt
+/// length (with overflow checks on; found by the fuzz target `log_mcap`).
+/// Anything else malformed is left to the reader, which reports it.
+fn check_chunks(bytes: &[u8]) -> Result<(), String> {
+    let mut at = mcap::MAGIC.len();
+    while let (Some(&opcode), Some(len)) = (bytes.get(at), u64_at(bytes, at + 1)) {
+        let body = at + 9;
+        let Some(end) = usize::try_from(len).ok().and_then(|l| body.checked_add(l)).filter(|&e| e <= bytes.len())
+        else {
+            return Err(format!(
+                "the record at byte {at} claims {len} bytes, past the end of the {}-byte file",
+                bytes.len()
+            ));
+        };
+        if opcode == op::FOOTER {
+            return Ok(());
+        }
+        if opcode == op::CHUNK {
+            check_chunk(&bytes[body..end])?;
+        }
+        at = end;
+    }
+    Ok(())
+}
+
+/// One chunk's body: start and end times, uncompressed size (u64 each),
+/// CRC (u32), compression (string), then its records (u64 length).
+fn check_chunk(body: &[u8]) -> Result<(), String> {
+    let Some(name) = body.get(28..32).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize) else {
+        return Ok(());
+    };
+    let Some(records_at) = 32usize.checked_add(name).and_then(|a| a.checked_add(8)) else { return Ok(()) };
+    let Some(declared) = u64_at(body, records_at - 8) else { return Ok(()) };
+    if name != 0 || records_at > body.len() {
+        return Ok(());
+    }
+    let records = &body[records_at..];
+    let records = &records[..usize::try_from(declared).unwrap_or(usize::MAX).min(records.len())];
+    let mut i = 0usize;
+    while i < records.len() {
+        let Some(len) = u64_at(records, i + 1) else {
+            return Err("a record header runs past the end of its chunk".into());
+        };
+        let left = (records.len() - i - 9) as u64;
+        if len > left {
+            return Err(format!("a record of {len} bytes runs past the end of its chunk ({left} bytes left)"));
+        }
+        i += 9 + len as usize;
+    }
+    Ok(())
+}
+
+/// Checks that every length-prefixed field of a record ftrnav parses
+/// (header, schema, channel, metadata; MCAP spec layouts) fits in the
+/// record: mcap 0.26 (binrw) reserves a string's claimed length before it
+/// compares it with the bytes there, so a corrupt length asked for
+/// gigabytes (found by the fuzz target `log_mcap`).
+fn check_lengths(opcode: u8, body: &[u8]) -> Result<(), String> {
+    let mut r = Fields { body, at: 0 };
+    match opcode {
+        op::HEADER => {
+            r.string()?;
+            r.string()?;
+        }
+        op::SCHEMA => {
+            r.skip(2)?;
+            r.string()?;
+            r.string()?;
+            r.string()?;
+        }
+        op::CHANNEL => {
+            r.skip(4)?;
+            r.string()?;
+            r.string()?;
+            r.map()?;
+        }
+        op::METADATA => {
+            r.string()?;
+            r.map()?;
+        }
+        _ => {}
+    }
+    Ok(())
+}
+
+/// A cursor over a record body that only checks lengths.
+struct Fields<'a> {
+    body: &'a [u8],
+    at: usize,
+}
+
+impl Fields<'_> {
+    fn skip(&mut self, n: usize) -> Result<(), String> {
+        if self.body.len() - self.at < n {
+            return Err(format!(
+                "a field of {n} bytes at byte {} runs past the end of the {}-byte record",
+                self.at,
+                self.body.len()
+            ));
+        }
+        self.at += n;
+        Ok(())
+    }
+
+    /// A `uint32` length prefix, then that many bytes (a string, a byte
+    /// array).
+    fn string(&mut self) -> Result<(), String> {
+        let start = self.at;
+        self.skip(4)?;
+        let n =
+            u32::from_le_bytes([self.body[start], self.body[start + 1], self.body[start + 2], self.body[start + 3]]);
+        self.skip(n as usize)
+    }
+
+    /// A `Map<string, string>`: a `uint32` byte length, then key–value pairs.
+    fn map(&mut self) -> Result<(), String> {
+        let start = self.at;
+        self.string()?;
+        let mut inner = Fields { body: &self.body[start + 4..self.at], at: 0 };
+        while inner.at < inner.body.len() {
+            inner.string()?;
+            inner.string()?;
+        }
+        Ok(())
+    }
 }

@@ -143,6 +143,19 @@ impl StartGoal {
     }
 }
 
+/// Why a point cannot hold the robot ([`Map::check_point`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum PointProblem {
+    /// A coordinate is NaN or infinite.
+    NotFinite,
+    /// The robot's disc leaves the bounds.
+    OutOfBounds,
+    /// Closer to an obstacle than the radius and clearance (the distance, m).
+    Obstacle(f32),
+    /// Overlaps this mover at step 0.
+    Mover(usize),
+}
+
 /// Which task to run on a map ([`StartGoal::choose`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum TaskChoice {
@@ -396,35 +409,51 @@ impl Map {
         p: [f32; 2],
         clearance: f32,
     ) -> Result<(), String> {
+        match self.point_problem(scene, profile, p, clearance) {
+            None => Ok(()),
+            Some(PointProblem::NotFinite) => Err(format!("{p:?} is not a finite point")),
+            Some(PointProblem::OutOfBounds) => Err(format!(
+                "{p:?} is outside the bounds {:?}–{:?} (the robot's {} m radius must fit)",
+                self.bounds.min, self.bounds.max, profile.radius
+            )),
+            Some(PointProblem::Obstacle(d)) if d <= 0.0 => Err(format!("{p:?} is inside an obstacle")),
+            Some(PointProblem::Obstacle(d)) => {
+                Err(format!("{p:?} is {d:.3} m from an obstacle; the robot needs {:.3} m", profile.radius + clearance))
+            }
+            Some(PointProblem::Mover(i)) => Err(format!("{p:?} overlaps mover[{i}] at step 0")),
+        }
+    }
+
+    /// What [`Map::check_point`] finds wrong with `p`, without building
+    /// the message (the pair sampler rejects most of its draws).
+    pub(crate) fn point_problem(
+        &self,
+        scene: &StaticScene,
+        profile: &RobotProfile,
+        p: [f32; 2],
+        clearance: f32,
+    ) -> Option<PointProblem> {
         if !(p[0].is_finite() && p[1].is_finite()) {
-            return Err(format!("{p:?} is not a finite point"));
+            return Some(PointProblem::NotFinite);
         }
         let v = Vec2::from(p);
         if !self.bounds.contains(v, profile.radius) {
-            return Err(format!(
-                "{p:?} is outside the bounds {:?}–{:?} (the robot's {} m radius must fit)",
-                self.bounds.min, self.bounds.max, profile.radius
-            ));
+            return Some(PointProblem::OutOfBounds);
         }
         let d = scene.distance_to_point(v);
         if d < profile.radius + clearance {
-            return Err(if d <= 0.0 {
-                format!("{p:?} is inside an obstacle")
-            } else {
-                format!("{p:?} is {d:.3} m from an obstacle; the robot needs {:.3} m", profile.radius + clearance)
-            });
+            return Some(PointProblem::Obstacle(d));
         }
         for (i, m) in self.movers.iter().enumerate() {
             let Ok(shape) = m.shape.to_placed() else {
                 continue;
             };
             let at = shape.moved(&ftrnav_geom::Pose2::from_translation(m.position_at(0.0)));
-            let dm = at.shape.distance_to_point(&at.pose, v, true);
-            if dm < profile.radius + clearance {
-                return Err(format!("{p:?} overlaps mover[{i}] at step 0"));
+            if at.shape.distance_to_point(&at.pose, v, true) < profile.radius + clearance {
+                return Some(PointProblem::Mover(i));
             }
         }
-        Ok(())
+        None
     }
 
     /// The episode tasks of this map: the fixed pairs, then the sampler's.

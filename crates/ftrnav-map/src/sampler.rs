@@ -49,9 +49,15 @@ fn default_clearance() -> f32 {
     0.5
 }
 
-/// Draws per pair before giving up: a map whose free space is too small
-/// for the asked separation fails with a clear error rather than looping.
-const MAX_TRIES_PER_PAIR: usize = 10_000;
+/// Points drawn per pair, all tries together, before giving up: a map
+/// whose free space is too small for the asked separation fails with a
+/// clear error within milliseconds. (The limit was 10 000 tries of 10 000
+/// draws each: a map with a few free points but no two far enough apart
+/// searched for seconds; found by the fuzz target `map_toml`.) While the
+/// budget lasts the draws are those of the nested loops, so every map's
+/// pairs are what they were: no pair of a shipped map or of an evaluation
+/// suite needs more than 55 draws.
+const MAX_DRAWS_PER_PAIR: usize = 20_000;
 
 impl Sampler {
     /// A sampler with the default separation, clearance and heading.
@@ -89,10 +95,11 @@ impl Sampler {
         let scene = map.static_scene()?;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let [lo, hi] = self.region.unwrap_or([map.bounds.min, map.bounds.max]);
-        let draw = |rng: &mut ChaCha8Rng| -> Option<[f32; 2]> {
-            for _ in 0..MAX_TRIES_PER_PAIR {
+        let draw = |rng: &mut ChaCha8Rng, budget: &mut usize| -> Option<[f32; 2]> {
+            while *budget > 0 {
+                *budget -= 1;
                 let p = [rng.random_range(lo[0]..hi[0]), rng.random_range(lo[1]..hi[1])];
-                if map.check_point(&scene, profile, p, self.clearance).is_ok() {
+                if map.point_problem(&scene, profile, p, self.clearance).is_none() {
                     return Some(p);
                 }
             }
@@ -101,10 +108,9 @@ impl Sampler {
         let mut out = Vec::with_capacity(self.count);
         for k in 0..self.count {
             let mut found = None;
-            for _ in 0..MAX_TRIES_PER_PAIR {
-                let (Some(s), Some(g)) = (draw(&mut rng), draw(&mut rng)) else {
-                    break;
-                };
+            let mut budget = MAX_DRAWS_PER_PAIR;
+            while let Some(s) = draw(&mut rng, &mut budget) {
+                let Some(g) = draw(&mut rng, &mut budget) else { break };
                 let sep = ((s[0] - g[0]).powi(2) + (s[1] - g[1]).powi(2)).sqrt();
                 if sep >= self.min_separation {
                     found = Some((s, g));

@@ -98,7 +98,9 @@ fn parse_map(text: &str, path: &Path) -> Result<MovingAiMap, MapError> {
     }
     let height = height.ok_or_else(|| fail(last, "the header has no `height` line".into()))?;
     let width = width.ok_or_else(|| fail(last, "the header has no `width` line".into()))?;
-    let mut blocked = Vec::with_capacity(height);
+    // Not `with_capacity(height)`: a corrupt header asked for gigabytes
+    // (found by the fuzz target `movingai_map`).
+    let mut blocked = Vec::with_capacity(height.min(4096));
     for y in 0..height {
         let Some((n, line)) = lines.next() else {
             return Err(fail(last + 1, format!("the header says {height} rows, the file has {y}")));

@@ -39,6 +39,15 @@ pub(super) fn parse_pgm(bytes: &[u8], path: &Path) -> Result<Pgm, MapError> {
     let (channels, wide) = (usize::from(color.channel_count()), color.bytes_per_pixel() > color.channel_count());
     let total =
         usize::try_from(decoder.total_bytes()).map_err(|_| fail(format!("{width} × {height} px is too large")))?;
+    // The densest encoding (P4) holds 8 pixels a byte: a header that
+    // claims more samples than that is refused before they are allocated
+    // (a corrupt header asked for 10 GB; found by the fuzz target `pgm`).
+    if total / 8 / color.bytes_per_pixel().max(1) as usize > bytes.len() {
+        return Err(fail(format!(
+            "PGM header: {width} × {height} px cannot be held in a file of {} bytes",
+            bytes.len()
+        )));
+    }
     let mut buf = vec![0u8; total];
     decoder.read_image(&mut buf).map_err(|e| {
         fail(format!(
