@@ -22,7 +22,6 @@
 //!   of it, and validation scores the round like any other
 //!   ([`crate::run`]).
 
-use ftrnav_geom::Vec2;
 use ftrnav_lstm::{FastPlanner, InputKind, Model, Track, encode};
 use ftrnav_map::mix_seed;
 use ftrnav_world::{Action, Controller, ControllerError, EpisodeSetup, Observation, Outcome, SpeedLaw, World};
@@ -160,8 +159,6 @@ struct Explorer {
     near: usize,
     loops: usize,
     first_visit: std::collections::HashMap<(i32, i32), usize>,
-    last: Option<Vec2>,
-    length: f64,
 }
 
 impl Controller for Explorer {
@@ -189,8 +186,6 @@ impl Controller for Explorer {
         }
         self.track.push(&self.row, omega);
         let here = obs.pose.position();
-        self.length += self.last.map_or(0.0, |p| f64::from((here - p).length()));
-        self.last = Some(here);
         let closest = obs.scan.iter().copied().fold(f32::INFINITY, f32::min);
         if closest < obs.profile.radius + self.near_margin {
             self.near += 1;
@@ -235,18 +230,14 @@ pub fn explore(
                 near: 0,
                 loops: 0,
                 first_visit: std::collections::HashMap::new(),
-                last: None,
-                length: 0.0,
             };
             let mut world = worlds[t.world].clone();
             let record = ftrnav_world::run_episode(&mut world, &t.task, &mut explorer, t.seed)
                 .map_err(|source| ImitateError::Rollout { task: i, source })?;
-            let here = record.final_pose.position();
-            let length = explorer.length + explorer.last.map_or(0.0, |p| f64::from((here - p).length()));
             Ok(Attempt {
                 track: explorer.track,
                 outcome: record.outcome,
-                length,
+                length: f64::from(record.summary.path_length),
                 steps: record.summary.steps,
                 near: explorer.near,
                 loops: explorer.loops,
@@ -260,16 +251,11 @@ pub fn explore(
 pub fn keep_best(attempts: Vec<Attempt>, config: &BestOf) -> (Vec<Track>, f64) {
     let reached = attempts.iter().filter(|a| a.outcome == Outcome::Reached).count();
     let share = reached as f64 / attempts.len().max(1) as f64;
-    let per = config.attempts.max(1);
-    let mut kept = Vec::new();
     let mut attempts = attempts;
-    while !attempts.is_empty() {
-        let rest = attempts.split_off(per.min(attempts.len()));
-        if let Some(i) = best_attempt(&attempts, config) {
-            kept.push(attempts.swap_remove(i).track);
-        }
-        attempts = rest;
-    }
+    let kept = attempts
+        .chunks_mut(config.attempts.max(1))
+        .filter_map(|task| best_attempt(task, config).map(|i| std::mem::replace(&mut task[i].track, Track::new(0))))
+        .collect();
     (kept, share)
 }
 
