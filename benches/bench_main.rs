@@ -198,7 +198,8 @@ fn lockstep_step(
 /// The LSTM kernel: the memory floor (streaming the packed weights once),
 /// one decision alone, and decisions in lockstep batches of B = 1, 8, 32
 /// and 128 on one thread and on two (time per decision), for the paper's
-/// LSTM_FT (`L128F64`) and lstm-nav (`L64F32`, 45 inputs).
+/// LSTM_FT (`L128F64`) and lstm-nav (`L64F32`, 45 inputs); then one
+/// decision on the int8 copy of the weights (`--weights int8`).
 fn lstm(c: &mut Criterion) {
     for name in ["lstm-ft", "lstm-nav"] {
         let (mut planner, rows) = lstm_rows(name);
@@ -240,7 +241,23 @@ fn lstm(c: &mut Criterion) {
             }
         }
         planner.reset_state();
+        // The int8 copy of the same weights (`--weights int8`).
+        let mut int8 = int8_planner(name);
+        let kb = int8.weight_bytes() as f64 / 1000.0;
+        c.bench_function(&format!("lstm/alone/{name}/int8 ({kb:.0} KB): one decision"), |b| {
+            b.iter(|| {
+                i = (i + 1) % n;
+                black_box(int8.predict(black_box(&rows[i * w..][..w])))
+            })
+        });
     }
+}
+
+/// The shipped model `name` on int8 weights.
+fn int8_planner(name: &str) -> ftrnav_lstm::FastPlanner {
+    let model =
+        ftrnav_lstm::Model::load(&ftrnav_benches::repo_root().join("models").join(name)).expect("shipped model");
+    ftrnav_lstm::FastPlanner::with_weights(&model, name, ftrnav_lstm::Precision::Int8)
 }
 
 /// After the criterion groups: each LSTM bench as a multiple of the memory
@@ -249,8 +266,10 @@ fn lstm(c: &mut Criterion) {
 #[allow(clippy::print_stdout)] // the bench's own report, beside criterion's
 fn floor_ratios() {
     println!("\nLSTM decisions against the memory floor of the same run (medians of 41 interleaved rounds):\n");
-    println!("| model | floor | one decision | × floor | lockstep B=32, 1 thread, per decision | × floor |");
-    println!("|---|---|---|---|---|---|");
+    println!(
+        "| model | floor | one decision | × floor | lockstep B=32, 1 thread, per decision | × floor | int8: one decision | × floor |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
     for name in ["lstm-ft", "lstm-nav"] {
         let (mut planner, rows) = lstm_rows(name);
         let w = planner.input().width();
@@ -264,7 +283,8 @@ fn floor_ratios() {
             }
             t0.elapsed().as_nanos() as f64 / reps as f64
         };
-        let (mut floor, mut alone, mut batch) = (Vec::new(), Vec::new(), Vec::new());
+        let mut int8 = int8_planner(name);
+        let (mut floor, mut alone, mut batch, mut small) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for _ in 0..41 {
             floor.push(time(
                 &mut |_| {
@@ -279,19 +299,27 @@ fn floor_ratios() {
                 2000,
             ));
             batch.push(time(&mut |i| lockstep_step(&mut lock, &rows, w, i, &mut x, &mut out), 100) / 32.0);
+            small.push(time(
+                &mut |i| {
+                    black_box(int8.predict(&rows[(i % n) * w..][..w]));
+                },
+                2000,
+            ));
         }
         let median = |v: &mut Vec<f64>| {
             v.sort_by(f64::total_cmp);
             v[v.len() / 2]
         };
-        let (f, a, b) = (median(&mut floor), median(&mut alone), median(&mut batch));
+        let (f, a, b, q) = (median(&mut floor), median(&mut alone), median(&mut batch), median(&mut small));
         println!(
-            "| {name} | {:.2} µs | {:.2} µs | {:.2} | {:.2} µs | {:.2} |",
+            "| {name} | {:.2} µs | {:.2} µs | {:.2} | {:.2} µs | {:.2} | {:.2} µs | {:.2} |",
             f / 1e3,
             a / 1e3,
             a / f,
             b / 1e3,
-            b / f
+            b / f,
+            q / 1e3,
+            q / f
         );
     }
 }

@@ -211,9 +211,10 @@ pub fn model_folder(data: &[u8]) -> bool {
 }
 
 /// The settings a user types: `--hidden` layer strings, controller names
-/// (with `+shield` / `+seen` suffixes) and start–goal numbers on a
-/// shipped map. Lines of the input are tried as each; true when any was
-/// accepted as any of them.
+/// (with `+shield` / `+seen` suffixes), `--generated` items (`KIND=N`)
+/// and a start and goal (`x,y[,θ] x,y`, as `run --start --goal` parses
+/// them, driven on a shipped map). Lines of the input are tried as each;
+/// true when any was accepted as any of them.
 pub fn cli_values(data: &[u8]) -> bool {
     let Ok(text) = std::str::from_utf8(data) else { return false };
     let mut accepted = false;
@@ -222,14 +223,11 @@ pub fn cli_values(data: &[u8]) -> bool {
         if let Ok(factory) = ftrnav_controllers::controller(line, Some(Path::new("/nonexistent-model"))) {
             accepted |= !factory.make().name().is_empty();
         }
-        let numbers: Vec<f32> = line.split(',').filter_map(|s| s.trim().parse().ok()).collect();
-        if numbers.len() >= 4 {
+        accepted |= ftrnav_map::WorldKind::parse_count(line).is_ok();
+        // A start and a goal, as `run --start S --goal G` takes them.
+        let Some((start, goal)) = line.split_once(' ') else { continue };
+        if let Ok(choice) = TaskChoice::parse(start, goal) {
             let map = ftrnav_map::shipped::load("empty").expect("the empty map ships");
-            let choice = TaskChoice::Given {
-                start: [numbers[0], numbers[1]],
-                heading: numbers.get(4).copied(),
-                goal: [numbers[2], numbers[3]],
-            };
             if let Ok(task) = StartGoal::choose(&map, &choice) {
                 accepted = true;
                 let Ok(mut world) = World::new(&map) else { continue };

@@ -87,6 +87,12 @@ pub struct EvaluateArgs {
     /// reported and skipped; the others still run.
     #[arg(long, default_value = "fl,lstm-ft,lstm-ftr,lstm-nav,lstm-nav+seen,dwa,apf", value_name = "LIST")]
     pub controllers: String,
+    /// Weights the LSTM planners decide with: f32 (as trained) or int8 (a
+    /// copy with a quarter of the bytes; reports name them `lstm-ft@int8`).
+    /// A name with its own mark (`lstm-ft@int8`) keeps it, so
+    /// `--controllers lstm-ft,lstm-ft@int8` compares both in one run.
+    #[arg(long, default_value = "f32", value_name = "PRECISION")]
+    pub weights: ftrnav_lstm::Precision,
     /// Global planning: `astar` runs every controller without a planner
     /// of its own twice, as given (local only) and as NAME+global (A* on
     /// the known map plus what the lidar hits that the map lacks, handing
@@ -311,6 +317,10 @@ pub struct RunArgs {
     /// Model folder for `--controller lstm` (or another model for lstm-ft / lstm-ftr).
     #[arg(long, value_name = "DIR")]
     pub model: Option<PathBuf>,
+    /// Weights an LSTM planner decides with: f32 (as trained) or int8
+    /// (the same as naming it `lstm-ft@int8`).
+    #[arg(long, default_value = "f32", value_name = "PRECISION")]
+    pub weights: ftrnav_lstm::Precision,
     /// Seed of every random choice in the episode (sensor noise, sampled pairs).
     #[arg(long, default_value_t = 0, value_name = "N")]
     pub seed: u64,
@@ -555,7 +565,7 @@ pub struct ImitateArgs {
         default_value = "mixed=150,grid=50,warehouse=50",
         value_name = "KIND=N[,…]",
         value_delimiter = ',',
-        value_parser = parse_generated
+        value_parser = ftrnav_map::WorldKind::parse_count
     )]
     pub generated: Vec<(ftrnav_map::WorldKind, u64)>,
     /// Procedural worlds of the validation split (the first N of the
@@ -681,15 +691,4 @@ pub struct ImitateArgs {
     /// Allow test-split maps among the training or validation maps.
     #[arg(long)]
     pub allow_test_maps: bool,
-}
-
-/// One `--generated` item: `KIND=N`, or a bare `N` for `mixed=N`.
-fn parse_generated(item: &str) -> Result<(ftrnav_map::WorldKind, u64), String> {
-    let (kind, count) = item.split_once('=').unwrap_or(("mixed", item));
-    let kind = ftrnav_map::WorldKind::from_name(kind.trim()).ok_or_else(|| {
-        let known: Vec<&str> = ftrnav_map::WorldKind::ALL.iter().map(|k| k.as_str()).collect();
-        format!("unknown world kind `{kind}` (known: {})", known.join(", "))
-    })?;
-    let count = count.trim().parse().map_err(|_| format!("`{count}` is not a count of worlds"))?;
-    Ok((kind, count))
 }

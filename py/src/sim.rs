@@ -21,15 +21,7 @@ use crate::record::{observation_dict, record_dict};
 fn task_for(map: &Map, start: Option<Vec<f32>>, goal: Option<Vec<f32>>, pair: usize) -> PyResult<StartGoal> {
     // Python takes the heading in radians, as `choose` does.
     let choice = match (start, goal) {
-        (Some(s), Some(g)) => {
-            if !(s.len() == 2 || s.len() == 3) {
-                return Err(bad(format!("start must be (x, y) or (x, y, theta), got {} numbers", s.len())));
-            }
-            if g.len() != 2 {
-                return Err(bad(format!("goal must be (x, y), got {} numbers", g.len())));
-            }
-            TaskChoice::Given { start: [s[0], s[1]], heading: s.get(2).copied(), goal: [g[0], g[1]] }
-        }
+        (Some(s), Some(g)) => TaskChoice::given(&s, &g).map_err(to_py)?,
         (None, None) => TaskChoice::Pair(pair),
         _ => return Err(bad("give both start and goal, or neither (to use the map's task `pair`)")),
     };

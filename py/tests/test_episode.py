@@ -130,6 +130,20 @@ def test_lstm_ft_name_uses_the_shipped_model(home):
     assert shipped.outcome == explicit.outcome
 
 
+def test_int8_weights_are_named_and_stay_close(home):
+    f32 = ftrnav.run_episode(home, "lstm-ft", pair=3)
+    int8 = ftrnav.run_episode(home, "lstm-ft@int8", pair=3)
+    assert (f32.controller, int8.controller) == ("lstm-ft", "lstm-ft@int8")
+    # Another copy of the same weights: the first turn is the same (the
+    # state starts at zero, the features' weights are f32), the second,
+    # from the same pose, differs a little.
+    assert f32.actions[0, 1] == int8.actions[0, 1]
+    a, b = f32.actions[1, 1], int8.actions[1, 1]
+    assert a != b and abs(a - b) < 0.1
+    with pytest.raises(ftrnav.FtrnavError, match="only the LSTM planners"):
+        ftrnav.run_episode(home, "fl@int8", pair=3)
+
+
 @pytest.mark.parametrize("name", ftrnav.controller_names())
 def test_every_builtin_controller_runs(home, name):
     r = ftrnav.run_episode(home, name, pair=3)

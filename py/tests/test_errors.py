@@ -140,10 +140,15 @@ def test_start_and_goal_go_together(home, task):
 
 
 @pytest.mark.parametrize(
-    "task", [{"start": (5.0,), "goal": (8.0, 8.0)}, {"start": (5.0, 5.0), "goal": (8.0, 8.0, 0.0)}]
+    "task, message",
+    [
+        ({"start": (5.0,), "goal": (8.0, 8.0)}, r"^start: expected 2 or 3 numbers \(x, y\[, heading\]\), got 1$"),
+        ({"start": (5.0, 5.0), "goal": (8.0, 8.0, 0.0)}, r"^goal: expected 2 numbers \(x, y\), got 3$"),
+        ({"start": (5.0, float("nan")), "goal": (8.0, 8.0)}, r"^start: NaN is not a finite number$"),
+    ],
 )
-def test_start_and_goal_sizes(home, task):
-    with pytest.raises(ftrnav.FtrnavError, match="must be"):
+def test_start_and_goal_sizes(home, task, message):
+    with pytest.raises(ftrnav.FtrnavError, match=message):
         ftrnav.run_episode(home, "fl", **task)
 
 

@@ -1,6 +1,7 @@
 //! Replays every fuzz target's seeds (`fuzz/seeds/TARGET/`), kept findings
-//! (`fuzz/regressions/TARGET/`) and, where `scripts/fuzz` has grown one
-//! here, its corpus (`fuzz/corpus/TARGET/`, not in git) through the same
+//! (`fuzz/regressions/TARGET/`), minimised corpus (`fuzz/min/TARGET/`,
+//! `scripts/fuzz --min`) and, where `scripts/fuzz` has grown one here, its
+//! whole corpus (`fuzz/corpus/TARGET/`, not in git) through the same
 //! bodies the fuzzer runs (`ftrnav_tests::fuzz`), on the stable toolchain:
 //! a past finding that comes back fails here.
 
@@ -30,6 +31,10 @@ fn every_target_has_a_fuzz_target_file_and_seeds() {
             target.display()
         );
         assert!(!inputs(&fuzz.join("seeds").join(name)).is_empty(), "fuzz/seeds/{name} is empty");
+        assert!(
+            !inputs(&fuzz.join("min").join(name)).is_empty(),
+            "fuzz/min/{name} is empty: run scripts/fuzz --min {name}"
+        );
     }
     // And no target file without a body.
     let files = inputs(&fuzz.join("fuzz_targets"));
@@ -41,7 +46,7 @@ fn corpora_and_kept_findings_replay_without_a_panic() {
     let fuzz = repo_root().join("fuzz");
     for (name, body) in TARGETS {
         let mut accepted = 0;
-        for place in ["seeds", "regressions", "corpus"] {
+        for place in ["seeds", "regressions", "min", "corpus"] {
             for file in inputs(&fuzz.join(place).join(name)) {
                 let data = std::fs::read(&file).unwrap_or_else(|e| panic!("{}: {e}", file.display()));
                 let run = std::panic::catch_unwind(|| body(&data));

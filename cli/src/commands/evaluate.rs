@@ -129,7 +129,13 @@ fn write_outputs(
 fn request(args: &EvaluateArgs) -> NamedEvaluation {
     NamedEvaluation {
         suites: args.suites.clone(),
-        controllers: args.controllers.split(',').map(|s| s.trim().to_string()).filter(|s| !s.is_empty()).collect(),
+        controllers: args
+            .controllers
+            .split(',')
+            .map(str::trim)
+            .filter(|s| !s.is_empty())
+            .map(|s| ftrnav_controllers::with_precision_name(s, args.weights))
+            .collect(),
         models: ModelDirs::from_lists(&args.model_ft, &args.model_ftr).with_nav(&args.model_nav),
         global: args.global.is_some(),
         options: SuiteOptions {

@@ -7,23 +7,20 @@ use ftrnav_map::{StartGoal, TaskChoice};
 use ftrnav_world::{World, run_episode};
 
 use crate::args::RunArgs;
-use crate::output::{parse_numbers, write_atomic};
+use crate::output::write_atomic;
 
 /// Runs one episode.
 pub fn run(args: RunArgs) -> Result<ExitCode> {
     let mut map = ftrnav_map::load_named(&args.map.to_string_lossy(), args.scale)?;
+    let name = ftrnav_controllers::with_precision_name(&args.controller, args.weights);
     let name = match &args.global {
-        Some(_) => ftrnav_controllers::with_global(&args.controller)?,
-        None => args.controller.clone(),
+        Some(_) => ftrnav_controllers::with_global(&name)?,
+        None => name,
     };
     let mut controller = ftrnav_controllers::controller(&name, args.model.as_deref())?.make();
-    // The command line takes the heading in degrees; `choose` radians.
+    // The command line takes the heading in degrees (`TaskChoice::parse`).
     let choice = match (&args.start, &args.goal) {
-        (Some(s), Some(g)) => {
-            let s = parse_numbers(s, "--start", 2, 3)?;
-            let g = parse_numbers(g, "--goal", 2, 2)?;
-            TaskChoice::Given { start: [s[0], s[1]], heading: s.get(2).map(|d| d.to_radians()), goal: [g[0], g[1]] }
-        }
+        (Some(s), Some(g)) => TaskChoice::parse(s, g).context("--start/--goal")?,
         _ => TaskChoice::Pair(args.pair),
     };
     let mut task = StartGoal::choose(&map, &choice).with_context(|| format!("--pair {}", args.pair))?;

@@ -169,6 +169,38 @@ fn an_lstm_model_runs_and_its_digest_is_reported_and_logged() {
 }
 
 #[test]
+fn int8_weights_are_chosen_by_flag_or_name_and_reported() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("r.json");
+    let o = ftrnav(
+        &[
+            "evaluate",
+            "--suite",
+            "fig10",
+            "--pairs",
+            "4",
+            "--controllers",
+            "fl,lstm-ft,lstm-ftr@int8",
+            "--weights",
+            "int8",
+            "--no-plots",
+            "--json",
+            json.to_str().unwrap(),
+        ],
+        "2",
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v = json_of(&json);
+    let names: Vec<&str> = v["results"].as_array().unwrap().iter().map(|r| r["controller"].as_str().unwrap()).collect();
+    assert_eq!(names, ["fl", "lstm-ft@int8", "lstm-ftr@int8"]);
+    let shipped = ftrnav_lstm::Model::load(&root().join("models/lstm-ft")).unwrap();
+    assert_eq!(v["results"][1]["model_digest"], shipped.digest(), "the same model, another copy of its weights");
+    let run = ftrnav(&["run", "--map", "home", "--controller", "lstm-ft", "--weights", "int8", "--pair", "3"], "2");
+    assert!(run.status.success(), "{}", stderr(&run));
+    assert!(stdout(&run).contains("lstm-ft@int8"), "{}", stdout(&run));
+}
+
+#[test]
 fn bad_evaluate_arguments_fail_cleanly() {
     for (args, want) in [
         (vec!["evaluate", "--suite", "nope"], "invalid value 'nope'"),
@@ -178,6 +210,9 @@ fn bad_evaluate_arguments_fail_cleanly() {
         (vec!["evaluate", "--map", "maps/home.toml", "--no-plots"], "movingai suite takes"),
         (vec!["evaluate", "--suite", "barn", "--barn-dir", "/no/such/dir", "--no-plots"], "/no/such/dir"),
         (vec!["evaluate", "--suite", "home", "--unmapped=-2", "--no-plots"], "--unmapped"),
+        (vec!["evaluate", "--weights", "bf16", "--no-plots"], "unknown weights `bf16` (known: f32, int8)"),
+        (vec!["evaluate", "--controllers", "fl@int8", "--no-plots"], "only the LSTM planners"),
+        (vec!["run", "--map", "home", "--controller", "dwa@int8"], "only the LSTM planners"),
     ] {
         let o = ftrnav(&args, "2");
         assert!(!o.status.success(), "{args:?} succeeded");

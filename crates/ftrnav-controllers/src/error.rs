@@ -47,6 +47,15 @@ pub enum ControllersError {
         /// Its layers (`+seen`, `+global+shield` …).
         layers: String,
     },
+    /// A precision (`@int8`) given to a controller without weights, or
+    /// one that does not exist.
+    #[error("controller `{name}`: {message}")]
+    Precision {
+        /// The name as given.
+        name: String,
+        /// What is wrong.
+        message: String,
+    },
     /// A list of controllers names one twice.
     #[error("controller `{name}` is listed twice")]
     DuplicateController {

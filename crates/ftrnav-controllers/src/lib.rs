@@ -30,7 +30,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use ftrnav_baselines::{Carrot, GLOBAL_SUFFIX, SEEN_SUFFIX};
-use ftrnav_lstm::{FastPlanner, Model};
+use ftrnav_lstm::{FastPlanner, Model, Precision};
 use ftrnav_world::{Controller, MakeController, SHIELD_SUFFIX, Seek, Shield};
 use serde::{Deserialize, Serialize};
 
@@ -68,7 +68,7 @@ pub struct Missing {
 /// Help text for a controller argument: every name [`controller`] knows
 /// without a model folder.
 pub const CONTROLLER_HELP: &str = "Controller: seek (turn toward the goal, no avoidance); fl / fl-left (fuzzy, left-turn \
-variant, multi-U escape on), fl-right (right-turn variant), fl-no-trap, fl-left-no-trap, fl-right-no-trap (escape off); dwa (dynamic window approach); apf (artificial potential field); astar (privileged oracle: follows A* on the known map; teacher of lstm-nav); astar-seen (the same A* on only what its lidar has hit so far, replanning: a map-less planner with memory); lstm-ft, lstm-ftr (the paper's LSTM planners in models/), lstm-nav (ftrnav's own: scan input, imitation of astar with DAgger; --model DIR picks another); lstm (needs --model DIR). Any name + `+seen` (dwa+seen, lstm-nav+seen) puts it behind the map-less global planner of astar-seen, which hands it carrots 3 m along its path; + `+global` (dwa+global) behind the global planner on the known map instead (astar-global: the map plus what the lidar hits that the map lacks); + `+shield` (fl+shield, lstm-nav+seen+shield) wraps it in the scan-based safety shield";
+variant, multi-U escape on), fl-right (right-turn variant), fl-no-trap, fl-left-no-trap, fl-right-no-trap (escape off); dwa (dynamic window approach); apf (artificial potential field); astar (privileged oracle: follows A* on the known map; teacher of lstm-nav); astar-seen (the same A* on only what its lidar has hit so far, replanning: a map-less planner with memory); lstm-ft, lstm-ftr (the paper's LSTM planners in models/), lstm-nav (ftrnav's own: scan input, imitation of astar with DAgger; --model DIR picks another); lstm (needs --model DIR). Any name + `+seen` (dwa+seen, lstm-nav+seen) puts it behind the map-less global planner of astar-seen, which hands it carrots 3 m along its path; + `+global` (dwa+global) behind the global planner on the known map instead (astar-global: the map plus what the lidar hits that the map lacks); + `+shield` (fl+shield, lstm-nav+seen+shield) wraps it in the scan-based safety shield. An LSTM planner's name + `@int8` (lstm-ft@int8, lstm-nav@int8+seen) runs it on an int8 copy of its weights (a quarter of the bytes per decision; outputs within a few hundredths of a radian of f32)";
 
 /// The shipped LSTM planners, each with its model folder under `models/`.
 const SHIPPED_LSTMS: [&str; 3] = ["lstm-ft", "lstm-ftr", "lstm-nav"];
@@ -169,6 +169,23 @@ fn split_layers(name: &str) -> (&str, Layers) {
     }
 }
 
+/// The name given on `precision`'s weights, as `--weights` makes it:
+/// an LSTM planner without a mark gets one (`lstm-ft+shield` →
+/// `lstm-ft@int8+shield`); every other name, and any name on f32, is
+/// returned as it is.
+pub fn with_precision_name(name: &str, precision: Precision) -> String {
+    let (base, layers) = split_layers(name);
+    let (group, seed) = match base.split_once('#') {
+        Some((g, k)) => (g, format!("#{k}")),
+        None => (base, String::new()),
+    };
+    let lstm = group == LSTM || SHIPPED_LSTMS.contains(&group);
+    if precision == Precision::F32 || !lstm {
+        return name.to_string();
+    }
+    format!("{}{}{seed}", precision_name(group, precision), layers.suffix())
+}
+
 /// Each name of `names` followed by its `+global` twin ([`with_global`];
 /// names that already have a planner stay alone): the side-by-side list
 /// of `ftrnav evaluate --global astar`.
@@ -196,8 +213,45 @@ enum Kind {
     /// A controller without a model (`seek`, `fl` …, `dwa`, `apf`) and
     /// its maker.
     Named(String, Arc<dyn MakeController>),
-    /// An LSTM planner on a loaded model.
-    Lstm { name: String, model: Arc<Model> },
+    /// An LSTM planner on a loaded model, on the given copy of its
+    /// weights.
+    Lstm { name: String, model: Arc<Model>, precision: Precision },
+}
+
+/// What marks a planner on other than f32 weights: `lstm-ft@int8`.
+pub const PRECISION_MARK: char = '@';
+
+/// `lstm-ft` on `precision`'s weights, as reports name it: `lstm-ft@int8`
+/// (a seed's `#k` stays last); f32 adds nothing.
+fn precision_name(name: &str, precision: Precision) -> String {
+    if precision == Precision::F32 {
+        return name.to_string();
+    }
+    match name.split_once('#') {
+        Some((g, k)) => format!("{g}{PRECISION_MARK}{precision}#{k}"),
+        None => format!("{name}{PRECISION_MARK}{precision}"),
+    }
+}
+
+/// Splits `lstm-ft@int8` into `lstm-ft` and its precision (`F32` without
+/// a mark).
+fn split_precision(name: &str) -> Result<(&str, Precision), ControllersError> {
+    match name.split_once(PRECISION_MARK) {
+        None => Ok((name, Precision::F32)),
+        Some((base, p)) => {
+            let p = p.parse().map_err(|message| ControllersError::Precision { name: name.to_string(), message })?;
+            if !(base == LSTM || SHIPPED_LSTMS.contains(&base)) {
+                return Err(ControllersError::Precision {
+                    name: name.to_string(),
+                    message: format!(
+                        "only the LSTM planners ({LSTM}, {}) have weights to choose",
+                        SHIPPED_LSTMS.join(", ")
+                    ),
+                });
+            }
+            Ok((base, p))
+        }
+    }
 }
 
 impl ControllerFactory {
@@ -205,7 +259,9 @@ impl ControllerFactory {
     pub fn make(&self) -> Box<dyn Controller> {
         let inner: Box<dyn Controller> = match &self.0 {
             Kind::Named(_, maker) => maker.make(),
-            Kind::Lstm { name, model } => Box::new(FastPlanner::new(model, name.as_str())),
+            Kind::Lstm { model, precision, .. } => {
+                Box::new(FastPlanner::with_weights(model, self.base_name(), *precision))
+            }
         };
         let inner: Box<dyn Controller> = match self.1.planner {
             Planner::Local => inner,
@@ -218,13 +274,29 @@ impl ControllerFactory {
     /// The controller's name (with `+seen`, `+global`, `+shield` for its layers; a
     /// seed's `#k` stays last: `lstm-ftr+shield#2`).
     pub fn name(&self) -> String {
-        let base = match &self.0 {
-            Kind::Named(name, _) | Kind::Lstm { name, .. } => name.as_str(),
-        };
+        let base = self.base_name();
         let suffix = self.1.suffix();
         match base.split_once('#') {
             Some((g, k)) => format!("{g}{suffix}#{k}"),
             None => format!("{base}{suffix}"),
+        }
+    }
+
+    /// The name without layers: `lstm-ft@int8#2`.
+    fn base_name(&self) -> String {
+        match &self.0 {
+            Kind::Named(name, _) => name.clone(),
+            Kind::Lstm { name, precision, .. } => precision_name(name, *precision),
+        }
+    }
+
+    /// The same controller on `precision`'s copy of its weights (named
+    /// `lstm-ft@int8`); a controller without a model is returned as it
+    /// is.
+    pub fn with_precision(self, precision: Precision) -> ControllerFactory {
+        match self.0 {
+            Kind::Lstm { name, model, .. } => ControllerFactory(Kind::Lstm { name, model, precision }, self.1),
+            named => ControllerFactory(named, self.1),
         }
     }
 
@@ -256,7 +328,9 @@ impl fmt::Debug for ControllerFactory {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match &self.0 {
             Kind::Named(name, _) => f.debug_tuple("Named").field(name).finish(),
-            Kind::Lstm { name, .. } => f.debug_struct("Lstm").field("name", name).finish_non_exhaustive(),
+            Kind::Lstm { name, precision, .. } => {
+                f.debug_struct("Lstm").field("name", name).field("precision", precision).finish_non_exhaustive()
+            }
         }
     }
 }
@@ -264,9 +338,10 @@ impl fmt::Debug for ControllerFactory {
 /// Loads the model in `dir` for the LSTM planner `name`.
 fn lstm(name: &str, dir: &Path) -> Result<ControllerFactory, ControllersError> {
     match Model::load(dir) {
-        Ok(model) => {
-            Ok(ControllerFactory(Kind::Lstm { name: name.to_string(), model: Arc::new(model) }, Layers::default()))
-        }
+        Ok(model) => Ok(ControllerFactory(
+            Kind::Lstm { name: name.to_string(), model: Arc::new(model), precision: Precision::F32 },
+            Layers::default(),
+        )),
         Err(e) => Err(ControllersError::Model { name: name.to_string(), dir: dir.to_path_buf(), error: Box::new(e) }),
     }
 }
@@ -289,6 +364,10 @@ pub fn controller(name: &str, model: Option<&Path>) -> Result<ControllerFactory,
             return Err(ControllersError::UnknownController { name: name.to_string() });
         }
         return controller(base, model).map(|f| f.wrapped(layers));
+    }
+    let (name, precision) = split_precision(name)?;
+    if precision != Precision::F32 {
+        return controller(name, model).map(|f| f.with_precision(precision));
     }
     if name == LSTM {
         let dir = model.ok_or_else(|| ControllersError::NeedsModel { name: name.to_string() })?;
@@ -372,7 +451,8 @@ pub fn resolve_controllers(
             return Err(ControllersError::DuplicateController { name: name.clone() });
         }
         let (base, layers) = split_layers(name);
-        let wrap = |f: ControllerFactory| f.wrapped(layers);
+        let (base, precision) = split_precision(base)?;
+        let wrap = |f: ControllerFactory| f.wrapped(layers).with_precision(precision);
         let (given, seeds, hint) = match base {
             "lstm-ft" => (models.ft.as_deref(), &models.ft_seeds, PRETRAIN_HINT),
             "lstm-ftr" => (models.ftr.as_deref(), &models.ftr_seeds, REFINE_HINT),
@@ -388,10 +468,11 @@ pub fn resolve_controllers(
         let several = dirs.len() > 1;
         for (k, dir) in dirs.iter().enumerate() {
             let label = if several { format!("{name}#{}", k + 1) } else { name.to_string() };
+            let marked = precision_name(name, precision);
             let shown = if several {
-                format!("{name}{}#{}", layers.suffix(), k + 1)
+                format!("{marked}{}#{}", layers.suffix(), k + 1)
             } else {
-                format!("{name}{}", layers.suffix())
+                format!("{marked}{}", layers.suffix())
             };
             if !dir.is_dir() {
                 missing.push(Missing {
@@ -402,7 +483,7 @@ pub fn resolve_controllers(
             }
             match Model::load(dir) {
                 Ok(model) => factories.push(wrap(ControllerFactory(
-                    Kind::Lstm { name: label, model: Arc::new(model) },
+                    Kind::Lstm { name: label, model: Arc::new(model), precision: Precision::F32 },
                     Layers::default(),
                 ))),
                 Err(e) => missing.push(Missing {
@@ -449,6 +530,50 @@ mod tests {
         assert_eq!(f.make().name(), "dwa+global");
         let e = controller("dwa+global+seen", None).unwrap_err();
         assert!(e.to_string().contains("dwa+global+seen"), "{e}");
+    }
+
+    #[test]
+    fn int8_weights_are_marked_in_the_name_and_decide_differently() {
+        use ftrnav_world::{World, run_episode};
+        assert_eq!(with_precision_name("lstm-ft", Precision::Int8), "lstm-ft@int8");
+        assert_eq!(with_precision_name("lstm-nav+seen+shield", Precision::Int8), "lstm-nav@int8+seen+shield");
+        assert_eq!(with_precision_name("lstm-ftr#2", Precision::Int8), "lstm-ftr@int8#2");
+        for kept in ["fl", "dwa+shield", "lstm-ft@int8", "astar-seen"] {
+            assert_eq!(with_precision_name(kept, Precision::Int8), kept);
+        }
+        assert_eq!(with_precision_name("lstm-ft", Precision::F32), "lstm-ft");
+        for name in ["lstm-ft@int8", "lstm-nav@int8+seen+shield"] {
+            let f = controller(name, None).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!((f.name(), f.make().name()), (name.to_string(), name));
+        }
+        // The same model, one copy of its weights each: the same digest,
+        // turns that differ a little.
+        let (f32, int8) = (controller("lstm-ft", None).unwrap(), controller("lstm-ft@int8", None).unwrap());
+        assert_eq!(f32.spec().model_digest, int8.spec().model_digest);
+        let map = ftrnav_map::shipped::load("fig19e-multi-u").unwrap();
+        let task = map.pairs(&map.robot_profile()).unwrap().remove(0);
+        // The first step is the same (h₀ = 0, and the features' weights
+        // are f32), so the second, from the same pose, is compared.
+        let task = ftrnav_map::StartGoal { max_steps: Some(2), ..task };
+        let mut world = World::new(&map).unwrap();
+        let turns = |f: &ControllerFactory, world: &mut World| {
+            let rec = run_episode(world, &task, f.make().as_mut(), 0).unwrap();
+            [rec.steps[0].action.omega, rec.steps[1].action.omega]
+        };
+        let (x, y) = (turns(&f32, &mut world), turns(&int8, &mut world));
+        assert_eq!(x[0], y[0]);
+        assert!(x[1] != y[1] && (x[1] - y[1]).abs() < 0.1, "{x:?} vs {y:?}");
+        // Named with a mark it cannot take.
+        for (name, says) in [
+            ("fl@int8", "only the LSTM planners"),
+            ("lstm-ft@bf16", "unknown weights `bf16` (known: f32, int8)"),
+            ("dwa@int8+shield", "only the LSTM planners"),
+        ] {
+            let e = controller(name, None).unwrap_err();
+            assert!(matches!(e, ControllersError::Precision { .. }) && e.to_string().contains(says), "{name}: {e}");
+        }
+        let (found, missing) = resolve_controllers(&strings(&["lstm-ft@int8+shield"]), &ModelDirs::default()).unwrap();
+        assert_eq!((found[0].name(), missing.len()), ("lstm-ft@int8+shield".to_string(), 0));
     }
 
     #[test]

@@ -49,10 +49,12 @@ use crate::cell::cell_row;
 use crate::model::INPUTS;
 use crate::model::{Model, Normalization, OMEGA_LIMIT};
 
+mod int8;
 mod lockstep;
 #[cfg(target_arch = "x86_64")]
 mod x86;
 
+pub(crate) use int8::Int8;
 pub(crate) use lockstep::Lockstep;
 
 /// Outputs of one packed row block of the portable kernel; the AVX and
@@ -118,7 +120,7 @@ impl Isa {
 
 /// A row-blocked matrix with its bias: `y = W·v + b`.
 #[derive(Debug, Clone)]
-struct Packed {
+pub(crate) struct Packed {
     /// Logical output rows.
     rows: usize,
     /// Input width `k`.
@@ -129,6 +131,34 @@ struct Packed {
     w: Vec<Line>,
     /// `[blocks][lines]` lines of bias.
     b: Vec<Line>,
+}
+
+/// A packed matrix a [`Kernel`] steps with: the f32 [`Packed`] or the
+/// int8 [`Int8`].
+pub(crate) trait Matrix: std::fmt::Debug + Clone {
+    /// What one product needs besides its input and output (the int8
+    /// matrices' quantised input); made once, with the kernel.
+    type Scratch: std::fmt::Debug + Clone;
+    /// Logical output rows.
+    fn rows(&self) -> usize;
+    /// Outputs including the padding (the length `out` must have).
+    fn padded(&self) -> usize;
+    /// A scratch large enough for products with `self`.
+    fn scratch(&self) -> Self::Scratch;
+    /// The larger of `a` and `b`.
+    fn larger(a: Self::Scratch, b: Self::Scratch) -> Self::Scratch;
+}
+
+impl Matrix for Packed {
+    type Scratch = ();
+    fn rows(&self) -> usize {
+        self.rows
+    }
+    fn padded(&self) -> usize {
+        Packed::padded(self)
+    }
+    fn scratch(&self) {}
+    fn larger((): (), (): ()) {}
 }
 
 impl Packed {
@@ -236,25 +266,29 @@ fn prefetch(row: &[Line]) {
 
 /// One LSTM layer: packed gates and its state.
 #[derive(Debug, Clone)]
-struct Layer {
+struct Layer<M = Packed> {
     hidden: usize,
     input: usize,
-    gates: Packed,
+    gates: M,
     /// `[x; h_{t−1}]`: the layer input followed by its own last output.
     v: Vec<f32>,
     c: Vec<f32>,
 }
 
-/// The stateful fast forward pass of a [`Model`].
+/// The stateful fast forward pass of a [`Model`], on f32 matrices
+/// ([`Packed`], the default) or int8 ones ([`Int8`]).
 #[derive(Debug, Clone)]
-pub(crate) struct Kernel {
+pub(crate) struct Kernel<M: Matrix = Packed> {
     /// The compiled copy [`Kernel::step_raw`] runs, which the matrices are
-    /// packed for; always one this CPU supports.
+    /// packed for; always one this CPU supports (for [`Int8`] matrices,
+    /// `Avx` stands for AVX2).
     isa: Isa,
     norm: Normalization,
-    layers: Vec<Layer>,
+    layers: Vec<Layer<M>>,
     /// Hidden FC layers (ReLU) then the output layer (one row).
-    dense: Vec<Packed>,
+    dense: Vec<M>,
+    /// The products' scratch.
+    scratch: M::Scratch,
     /// Matrix–vector outputs, sized for the widest (padded) matrix.
     z: Vec<f32>,
     /// FC activations, ping-pong between `a` and `b`.
@@ -262,6 +296,58 @@ pub(crate) struct Kernel {
     b: Vec<f32>,
     /// The previous cell state of the layer being stepped.
     c_prev: Vec<f32>,
+}
+
+impl<M: Matrix> Kernel<M> {
+    /// Inputs per step.
+    pub(crate) fn width(&self) -> usize {
+        self.norm.width()
+    }
+
+    /// Zeroes the recurrent state (start of an episode).
+    pub(crate) fn reset(&mut self) {
+        for l in &mut self.layers {
+            l.v.fill(0.0);
+            l.c.fill(0.0);
+        }
+    }
+
+    /// One step, the products by `matvec` (`out = W·v + b`); inlined into
+    /// each compiled copy, so that the cell and FC loops are vectorised
+    /// for the copy's instruction set too.
+    #[inline(always)]
+    fn step_with(&mut self, x: &[f32], matvec: impl Fn(&M, &[f32], &mut [f32], &mut M::Scratch)) -> f32 {
+        let z = &mut self.z[..];
+        for li in 0..self.layers.len() {
+            // The layer's input: the normalised features, or the new output
+            // of the layer below.
+            let (lo, hi) = self.layers.split_at_mut(li);
+            let layer = &mut hi[0];
+            match lo.last() {
+                None => self.norm.apply_into(x, &mut layer.v[..layer.input]),
+                Some(below) => layer.v[..below.hidden].copy_from_slice(&below.v[below.input..]),
+            }
+            let h = layer.hidden;
+            matvec(&layer.gates, &layer.v, z, &mut self.scratch);
+            let (c, hv) = (&mut layer.c, &mut layer.v[layer.input..]);
+            self.c_prev[..h].copy_from_slice(c);
+            cell_row(&mut z[..4 * h], &self.c_prev[..h], c, hv); // eqs. (2)–(7)
+        }
+        let last = self.layers.last().map_or(&[][..], |l| &l.v[l.input..]);
+        let mut width = last.len();
+        self.a[..width].copy_from_slice(last);
+        let n_dense = self.dense.len();
+        for (k, d) in self.dense.iter().enumerate() {
+            matvec(d, &self.a[..width], z, &mut self.scratch);
+            let hidden = k + 1 < n_dense;
+            for (o, &y) in self.b[..d.rows()].iter_mut().zip(&z[..d.rows()]) {
+                *o = if hidden { y.max(0.0) } else { y }; // ReLU on hidden FC layers
+            }
+            std::mem::swap(&mut self.a, &mut self.b);
+            width = d.rows();
+        }
+        self.norm.decode(self.a[0])
+    }
 }
 
 impl Kernel {
@@ -307,23 +393,11 @@ impl Kernel {
             norm: model.norm.clone(),
             layers,
             dense,
+            scratch: (),
             z: vec![0.0; z],
             a: vec![0.0; widest],
             b: vec![0.0; widest],
             c_prev,
-        }
-    }
-
-    /// Inputs per step.
-    pub(crate) fn width(&self) -> usize {
-        self.norm.width()
-    }
-
-    /// Zeroes the recurrent state (start of an episode).
-    pub(crate) fn reset(&mut self) {
-        for l in &mut self.layers {
-            l.v.fill(0.0);
-            l.c.fill(0.0);
         }
     }
 
@@ -343,58 +417,21 @@ impl Kernel {
                 Isa::Portable => {}
             }
         }
-        self.step_with(x, Packed::matvec_portable)
+        self.step_with(x, |p, v, out, ()| p.matvec_portable(v, out))
     }
 
     /// The step compiled for AVX.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
     fn step_avx(&mut self, x: &[f32]) -> f32 {
-        self.step_with(x, |p, v, out| x86::matvec_avx(p, v, out))
+        self.step_with(x, |p, v, out, ()| x86::matvec_avx(p, v, out))
     }
 
     /// The step compiled for AVX-512F.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
     fn step_avx512(&mut self, x: &[f32]) -> f32 {
-        self.step_with(x, |p, v, out| x86::matvec_avx512(p, v, out))
-    }
-
-    /// One step, the products by `matvec` (`out = W·v + b`); inlined into
-    /// each compiled copy, so that the cell and FC loops are vectorised
-    /// for the copy's instruction set too.
-    #[inline(always)]
-    fn step_with(&mut self, x: &[f32], matvec: impl Fn(&Packed, &[f32], &mut [f32])) -> f32 {
-        let z = &mut self.z[..];
-        for li in 0..self.layers.len() {
-            // The layer's input: the normalised features, or the new output
-            // of the layer below.
-            let (lo, hi) = self.layers.split_at_mut(li);
-            let layer = &mut hi[0];
-            match lo.last() {
-                None => self.norm.apply_into(x, &mut layer.v[..layer.input]),
-                Some(below) => layer.v[..below.hidden].copy_from_slice(&below.v[below.input..]),
-            }
-            let h = layer.hidden;
-            matvec(&layer.gates, &layer.v, z);
-            let (c, hv) = (&mut layer.c, &mut layer.v[layer.input..]);
-            self.c_prev[..h].copy_from_slice(c);
-            cell_row(&mut z[..4 * h], &self.c_prev[..h], c, hv); // eqs. (2)–(7)
-        }
-        let last = self.layers.last().map_or(&[][..], |l| &l.v[l.input..]);
-        let mut width = last.len();
-        self.a[..width].copy_from_slice(last);
-        let n_dense = self.dense.len();
-        for (k, d) in self.dense.iter().enumerate() {
-            matvec(d, &self.a[..width], z);
-            let hidden = k + 1 < n_dense;
-            for (o, &y) in self.b[..d.rows].iter_mut().zip(&z[..d.rows]) {
-                *o = if hidden { y.max(0.0) } else { y }; // ReLU on hidden FC layers
-            }
-            std::mem::swap(&mut self.a, &mut self.b);
-            width = d.rows;
-        }
-        self.norm.decode(self.a[0])
+        self.step_with(x, |p, v, out, ()| x86::matvec_avx512(p, v, out))
     }
 
     /// One step; returns ω clamped to ±π/2 (§3.2).
@@ -471,7 +508,12 @@ mod tests {
     /// SHA-256 over the bits of the output and of every layer's `h` and
     /// `c` after each of 400 steps (a reset halfway), on inputs that now
     /// and then saturate the gates.
-    fn digest(mut k: Kernel) -> String {
+    fn digest(k: Kernel) -> String {
+        digest_with(k, Kernel::<Packed>::step_raw)
+    }
+
+    /// [`digest`] of a kernel on any matrices, stepped by `step`.
+    fn digest_with<M: Matrix>(mut k: Kernel<M>, step: fn(&mut Kernel<M>, &[f32]) -> f32) -> String {
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         let mut h = Sha256::new();
         for t in 0..400 {
@@ -480,7 +522,7 @@ mod tests {
             }
             let scale = if t % 50 < 10 { 6.0 } else { 1.0 };
             let x: [f32; INPUTS] = std::array::from_fn(|_| rng.random_range(-3.0f32..3.0) * scale);
-            h.update(k.step_raw(&x).to_bits().to_le_bytes());
+            h.update(step(&mut k, &x).to_bits().to_le_bytes());
             for l in &k.layers {
                 for v in l.v.iter().chain(&l.c) {
                     h.update(v.to_bits().to_le_bytes());
@@ -572,6 +614,54 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    /// The int8 copies (portable, AVX2) give the very same bits, on every
+    /// block width and on padded matrices.
+    #[test]
+    fn int8_copies_give_the_same_bits() {
+        for spec in ["L128F64", "L100L50", "L7L3F5F2", "L150", "L33F17F9"] {
+            let m = scaled_model(spec);
+            let f32 = Kernel::new(&m);
+            let portable = digest_with(Kernel::int8_portable(&f32), Kernel::<Int8>::step_raw);
+            assert_eq!(digest_with(Kernel::int8(&f32), Kernel::<Int8>::step_raw), portable, "{spec}");
+        }
+    }
+
+    /// The int8 copy of the shipped LSTM_FT follows its f32 kernel closely
+    /// over 400 steps of inputs in the features' range (a reset halfway).
+    #[test]
+    fn int8_follows_f32_on_the_shipped_model() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models/lstm-ft");
+        let m = Model::load(&dir).expect("shipped model");
+        let mut f32 = Kernel::new(&m);
+        let mut int8 = Kernel::int8(&f32);
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let (mut worst, mut sum) = (0.0f32, 0.0f32);
+        for t in 0..400 {
+            if t == 200 {
+                f32.reset();
+                int8.reset();
+            }
+            // Distances 0–5 m, the goal's angle ±π, its distance 0–30 m.
+            let mut x: [f32; INPUTS] = std::array::from_fn(|_| rng.random_range(0.0f32..5.0));
+            x[5] = rng.random_range(-3.1f32..3.1);
+            x[6] = rng.random_range(0.0f32..30.0);
+            let d = (f32.step(&x) - int8.step(&x)).abs();
+            worst = worst.max(d);
+            sum += d;
+        }
+        eprintln!("int8 vs f32: mean {} worst {worst}", sum / 400.0);
+        assert!(sum / 400.0 < 0.02 && worst < 0.1, "mean {} rad, worst {worst} rad", sum / 400.0);
+        // A NaN or infinite feature (which the planner refuses before
+        // the kernel) reaches the int8 copy's f32 inputs and goes where
+        // it goes in f32.
+        for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            let mut x = [1.0; INPUTS];
+            x[2] = bad;
+            let (a, b) = (int8.step_raw(&x), f32.step_raw(&x));
+            assert!(a.is_nan() == b.is_nan() && (a.is_nan() || (a - b).abs() < 0.1), "{bad}: int8 {a}, f32 {b}");
         }
     }
 

@@ -51,6 +51,13 @@
 //!   kernel would, so `evaluate`, `collect`, the success tests and the
 //!   refinement's rollouts (`ftrnav_refine::LockstepExplorer`) give the
 //!   same results as before, only sooner.
+//! - **Compact weights** ([`FastPlanner::with_weights`],
+//!   [`Precision::Int8`]; `lstm-ft@int8` or `--weights int8` in the front
+//!   ends): the gates' recurrent weights in int8 with a scale per row,
+//!   `h_{t−1}` quantised to 7 bits per step, the features' weights and the
+//!   FC head kept f32. A quarter of the bytes of the bulk of a decision,
+//!   about twice as fast for `L128F64`; ω within ~0.003 rad of f32's on
+//!   average. Every copy (portable, AVX2) gives the same bits.
 //!
 //! ## How training is made fast
 //! Each LSTM layer runs over a whole mini-batch as one candle op with
@@ -127,7 +134,7 @@ pub use kernel::BLOCK;
 pub use model::{
     DenseWeights, INPUTS, LstmWeights, Model, Normalization, OMEGA_LIMIT, StageKind, TrainingStage, Weights,
 };
-pub use planner::{CandlePlanner, FastPlanner, LockstepPlanner, encode};
+pub use planner::{CandlePlanner, FastPlanner, LockstepPlanner, Precision, encode};
 pub use track::Track;
 pub use train::{
     EpochReport, FineTuneConfig, Metrics, ModelConfig, TrainConfig, TrainOutcome, evaluate, evaluate_tracks, fine_tune,

@@ -4,7 +4,7 @@ use candle_core::{DType, Tensor};
 use ftrnav_world::{Action, Controller, ControllerError, EpisodeSetup, InputKind, Lockstep, Observation, SpeedLaw};
 
 use crate::LstmError;
-use crate::kernel::{self, Kernel};
+use crate::kernel::{self, Int8, Kernel};
 use crate::model::{Model, Normalization, OMEGA_LIMIT};
 use crate::net::Net;
 
@@ -27,7 +27,7 @@ use crate::net::Net;
 #[derive(Debug, Clone)]
 pub struct FastPlanner {
     name: String,
-    kernel: Kernel,
+    kernel: Engine,
     input: InputKind,
     speed: SpeedLaw,
     unblock: f32,
@@ -35,14 +35,117 @@ pub struct FastPlanner {
     row: Vec<f32>,
 }
 
+/// Which copy of a model's weights a [`FastPlanner`] decides with
+/// (`--weights`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Hash)]
+pub enum Precision {
+    /// The trained f32 weights (the default; bit-identical on every CPU).
+    #[default]
+    F32,
+    /// An int8 copy with a scale per row and input segment, the input of
+    /// each product quantised to 7 bits: a quarter of the bytes per
+    /// decision. Its outputs differ from f32's by a small, measured amount
+    /// (the same bits on every CPU); it has no lockstep path.
+    Int8,
+}
+
+impl Precision {
+    /// Every choice, in the order help texts list them.
+    pub const ALL: [Precision; 2] = [Precision::F32, Precision::Int8];
+
+    /// The name `--weights` takes and reports show.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Precision::F32 => "f32",
+            Precision::Int8 => "int8",
+        }
+    }
+}
+
+impl std::fmt::Display for Precision {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl std::str::FromStr for Precision {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Precision, String> {
+        Precision::ALL
+            .into_iter()
+            .find(|w| w.as_str() == s)
+            .ok_or_else(|| format!("unknown weights `{s}` (known: f32, int8)"))
+    }
+}
+
+/// A [`FastPlanner`]'s kernel, on f32 or int8 matrices.
+#[derive(Debug, Clone)]
+enum Engine {
+    F32(Kernel),
+    Int8(Kernel<Int8>),
+}
+
+impl Engine {
+    fn width(&self) -> usize {
+        match self {
+            Engine::F32(k) => k.width(),
+            Engine::Int8(k) => k.width(),
+        }
+    }
+
+    fn step(&mut self, x: &[f32]) -> f32 {
+        match self {
+            Engine::F32(k) => k.step(x),
+            Engine::Int8(k) => k.step(x),
+        }
+    }
+
+    fn step_raw(&mut self, x: &[f32]) -> f32 {
+        match self {
+            Engine::F32(k) => k.step_raw(x),
+            Engine::Int8(k) => k.step_raw(x),
+        }
+    }
+
+    fn reset(&mut self) {
+        match self {
+            Engine::F32(k) => k.reset(),
+            Engine::Int8(k) => k.reset(),
+        }
+    }
+
+    fn weight_bytes(&self) -> usize {
+        match self {
+            Engine::F32(k) => k.weight_bytes(),
+            Engine::Int8(k) => k.weight_bytes(),
+        }
+    }
+
+    fn stream(&self) -> f32 {
+        match self {
+            Engine::F32(k) => k.stream(),
+            Engine::Int8(k) => k.stream(),
+        }
+    }
+}
+
 impl FastPlanner {
     /// A planner over `model`'s weights, reported under `name` (e.g.
     /// `lstm`, `lstm-ft`, `lstm-ftr`).
     pub fn new(model: &Model, name: impl Into<String>) -> FastPlanner {
+        FastPlanner::with_weights(model, name, Precision::F32)
+    }
+
+    /// The same on the given copy of the weights.
+    pub fn with_weights(model: &Model, name: impl Into<String>, weights: Precision) -> FastPlanner {
         let input = model.input();
+        let f32 = Kernel::new(model);
         FastPlanner {
             name: name.into(),
-            kernel: Kernel::new(model),
+            kernel: match weights {
+                Precision::F32 => Engine::F32(f32),
+                Precision::Int8 => Engine::Int8(Kernel::int8(&f32)),
+            },
             input,
             speed: model.speed_law(),
             unblock: model.unblock(),
@@ -76,8 +179,16 @@ impl FastPlanner {
         self.kernel.reset();
     }
 
+    /// The copy of the weights it decides with.
+    pub fn precision(&self) -> Precision {
+        match self.kernel {
+            Engine::F32(_) => Precision::F32,
+            Engine::Int8(_) => Precision::Int8,
+        }
+    }
+
     /// Bytes of packed weights one decision streams (~310 KB for
-    /// `L128F64`).
+    /// `L128F64` in f32, ~85 KB in int8).
     pub fn weight_bytes(&self) -> usize {
         self.kernel.weight_bytes()
     }
@@ -110,12 +221,17 @@ pub struct LockstepPlanner {
 }
 
 impl LockstepPlanner {
-    /// `lanes` episodes of `planner`'s model, all reset.
+    /// `lanes` episodes of `planner`'s model, all reset. Panics on a
+    /// planner on [`Precision::Int8`], which has no lockstep path (its
+    /// [`Controller::lockstep`] is `None`).
     pub fn new(planner: &FastPlanner, lanes: usize) -> LockstepPlanner {
         let width = planner.input.width();
+        let Engine::F32(kernel) = &planner.kernel else {
+            panic!("{}: int8 weights have no lockstep path", planner.name)
+        };
         LockstepPlanner {
             name: planner.name.clone(),
-            kernel: kernel::Lockstep::new(&planner.kernel, lanes),
+            kernel: kernel::Lockstep::new(kernel, lanes),
             input: planner.input,
             speed: planner.speed,
             unblock: planner.unblock,
@@ -203,7 +319,10 @@ impl Controller for FastPlanner {
     }
 
     fn lockstep(&self, lanes: usize) -> Option<Box<dyn Lockstep>> {
-        Some(Box::new(LockstepPlanner::new(self, lanes)))
+        match self.kernel {
+            Engine::F32(_) => Some(Box::new(LockstepPlanner::new(self, lanes))),
+            Engine::Int8(_) => None,
+        }
     }
 }
 

@@ -72,6 +72,15 @@ pub enum MapError {
         /// The command that refused them.
         command: String,
     },
+    /// Numbers given for a start or a goal that cannot be one
+    /// ([`crate::TaskChoice::given`]).
+    #[error("{what}: {message}")]
+    Value {
+        /// What the numbers were for: `start` or `goal`.
+        what: String,
+        /// What is wrong.
+        message: String,
+    },
     /// The file name does not say which format it is.
     #[error("{path}: unknown map format (expected .toml, .yaml/.yml, BARN grid_N.txt, MovingAI .map or .scen)")]
     UnknownFormat {

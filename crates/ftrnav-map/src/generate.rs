@@ -139,6 +139,19 @@ impl WorldKind {
     pub fn from_name(name: &str) -> Option<WorldKind> {
         WorldKind::ALL.into_iter().find(|k| k.as_str() == name)
     }
+
+    /// One `KIND=N` item of a list of worlds to generate (a bare `N` is
+    /// `mixed=N`), as `ftrnav imitate --generated` takes it. The error
+    /// names the unknown kind, with the known ones, or the bad count.
+    pub fn parse_count(item: &str) -> Result<(WorldKind, u64), String> {
+        let (kind, count) = item.split_once('=').unwrap_or(("mixed", item));
+        let kind = WorldKind::from_name(kind.trim()).ok_or_else(|| {
+            let known: Vec<&str> = WorldKind::ALL.iter().map(|k| k.as_str()).collect();
+            format!("unknown world kind `{}` (known: {})", kind.trim(), known.join(", "))
+        })?;
+        let count = count.trim().parse().map_err(|_| format!("`{}` is not a count of worlds", count.trim()))?;
+        Ok((kind, count))
+    }
 }
 
 fn wall(from: [f32; 2], to: [f32; 2]) -> Shape {
@@ -646,7 +659,17 @@ mod tests {
             }
             assert_ne!(generate(kind, 1, 5, Split::Train).obstacles, generate(kind, 2, 5, Split::Train).obstacles);
             assert_eq!(WorldKind::from_name(kind.as_str()), Some(kind));
+            assert_eq!(WorldKind::parse_count(&format!("{} = 7", kind.as_str())), Ok((kind, 7)));
         }
+    }
+
+    #[test]
+    fn a_count_of_worlds_names_what_is_wrong() {
+        assert_eq!(WorldKind::parse_count("12"), Ok((WorldKind::Mixed, 12)));
+        let e = WorldKind::parse_count("hills=3").unwrap_err();
+        assert!(e.contains("unknown world kind `hills`") && e.contains("warehouse"), "{e}");
+        assert_eq!(WorldKind::parse_count("grid=-1").unwrap_err(), "`-1` is not a count of worlds");
+        assert_eq!(WorldKind::parse_count("grid=").unwrap_err(), "`` is not a count of worlds");
     }
 
     #[test]

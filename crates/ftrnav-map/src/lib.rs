@@ -126,4 +126,25 @@ mod tests {
         assert!(e.starts_with("unknown map `atlantis`: not a file, and no shipped map of that name (known: "), "{e}");
         assert!(e.contains("fig19a-near-target") && e.ends_with("home)"), "{e}");
     }
+
+    #[test]
+    fn a_given_task_is_parsed_or_refused_by_name() {
+        let c = TaskChoice::parse(" 1, 2 ,90", "3,4").unwrap();
+        let TaskChoice::Given { start, heading, goal } = c else { panic!("{c:?}") };
+        assert_eq!((start, goal), ([1.0, 2.0], [3.0, 4.0]));
+        assert!((heading.unwrap() - std::f32::consts::FRAC_PI_2).abs() < 1e-6, "degrees become radians");
+        assert_eq!(
+            TaskChoice::given(&[1.0, 2.0], &[3.0, 4.0]).unwrap(),
+            TaskChoice::Given { start, heading: None, goal }
+        );
+        let refused = |start: &str, goal: &str| TaskChoice::parse(start, goal).unwrap_err().to_string();
+        assert_eq!(refused("1,a", "3,4"), "start: `a` is not a number (in `1,a`)");
+        assert_eq!(refused("1,2", ""), "goal: `` is not a number (in ``)");
+        assert_eq!(refused("1", "3,4"), "start: expected 2 or 3 numbers (x, y[, heading]), got 1");
+        assert_eq!(refused("1,2", "3,4,5"), "goal: expected 2 numbers (x, y), got 3");
+        assert_eq!(refused("1,2,inf", "3,4"), "start: inf is not a finite number");
+        assert_eq!(refused("1,2", "NaN,4"), "goal: NaN is not a finite number");
+        // A finite heading in degrees can overflow nothing: 3.4e38° is finite in radians too.
+        assert!(TaskChoice::parse("1,2,3e38", "3,4").is_ok());
+    }
 }

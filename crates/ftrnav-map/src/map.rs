@@ -173,6 +173,59 @@ pub enum TaskChoice {
     Pair(usize),
 }
 
+impl TaskChoice {
+    /// A given start and goal from numbers, as front ends take them:
+    /// `start` is `[x, y]` or `[x, y, θ]` (θ in radians), `goal` is
+    /// `[x, y]`. Fails, naming `start` or `goal`, on another count of
+    /// numbers or a number that is not finite.
+    pub fn given(start: &[f32], goal: &[f32]) -> Result<TaskChoice, MapError> {
+        check_numbers("start", start, 2, 3)?;
+        check_numbers("goal", goal, 2, 2)?;
+        Ok(TaskChoice::Given { start: [start[0], start[1]], heading: start.get(2).copied(), goal: [goal[0], goal[1]] })
+    }
+
+    /// A given start and goal from the command line's text: `start` is
+    /// `x,y` or `x,y,θ` with θ in **degrees** counter-clockwise from +x,
+    /// `goal` is `x,y` (metres). Fails, naming `start` or `goal`, on a
+    /// part that is not a number and where [`TaskChoice::given`] fails.
+    pub fn parse(start: &str, goal: &str) -> Result<TaskChoice, MapError> {
+        let mut s = parse_numbers("start", start)?;
+        let g = parse_numbers("goal", goal)?;
+        if let Some(degrees) = s.get_mut(2) {
+            *degrees = degrees.to_radians();
+        }
+        TaskChoice::given(&s, &g)
+    }
+}
+
+/// Comma-separated numbers; `what` names them in errors.
+fn parse_numbers(what: &str, text: &str) -> Result<Vec<f32>, MapError> {
+    text.split(',')
+        .map(|part| {
+            part.trim().parse::<f32>().map_err(|_| MapError::Value {
+                what: what.to_string(),
+                message: format!("`{}` is not a number (in `{text}`)", part.trim()),
+            })
+        })
+        .collect()
+}
+
+fn check_numbers(what: &str, numbers: &[f32], min: usize, max: usize) -> Result<(), MapError> {
+    let value = |message: String| MapError::Value { what: what.to_string(), message };
+    if numbers.len() < min || numbers.len() > max {
+        let expected = if min == max {
+            format!("{min} numbers (x, y)")
+        } else {
+            format!("{min} or {max} numbers (x, y[, heading])")
+        };
+        return Err(value(format!("expected {expected}, got {}", numbers.len())));
+    }
+    match numbers.iter().find(|v| !v.is_finite()) {
+        Some(v) => Err(value(format!("{v} is not a finite number"))),
+        None => Ok(()),
+    }
+}
+
 /// A world: bounds, obstacles, movers, tasks and robot overrides.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
