@@ -87,8 +87,10 @@ pub struct EvaluateArgs {
     /// reported and skipped; the others still run.
     #[arg(long, default_value = "fl,lstm-ft,lstm-ftr,lstm-nav,lstm-nav+seen,dwa,apf", value_name = "LIST")]
     pub controllers: String,
-    /// Weights the LSTM planners decide with: f32 (as trained) or int8 (a
-    /// copy with a quarter of the bytes; reports name them `lstm-ft@int8`).
+    /// Weights the LSTM planners decide with: f32 (as trained) or int8 (the
+    /// gates' weights on h in one byte each, ~40 % of the bytes and about
+    /// half the time of an LSTM_FT decision; reports name them
+    /// `lstm-ft@int8`).
     /// A name with its own mark (`lstm-ft@int8`) keeps it, so
     /// `--controllers lstm-ft,lstm-ft@int8` compares both in one run.
     #[arg(long, default_value = "f32", value_name = "PRECISION")]
@@ -318,7 +320,8 @@ pub struct RunArgs {
     #[arg(long, value_name = "DIR")]
     pub model: Option<PathBuf>,
     /// Weights an LSTM planner decides with: f32 (as trained) or int8
-    /// (the same as naming it `lstm-ft@int8`).
+    /// (the same as naming it `lstm-ft@int8`); refused for a controller
+    /// without a model.
     #[arg(long, default_value = "f32", value_name = "PRECISION")]
     pub weights: ftrnav_lstm::Precision,
     /// Seed of every random choice in the episode (sensor noise, sampled pairs).

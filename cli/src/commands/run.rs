@@ -13,6 +13,12 @@ use crate::output::write_atomic;
 pub fn run(args: RunArgs) -> Result<ExitCode> {
     let mut map = ftrnav_map::load_named(&args.map.to_string_lossy(), args.scale)?;
     let name = ftrnav_controllers::with_precision_name(&args.controller, args.weights);
+    if args.weights != ftrnav_lstm::Precision::F32
+        && name == args.controller
+        && !args.controller.contains(ftrnav_controllers::PRECISION_MARK)
+    {
+        anyhow::bail!("--weights {}: controller `{}` has no model weights to choose", args.weights, args.controller);
+    }
     let name = match &args.global {
         Some(_) => ftrnav_controllers::with_global(&name)?,
         None => name,

@@ -213,6 +213,7 @@ fn bad_evaluate_arguments_fail_cleanly() {
         (vec!["evaluate", "--weights", "bf16", "--no-plots"], "unknown weights `bf16` (known: f32, int8)"),
         (vec!["evaluate", "--controllers", "fl@int8", "--no-plots"], "only the LSTM planners"),
         (vec!["run", "--map", "home", "--controller", "dwa@int8"], "only the LSTM planners"),
+        (vec!["run", "--map", "home", "--controller", "dwa", "--weights", "int8"], "`dwa` has no model weights"),
     ] {
         let o = ftrnav(&args, "2");
         assert!(!o.status.success(), "{args:?} succeeded");

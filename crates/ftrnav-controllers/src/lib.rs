@@ -68,7 +68,7 @@ pub struct Missing {
 /// Help text for a controller argument: every name [`controller`] knows
 /// without a model folder.
 pub const CONTROLLER_HELP: &str = "Controller: seek (turn toward the goal, no avoidance); fl / fl-left (fuzzy, left-turn \
-variant, multi-U escape on), fl-right (right-turn variant), fl-no-trap, fl-left-no-trap, fl-right-no-trap (escape off); dwa (dynamic window approach); apf (artificial potential field); astar (privileged oracle: follows A* on the known map; teacher of lstm-nav); astar-seen (the same A* on only what its lidar has hit so far, replanning: a map-less planner with memory); lstm-ft, lstm-ftr (the paper's LSTM planners in models/), lstm-nav (ftrnav's own: scan input, imitation of astar with DAgger; --model DIR picks another); lstm (needs --model DIR). Any name + `+seen` (dwa+seen, lstm-nav+seen) puts it behind the map-less global planner of astar-seen, which hands it carrots 3 m along its path; + `+global` (dwa+global) behind the global planner on the known map instead (astar-global: the map plus what the lidar hits that the map lacks); + `+shield` (fl+shield, lstm-nav+seen+shield) wraps it in the scan-based safety shield. An LSTM planner's name + `@int8` (lstm-ft@int8, lstm-nav@int8+seen) runs it on an int8 copy of its weights (a quarter of the bytes per decision; outputs within a few hundredths of a radian of f32)";
+variant, multi-U escape on), fl-right (right-turn variant), fl-no-trap, fl-left-no-trap, fl-right-no-trap (escape off); dwa (dynamic window approach); apf (artificial potential field); astar (privileged oracle: follows A* on the known map; teacher of lstm-nav); astar-seen (the same A* on only what its lidar has hit so far, replanning: a map-less planner with memory); lstm-ft, lstm-ftr (the paper's LSTM planners in models/), lstm-nav (ftrnav's own: scan input, imitation of astar with DAgger; --model DIR picks another); lstm (needs --model DIR). Any name + `+seen` (dwa+seen, lstm-nav+seen) puts it behind the map-less global planner of astar-seen, which hands it carrots 3 m along its path; + `+global` (dwa+global) behind the global planner on the known map instead (astar-global: the map plus what the lidar hits that the map lacks); + `+shield` (fl+shield, lstm-nav+seen+shield) wraps it in the scan-based safety shield. An LSTM planner's name + `@int8` (lstm-ft@int8, lstm-nav@int8+seen) runs it on an int8 copy of the gates' weights on h (~40 % of the bytes and about half the time of an LSTM_FT decision; turns within a few thousandths of a radian of f32's)";
 
 /// The shipped LSTM planners, each with its model folder under `models/`.
 const SHIPPED_LSTMS: [&str; 3] = ["lstm-ft", "lstm-ftr", "lstm-nav"];
@@ -493,6 +493,14 @@ pub fn resolve_controllers(
             }
         }
     }
+    // Two spellings of one controller (`lstm-ft`, `lstm-ft@f32`) would
+    // give two results of one name.
+    for (i, f) in factories.iter().enumerate() {
+        let name = f.name();
+        if factories[..i].iter().any(|g| g.name() == name) {
+            return Err(ControllersError::DuplicateController { name });
+        }
+    }
     Ok((factories, missing))
 }
 
@@ -574,6 +582,10 @@ mod tests {
         }
         let (found, missing) = resolve_controllers(&strings(&["lstm-ft@int8+shield"]), &ModelDirs::default()).unwrap();
         assert_eq!((found[0].name(), missing.len()), ("lstm-ft@int8+shield".to_string(), 0));
+        // `@f32` is the default spelled out: one controller, listed twice.
+        assert_eq!(controller("lstm-ft@f32", None).unwrap().name(), "lstm-ft");
+        let e = resolve_controllers(&strings(&["lstm-ft", "lstm-ft@f32"]), &ModelDirs::default()).unwrap_err();
+        assert_eq!(e.to_string(), "controller `lstm-ft` is listed twice");
     }
 
     #[test]

@@ -617,16 +617,47 @@ mod tests {
         }
     }
 
-    /// The int8 copies (portable, AVX2) give the very same bits, on every
-    /// block width and on padded matrices.
+    /// The int8 copies (portable, and AVX2 where this CPU has it) give
+    /// the very bits recorded here, on every block width, on padded
+    /// matrices and on layers above the first.
     #[test]
-    fn int8_copies_give_the_same_bits() {
-        for spec in ["L128F64", "L100L50", "L7L3F5F2", "L150", "L33F17F9"] {
-            let m = scaled_model(spec);
-            let f32 = Kernel::new(&m);
-            let portable = digest_with(Kernel::int8_portable(&f32), Kernel::<Int8>::step_raw);
-            assert_eq!(digest_with(Kernel::int8(&f32), Kernel::<Int8>::step_raw), portable, "{spec}");
+    fn int8_copies_give_the_recorded_bits() {
+        let golden = [
+            ("L128F64", "2c0b791dd225e1e8a2eb57c66fc5f3e298cbfef1f7d480e2acc807ff01887163"),
+            ("L100L50", "ed3b0cb1b32c6274e646937d10c49a660075904de3462b6a1adc1cfd39d45956"),
+            ("L7L3F5F2", "724cc323e204c198cb809a4d277457be55849cbb9d471f48d5674e454fe879e1"),
+            ("L150", "e5d33dc05a60eed5647158c6b94bef4a2af82d1fcbb3c42de624be2acc2b0a6a"),
+            ("L33F17F9", "c16b47340b519a0a6f199a678520af1c2486a9a0202b512037ac98b2ddfb0583"),
+        ];
+        for (spec, want) in golden {
+            let f32 = Kernel::new(&scaled_model(spec));
+            let portable = Kernel::int8_portable(&f32);
+            assert_eq!(digest_with(portable, Kernel::<Int8>::step_raw), want, "{spec}, portable");
+            let best = Kernel::int8(&f32);
+            let isa = best.isa;
+            if isa == Isa::Portable {
+                eprintln!("{spec}: no AVX2 here, the AVX2 copy is not checked");
+            }
+            assert_eq!(digest_with(best, Kernel::<Int8>::step_raw), want, "{spec} on {isa:?}");
         }
+    }
+
+    /// A two-layer LSTM, whose second layer is int8 on both its input
+    /// and `h`, follows f32 as closely as the one-layer model does.
+    #[test]
+    fn int8_follows_f32_on_a_two_layer_model() {
+        let m = Model::new("L100L50".parse().expect("arch"), Normalization::default(), 3);
+        let mut f32 = Kernel::new(&m);
+        let mut int8 = Kernel::int8(&f32);
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let (mut sum, mut size) = (0.0f32, 0.0f32);
+        for _ in 0..400 {
+            let x: [f32; INPUTS] = std::array::from_fn(|_| rng.random_range(-2.0f32..2.0));
+            let y = f32.step_raw(&x);
+            sum += (y - int8.step_raw(&x)).abs();
+            size += y.abs();
+        }
+        assert!(sum < 0.02 * size, "mean error {} against mean |y| {}", sum / 400.0, size / 400.0);
     }
 
     /// The int8 copy of the shipped LSTM_FT follows its f32 kernel closely
@@ -652,8 +683,8 @@ mod tests {
             worst = worst.max(d);
             sum += d;
         }
-        eprintln!("int8 vs f32: mean {} worst {worst}", sum / 400.0);
-        assert!(sum / 400.0 < 0.02 && worst < 0.1, "mean {} rad, worst {worst} rad", sum / 400.0);
+        // Measured: mean 0.0025 rad, worst 0.022 rad (README).
+        assert!(sum / 400.0 < 0.005 && worst < 0.05, "mean {} rad, worst {worst} rad", sum / 400.0);
         // A NaN or infinite feature (which the planner refuses before
         // the kernel) reaches the int8 copy's f32 inputs and goes where
         // it goes in f32.

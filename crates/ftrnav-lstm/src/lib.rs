@@ -53,11 +53,11 @@
 //!   same results as before, only sooner.
 //! - **Compact weights** ([`FastPlanner::with_weights`],
 //!   [`Precision::Int8`]; `lstm-ft@int8` or `--weights int8` in the front
-//!   ends): the gates' recurrent weights in int8 with a scale per row,
-//!   `h_{t−1}` quantised to 7 bits per step, the features' weights and the
-//!   FC head kept f32. A quarter of the bytes of the bulk of a decision,
-//!   about twice as fast for `L128F64`; ω within ~0.003 rad of f32's on
-//!   average. Every copy (portable, AVX2) gives the same bits.
+//!   ends): the gates' weights on `h` in int8 with a scale per row, `h`
+//!   quantised to 7 bits per step, the features' weights and the FC head
+//!   kept f32. 38 % of the bytes of an `L128F64` decision and about twice
+//!   as fast; ω within ~0.003 rad of f32's on average. Every copy
+//!   (portable, AVX2) gives the same bits.
 //!
 //! ## How training is made fast
 //! Each LSTM layer runs over a whole mini-batch as one candle op with

@@ -42,10 +42,11 @@ pub enum Precision {
     /// The trained f32 weights (the default; bit-identical on every CPU).
     #[default]
     F32,
-    /// An int8 copy with a scale per row and input segment, the input of
-    /// each product quantised to 7 bits: a quarter of the bytes per
-    /// decision. Its outputs differ from f32's by a small, measured amount
-    /// (the same bits on every CPU); it has no lockstep path.
+    /// The LSTM gates' weights on `h` in int8 with a scale per row, `h`
+    /// quantised to 7 bits per step; the features' weights and the FC head
+    /// stay f32 (38 % of the bytes of f32 per `L128F64` decision). Its
+    /// outputs differ from f32's by a small, measured amount (the same
+    /// bits on every CPU); it has no lockstep path.
     Int8,
 }
 
@@ -71,10 +72,10 @@ impl std::fmt::Display for Precision {
 impl std::str::FromStr for Precision {
     type Err = String;
     fn from_str(s: &str) -> Result<Precision, String> {
-        Precision::ALL
-            .into_iter()
-            .find(|w| w.as_str() == s)
-            .ok_or_else(|| format!("unknown weights `{s}` (known: f32, int8)"))
+        Precision::ALL.into_iter().find(|w| w.as_str() == s).ok_or_else(|| {
+            let known: Vec<&str> = Precision::ALL.iter().map(|p| p.as_str()).collect();
+            format!("unknown weights `{s}` (known: {})", known.join(", "))
+        })
     }
 }
 
@@ -188,7 +189,7 @@ impl FastPlanner {
     }
 
     /// Bytes of packed weights one decision streams (~310 KB for
-    /// `L128F64` in f32, ~85 KB in int8).
+    /// `L128F64` in f32, ~121 KB in int8).
     pub fn weight_bytes(&self) -> usize {
         self.kernel.weight_bytes()
     }

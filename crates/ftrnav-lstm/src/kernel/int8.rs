@@ -1,12 +1,18 @@
-//! Compact weights: the kernel's matrices in int8, for `--weights int8`.
+//! Compact weights: the LSTM gates in int8, for `--weights int8`.
 //!
-//! One f32 decision streams every weight from L2 (312 KB for `L128F64`),
-//! which sets its pace. Here each weight is one byte, a quarter of that.
+//! One f32 decision streams every weight from L2 (316 KB for `L128F64`),
+//! which sets its pace. Here the bulk of them, the gates' weights on
+//! `h_{t−1}` (and, above the first layer, on the layer below), take one
+//! byte each: 121 KB a decision for `L128F64`, 38 % of f32's.
 //!
-//! - **Weights.** Each row of a matrix is cut into *segments* (an LSTM
-//!   layer's gates: the input `x_t`, then `h_{t−1}`; an FC layer: one), and
-//!   each (row, segment) has its own scale `s = max|w| / 127`; a weight is
-//!   stored as `q = round(w / s)`, in `[−127, 127]`.
+//! - **What stays f32.** The first layer's weights on the features (in
+//!   their own ranges, so one scale would blur them) and the FC head:
+//!   quantising those too made ω's error three times larger. A matrix's
+//!   first `exact` inputs are f32, the rest int8.
+//! - **Weights.** The int8 inputs of each row are cut into *segments* (a
+//!   layer above the first: its input, then `h_{t−1}`), and each (row,
+//!   segment) has its own scale `s = max|w| / 127`; a weight is stored as
+//!   `q = round(w / s)`, in `[−127, 127]`.
 //! - **Input.** Before each product every segment of the input vector is
 //!   quantised with its own scale `t = max|v| / 63`: `u = round(v / t) +
 //!   64`, an unsigned byte in `[1, 127]` (7 bits, so that the pairwise
@@ -40,6 +46,9 @@ const Q_MAX: f32 = 127.0;
 /// unsigned.
 const U_MAX: f32 = 63.0;
 const U_ZERO: i32 = 64;
+
+/// The largest input magnitude a segment may have and still count as zero.
+const TINY: f32 = 7.5e-37;
 
 /// One register of weights: 8 outputs × 4 inputs, output-major.
 #[derive(Debug, Clone, Copy)]
@@ -176,7 +185,9 @@ impl Int8 {
             let v = &v[seg.start..seg.start + seg.len];
             // A NaN or infinite input makes every output NaN, as in f32.
             let (max, finite) = max_abs(v);
-            let (t, inv) = if max > 0.0 { (max / U_MAX, U_MAX / max) } else { (1.0, 1.0) };
+            // (Below 2⁻¹²⁰, `U_MAX / max` would overflow: such a segment
+            // counts as zero.)
+            let (t, inv) = if max > TINY { (max / U_MAX, U_MAX / max) } else { (1.0, 0.0) };
             out.scale[si] = if finite { t } else { f32::NAN };
             let bytes = out.u[g0..g0 + seg.groups()].as_flattened_mut();
             bytes[v.len()..].fill(U_ZERO as u8);
@@ -389,8 +400,8 @@ impl Kernel<Int8> {
     /// The int8 copy of an f32 kernel, on AVX2 where this CPU has it.
     pub(crate) fn int8(f32: &Kernel) -> Kernel<Int8> {
         // The first layer's inputs (the features, in their own ranges)
-        // stay f32; every other input is an `h` in (−1, 1) or a ReLU
-        // output, quantised.
+        // and the FC head stay f32; the gates' inputs that are an `h` in
+        // (−1, 1) are quantised.
         let layers: Vec<Layer<Int8>> = f32
             .layers
             .iter()
