@@ -27,7 +27,7 @@
 
 use std::fmt;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use ftrnav_baselines::{Carrot, GLOBAL_SUFFIX, SEEN_SUFFIX};
 use ftrnav_lstm::{FastPlanner, Model, Precision};
@@ -214,8 +214,9 @@ enum Kind {
     /// its maker.
     Named(String, Arc<dyn MakeController>),
     /// An LSTM planner on a loaded model, on the given copy of its
-    /// weights.
-    Lstm { name: String, model: Arc<Model>, precision: Precision },
+    /// weights; `planner` is made at the first [`ControllerFactory::make`]
+    /// (packing and quantising the weights once) and cloned after.
+    Lstm { name: String, model: Arc<Model>, precision: Precision, planner: Arc<OnceLock<FastPlanner>> },
 }
 
 /// What marks a planner on other than f32 weights: `lstm-ft@int8`.
@@ -254,13 +255,20 @@ fn split_precision(name: &str) -> Result<(&str, Precision), ControllersError> {
     }
 }
 
+impl Kind {
+    /// An LSTM planner whose kernel is not made yet.
+    fn lstm(name: String, model: Arc<Model>, precision: Precision) -> Kind {
+        Kind::Lstm { name, model, precision, planner: Arc::new(OnceLock::new()) }
+    }
+}
+
 impl ControllerFactory {
     /// A fresh controller.
     pub fn make(&self) -> Box<dyn Controller> {
         let inner: Box<dyn Controller> = match &self.0 {
             Kind::Named(_, maker) => maker.make(),
-            Kind::Lstm { model, precision, .. } => {
-                Box::new(FastPlanner::with_weights(model, self.base_name(), *precision))
+            Kind::Lstm { model, precision, planner, .. } => {
+                Box::new(planner.get_or_init(|| FastPlanner::with_weights(model, self.base_name(), *precision)).clone())
             }
         };
         let inner: Box<dyn Controller> = match self.1.planner {
@@ -295,7 +303,7 @@ impl ControllerFactory {
     /// is.
     pub fn with_precision(self, precision: Precision) -> ControllerFactory {
         match self.0 {
-            Kind::Lstm { name, model, .. } => ControllerFactory(Kind::Lstm { name, model, precision }, self.1),
+            Kind::Lstm { name, model, .. } => ControllerFactory(Kind::lstm(name, model, precision), self.1),
             named => ControllerFactory(named, self.1),
         }
     }
@@ -338,10 +346,9 @@ impl fmt::Debug for ControllerFactory {
 /// Loads the model in `dir` for the LSTM planner `name`.
 fn lstm(name: &str, dir: &Path) -> Result<ControllerFactory, ControllersError> {
     match Model::load(dir) {
-        Ok(model) => Ok(ControllerFactory(
-            Kind::Lstm { name: name.to_string(), model: Arc::new(model), precision: Precision::F32 },
-            Layers::default(),
-        )),
+        Ok(model) => {
+            Ok(ControllerFactory(Kind::lstm(name.to_string(), Arc::new(model), Precision::F32), Layers::default()))
+        }
         Err(e) => Err(ControllersError::Model { name: name.to_string(), dir: dir.to_path_buf(), error: Box::new(e) }),
     }
 }
@@ -483,7 +490,7 @@ pub fn resolve_controllers(
             }
             match Model::load(dir) {
                 Ok(model) => factories.push(wrap(ControllerFactory(
-                    Kind::Lstm { name: label, model: Arc::new(model), precision: Precision::F32 },
+                    Kind::lstm(label, Arc::new(model), Precision::F32),
                     Layers::default(),
                 ))),
                 Err(e) => missing.push(Missing {
