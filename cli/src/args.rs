@@ -36,6 +36,9 @@ pub enum Command {
     /// Inspect an episode log written with `--record`.
     #[command(subcommand)]
     Log(LogCommand),
+    /// Make variants of a model folder (for sensitivity studies).
+    #[command(subcommand)]
+    Model(ModelCommand),
     /// Train the LSTM planner on a dataset from `collect` → LSTM_FT (§4.4).
     Pretrain(PretrainArgs),
     /// Train `lstm-nav`: the privileged A* teacher drives and labels, then
@@ -288,6 +291,28 @@ pub enum DatasetCommand {
         /// Output folder (created if missing).
         #[arg(long, value_name = "DIR")]
         csv: PathBuf,
+    },
+}
+
+/// `ftrnav model …`.
+#[derive(Debug, Subcommand)]
+pub enum ModelCommand {
+    /// Write a copy of a model with every weight (not the biases)
+    /// multiplied by 1 + R·u, u uniform in ±1, drawn from --seed: the same
+    /// model for any practical purpose, to measure how far results move
+    /// under so small a change (`evaluate --model-ft DIR,JITTERED,…`).
+    Jitter {
+        /// Model folder (model.json + model.safetensors).
+        model: PathBuf,
+        /// Output model folder.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Relative size R of the change (0.001: ±0.1 %).
+        #[arg(long, default_value_t = 0.001, value_name = "R")]
+        relative: f32,
+        /// Seed of the draws.
+        #[arg(long, default_value_t = 0, value_name = "N")]
+        seed: u64,
     },
 }
 

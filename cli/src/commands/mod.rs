@@ -12,6 +12,7 @@ mod evaluate;
 mod imitate;
 mod log;
 mod map;
+mod model;
 mod oed;
 mod pretrain;
 mod refine;
@@ -30,6 +31,7 @@ pub fn run(cli: Cli) -> Result<ExitCode> {
         Command::Pretrain(args) => pretrain::run(args),
         Command::Imitate(args) => imitate::run(args),
         Command::Log(cmd) => log::run(cmd),
+        Command::Model(cmd) => model::run(cmd),
         Command::Evaluate(args) => evaluate::run(args),
         Command::Refine(args) => refine::run(args),
     }

@@ -1,4 +1,4 @@
-//! `run`, `map`, `collect`, `dataset`: outputs, exit codes, error messages.
+//! `run`, `map`, `collect`, `dataset`, `model`: outputs, exit codes, error messages.
 
 use crate::{ftrnav, root, stderr, stdout};
 
@@ -226,4 +226,35 @@ fn run_takes_a_model_folder_for_lstm_and_requires_one() {
     let o = ftrnav(&["run", "--map", "fig19a-near-target", "--controller", "lstm", "--model", "no/such/dir"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("no/such/dir"), "{}", stderr(&o));
+}
+
+#[test]
+fn model_jitter_writes_a_seeded_variant_and_refuses_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let shipped = root().join("models/lstm-ft");
+    let out = |name: &str| dir.path().join(name);
+    let jitter = |to: &str, seed: &str| {
+        let to = out(to);
+        ftrnav(&["model", "jitter", shipped.to_str().unwrap(), "--out", to.to_str().unwrap(), "--seed", seed])
+    };
+    for (to, seed) in [("a", "1"), ("b", "1"), ("c", "2")] {
+        let o = jitter(to, seed);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let load = |to: &str| ftrnav_lstm::Model::load(&out(to)).unwrap();
+    let original = ftrnav_lstm::Model::load(&shipped).unwrap();
+    assert_eq!(load("a").digest(), load("b").digest(), "the same seed, the same model");
+    assert_ne!(load("a").digest(), load("c").digest());
+    assert_ne!(load("a").digest(), original.digest());
+    assert_eq!(load("a").weights().lstm[0].bias, original.weights().lstm[0].bias);
+    let bad =
+        ftrnav(&["model", "jitter", shipped.to_str().unwrap(), "--out", out("d").to_str().unwrap(), "--relative=-1"]);
+    assert!(!bad.status.success() && stderr(&bad).contains("must be a finite number ≥ 0"), "{}", stderr(&bad));
+    assert!(!out("d").exists(), "nothing written");
+    let missing = ftrnav(&["model", "jitter", "/no/such/model", "--out", out("e").to_str().unwrap()]);
+    assert!(
+        !missing.status.success() && stderr(&missing).contains("/no/such/model/model.json"),
+        "{}",
+        stderr(&missing)
+    );
 }

@@ -438,6 +438,33 @@ impl Model {
         self.weights.digest()
     }
 
+    /// The same model with every weight (not the biases) multiplied by
+    /// `1 + relative·u`, `u` uniform in ±1 and drawn from `seed`: a copy
+    /// that is the same model for any practical purpose, for measuring how
+    /// far results move under changes that small (`ftrnav model jitter`).
+    /// Its digest is its own. Fails on a `relative` that is negative or
+    /// not finite.
+    pub fn jittered(&self, relative: f32, seed: u64) -> Result<Model, LstmError> {
+        if !(relative.is_finite() && relative >= 0.0) {
+            return Err(LstmError::BadConfig(format!("relative jitter {relative}: must be a finite number ≥ 0")));
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut out = self.clone();
+        let mut jitter = |v: &mut Vec<f32>| {
+            for w in v.iter_mut() {
+                *w *= 1.0 + relative * rng.random_range(-1.0f32..=1.0);
+            }
+        };
+        for l in &mut out.weights.lstm {
+            jitter(&mut l.w_ih);
+            jitter(&mut l.w_hh);
+        }
+        for d in &mut out.weights.dense {
+            jitter(&mut d.w);
+        }
+        Ok(out)
+    }
+
     /// The number of trainable parameters.
     pub fn parameter_count(&self) -> usize {
         self.weights.named().iter().map(|(_, _, d)| d.len()).sum()
@@ -494,6 +521,25 @@ mod tests {
         assert!(names.contains(&"lstm.1.weight_hh".to_string()) && names.contains(&"fc.0.weight".to_string()));
         assert_eq!(names.last().map(String::as_str), Some("out.bias"));
         assert!(check_shapes(&"L100L50".parse().unwrap(), INPUTS, &a).is_err());
+    }
+
+    #[test]
+    fn a_jittered_model_is_seeded_small_and_keeps_its_biases() {
+        let m = Model::new("L16F8".parse().unwrap(), Normalization::default(), 1);
+        let a = m.jittered(0.001, 3).unwrap();
+        assert_eq!(a.weights, m.jittered(0.001, 3).unwrap().weights, "seeded");
+        assert_ne!(a.weights, m.jittered(0.001, 4).unwrap().weights);
+        assert_ne!(a.digest(), m.digest());
+        assert_eq!(m.jittered(0.0, 3).unwrap().weights, m.weights);
+        let (l0, l1) = (&m.weights.lstm[0], &a.weights.lstm[0]);
+        assert_eq!(l0.bias, l1.bias);
+        for (w, j) in l0.w_hh.iter().zip(&l1.w_hh) {
+            assert!((j - w).abs() <= 0.001 * w.abs() * 1.0001, "{w} → {j}");
+        }
+        assert!(l0.w_hh.iter().zip(&l1.w_hh).any(|(w, j)| w != j));
+        for bad in [-0.1, f32::NAN, f32::INFINITY] {
+            assert!(matches!(m.jittered(bad, 0), Err(LstmError::BadConfig(_))), "{bad}");
+        }
     }
 
     #[test]
