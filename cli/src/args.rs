@@ -304,7 +304,9 @@ pub enum ModelCommand {
     Jitter {
         /// Model folder (model.json + model.safetensors).
         model: PathBuf,
-        /// Output model folder.
+        /// Output model folder; one that already holds a model is refused.
+        /// The copy keeps the model's training record; its digest is its
+        /// own.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
         /// Relative size R of the change (0.001: ±0.1 %).

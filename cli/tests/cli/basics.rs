@@ -251,6 +251,9 @@ fn model_jitter_writes_a_seeded_variant_and_refuses_bad_input() {
         ftrnav(&["model", "jitter", shipped.to_str().unwrap(), "--out", out("d").to_str().unwrap(), "--relative=-1"]);
     assert!(!bad.status.success() && stderr(&bad).contains("must be a finite number ≥ 0"), "{}", stderr(&bad));
     assert!(!out("d").exists(), "nothing written");
+    let twice = jitter("a", "3");
+    assert!(!twice.status.success() && stderr(&twice).contains("already holds a model"), "{}", stderr(&twice));
+    assert_eq!(load("a").digest(), load("b").digest(), "the older copy is untouched");
     let missing = ftrnav(&["model", "jitter", "/no/such/model", "--out", out("e").to_str().unwrap()]);
     assert!(
         !missing.status.success() && stderr(&missing).contains("/no/such/model/model.json"),

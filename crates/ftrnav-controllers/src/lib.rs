@@ -68,7 +68,7 @@ pub struct Missing {
 /// Help text for a controller argument: every name [`controller`] knows
 /// without a model folder.
 pub const CONTROLLER_HELP: &str = "Controller: seek (turn toward the goal, no avoidance); fl / fl-left (fuzzy, left-turn \
-variant, multi-U escape on), fl-right (right-turn variant), fl-no-trap, fl-left-no-trap, fl-right-no-trap (escape off); dwa (dynamic window approach); apf (artificial potential field); astar (privileged oracle: follows A* on the known map; teacher of lstm-nav); astar-seen (the same A* on only what its lidar has hit so far, replanning: a map-less planner with memory); lstm-ft, lstm-ftr (the paper's LSTM planners in models/), lstm-nav (ftrnav's own: scan input, imitation of astar with DAgger; --model DIR picks another); lstm (needs --model DIR). Any name + `+seen` (dwa+seen, lstm-nav+seen) puts it behind the map-less global planner of astar-seen, which hands it carrots 3 m along its path; + `+global` (dwa+global) behind the global planner on the known map instead (astar-global: the map plus what the lidar hits that the map lacks); + `+shield` (fl+shield, lstm-nav+seen+shield) wraps it in the scan-based safety shield. An LSTM planner's name + `@int8` (lstm-ft@int8, lstm-nav@int8+seen) runs it on an int8 copy of the gates' weights on h (~40 % of the bytes and about half the time of an LSTM_FT decision; turns within a few thousandths of a radian of f32's)";
+variant, multi-U escape on), fl-right (right-turn variant), fl-no-trap, fl-left-no-trap, fl-right-no-trap (escape off); dwa (dynamic window approach); apf (artificial potential field); astar (privileged oracle: follows A* on the known map; teacher of lstm-nav); astar-seen (the same A* on only what its lidar has hit so far, replanning: a map-less planner with memory); lstm-ft, lstm-ftr (the paper's LSTM planners in models/), lstm-nav (ftrnav's own: scan input, imitation of astar with DAgger; --model DIR picks another); lstm (needs --model DIR). Any name + `+seen` (dwa+seen, lstm-nav+seen) puts it behind the map-less global planner of astar-seen, which hands it carrots 3 m along its path; + `+global` (dwa+global) behind the global planner on the known map instead (astar-global: the map plus what the lidar hits that the map lacks); + `+shield` (fl+shield, lstm-nav+seen+shield) wraps it in the scan-based safety shield. An LSTM planner's name + `@int8` (lstm-ft@int8, lstm-nav@int8+seen) runs it on an int8 copy of the gates' weights on h (~40 % of the bytes and about half the time of an LSTM_FT decision; turns within a few thousandths of a radian of f32's on average)";
 
 /// The shipped LSTM planners, each with its model folder under `models/`.
 const SHIPPED_LSTMS: [&str; 3] = ["lstm-ft", "lstm-ftr", "lstm-nav"];
@@ -501,11 +501,12 @@ pub fn resolve_controllers(
         }
     }
     // Two spellings of one controller (`lstm-ft`, `lstm-ft@f32`) would
-    // give two results of one name.
-    for (i, f) in factories.iter().enumerate() {
-        let name = f.name();
-        if factories[..i].iter().any(|g| g.name() == name) {
-            return Err(ControllersError::DuplicateController { name });
+    // give two results, or two missing entries, of one name.
+    let names: Vec<String> =
+        factories.iter().map(ControllerFactory::name).chain(missing.iter().map(|m| m.controller.clone())).collect();
+    for (i, name) in names.iter().enumerate() {
+        if names[..i].contains(name) {
+            return Err(ControllersError::DuplicateController { name: name.clone() });
         }
     }
     Ok((factories, missing))
@@ -578,6 +579,13 @@ mod tests {
         let (x, y) = (turns(&f32, &mut world), turns(&int8, &mut world));
         assert_eq!(x[0], y[0]);
         assert!(x[1] != y[1] && (x[1] - y[1]).abs() < 0.1, "{x:?} vs {y:?}");
+        // One factory prepares its planner once: two episodes are the same
+        // episode, and a factory given int8 after a first make decides as
+        // int8 does.
+        let again = turns(&f32, &mut world);
+        assert_eq!((x[0].to_bits(), x[1].to_bits()), (again[0].to_bits(), again[1].to_bits()));
+        let later = turns(&f32.clone().with_precision(Precision::Int8), &mut world);
+        assert_eq!((later[0].to_bits(), later[1].to_bits()), (y[0].to_bits(), y[1].to_bits()));
         // Named with a mark it cannot take.
         for (name, says) in [
             ("fl@int8", "only the LSTM planners"),

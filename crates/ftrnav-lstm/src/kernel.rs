@@ -657,6 +657,7 @@ mod tests {
             sum += (y - int8.step_raw(&x)).abs();
             size += y.abs();
         }
+        assert!(sum > 0.0, "the second layer is quantised too");
         assert!(sum < 0.02 * size, "mean error {} against mean |y| {}", sum / 400.0, size / 400.0);
     }
 
