@@ -88,7 +88,8 @@ def run_episode(
     ``map``: a :class:`Map`, a map file of any supported format, or a shipped
     map's name. ``controller``: a built-in name (see :func:`controller_names`;
     ``"lstm"`` needs ``model=DIR``, ``"lstm-ft"``/``"lstm-ftr"`` default to the
-    shipped models) or a callable ``f(features, scan) -> (v, omega)``, which
+    shipped models; ``"lstm-ft@int8"`` runs one on an int8 copy of its weights)
+    or a callable ``f(features, scan) -> (v, omega)``, which
     may have a ``reset(start, goal)`` method called first; an exception it
     raises propagates unchanged. ``start`` ``(x, y[, theta])`` and ``goal``
     ``(x, y)`` go together; without them the map's task number ``pair`` is
