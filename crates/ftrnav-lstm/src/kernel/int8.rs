@@ -262,36 +262,12 @@ impl Int8 {
         }
     }
 
-    /// Every stored byte summed, in memory order: the memory floor of a
-    /// product, for benchmarks.
-    #[inline(always)]
+    /// Every stored byte and word summed, in memory order.
     fn stream(&self) -> f32 {
-        let mut acc = [0i32; LANES * GROUP];
-        for r in &self.q {
-            for (a, &b) in acc.iter_mut().zip(&r.0) {
-                *a += i32::from(b);
-            }
-        }
-        let bytes: i64 = acc.iter().map(|&a| i64::from(a)).sum();
-        // The words in sixteen independent sums, so that memory, not the
-        // adds' latency, sets the pace.
-        let mut sums = [0.0f32; 16];
-        for words in [self.wx.as_flattened(), &self.scale, &self.bias] {
-            let (whole, rest) = words.as_chunks::<16>();
-            for c in whole {
-                for (s, &w) in sums.iter_mut().zip(c) {
-                    *s += w;
-                }
-            }
-            sums[0] += rest.iter().sum::<f32>();
-        }
-        let mut offsets = [0i32; 16];
-        for c in self.offset.chunks(16) {
-            for (s, &o) in offsets.iter_mut().zip(c) {
-                *s = s.wrapping_add(o);
-            }
-        }
-        bytes as f32 + sums.iter().sum::<f32>() + offsets.iter().map(|&o| o as f32).sum::<f32>()
+        let bytes: i64 = self.q.iter().flat_map(|r| r.0).map(i64::from).sum();
+        let words: f32 = self.wx.as_flattened().iter().chain(&self.scale).chain(&self.bias).sum();
+        let offsets: i64 = self.offset.iter().map(|&o| i64::from(o)).sum();
+        bytes as f32 + words + offsets as f32
     }
 }
 
@@ -472,33 +448,11 @@ impl Kernel<Int8> {
         self.matrices().map(Int8::bytes).sum()
     }
 
-    /// Reads them once, in memory order. Not a tight floor: widening and
-    /// adding the bytes costs more than reading them (2.6 µs for
-    /// `L128F64`'s 121 KB, where a decision takes 1.9 µs), so the
-    /// benchmarks set int8 decisions against the f32 floor instead.
+    /// Reads them once, in memory order, and sums them. Not a floor:
+    /// widening and adding the bytes costs more than reading them, so the
+    /// benchmarks set int8 decisions against the f32 weights' floor.
     pub(crate) fn stream(&self) -> f32 {
-        #[cfg(target_arch = "x86_64")]
-        if self.isa == super::Isa::Avx {
-            #[allow(unsafe_code)]
-            // SAFETY: `isa` is `Avx` only where this CPU has AVX2.
-            unsafe {
-                return self.stream_avx2();
-            }
-        }
         self.matrices().map(Int8::stream).sum()
-    }
-
-    /// [`Kernel::<Int8>::stream`] compiled for AVX2.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn stream_avx2(&self) -> f32 {
-        // A loop, not `map(…).sum()`, so that `Int8::stream` is inlined
-        // here and compiled for AVX2.
-        let mut total = 0.0;
-        for m in self.layers.iter().map(|l| &l.gates).chain(&self.dense) {
-            total += m.stream();
-        }
-        total
     }
 
     fn matrices(&self) -> impl Iterator<Item = &Int8> {
