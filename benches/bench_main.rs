@@ -128,6 +128,33 @@ fn episodes(c: &mut Criterion) {
     });
 }
 
+/// One step of 64 sub-environments of the vector environment (the engine
+/// of Python's `gym.make_vec`), turns varying with the step; per env-step
+/// divide by 64.
+fn vector(c: &mut Criterion) {
+    use ftrnav_world::vector::{ActionKind, ObservationKind, RewardWeights, StepOutput, VectorEnv, VectorSettings};
+    let settings = VectorSettings {
+        observation: ObservationKind::Features,
+        action: ActionKind::Omega,
+        reward: RewardWeights::default(),
+    };
+    for (label, map) in [("home", shipped_map("home")), ("empty", shipped_map("empty"))] {
+        let mut env = VectorEnv::new(vec![map], 64, settings).expect("vector env");
+        let mut obs = vec![0.0; 64 * env.observation_len()];
+        env.reset(0, &mut obs).expect("reset");
+        let mut out = StepOutput::new(64, env.observation_len());
+        let mut t = 0u32;
+        c.bench_function(&format!("vector/64 envs on {label}/one step of all 64"), |b| {
+            b.iter(|| {
+                t += 1;
+                let actions: Vec<f32> = (0..64).map(|i| 0.6 * ((t + i) as f32 * 0.37).sin()).collect();
+                env.step(&actions, &mut out).expect("step");
+                out.rewards[0]
+            })
+        });
+    }
+}
+
 /// A 60 m × 30 m warehouse (two generated 30 m ones side by side): a
 /// 600 × 300 grid at 0.1 m per cell.
 fn warehouse_60x30() -> Map {
@@ -324,7 +351,7 @@ fn floor_ratios() {
     }
 }
 
-criterion_group!(benches, scans, decisions, episodes, plans, lstm);
+criterion_group!(benches, scans, decisions, episodes, vector, plans, lstm);
 
 fn main() {
     benches();

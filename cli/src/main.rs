@@ -13,7 +13,6 @@ mod commands;
 mod hints;
 mod maps;
 mod output;
-mod success;
 
 fn main() -> ExitCode {
     let cli = args::Cli::parse();

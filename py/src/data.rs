@@ -99,7 +99,7 @@ pub fn read_log<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyDi
 /// Runs the teacher controllers and writes a training dataset (as
 /// `ftrnav collect`); returns what it wrote, as `read_dataset` would.
 #[pyfunction]
-#[pyo3(signature = (out, maps = None, episodes = 150, test_episodes = 30, seed = 0, controllers = None, keep_failures = false, mirror = true, allow_test_maps = false))]
+#[pyo3(signature = (out, maps = None, episodes = 150, test_episodes = 30, seed = 0, controllers = None, keep_failures = false, mirror = true, allow_test_maps = false, threads = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn collect<'py>(
     py: Python<'py>,
@@ -112,6 +112,7 @@ pub fn collect<'py>(
     keep_failures: bool,
     mirror: bool,
     allow_test_maps: bool,
+    threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
     if episodes == 0 {
         return Err(bad("episodes must be at least 1"));
@@ -131,12 +132,12 @@ pub fn collect<'py>(
         ..defaults
     };
     let makers = ftrnav_controllers::controllers(&config.controllers).map_err(to_py)?;
-    let ds = py
-        .detach(|| {
-            let ds = ftrnav_data::collect(&maps, &config, &makers, &mut |_| {})?;
-            ds.write_mcap(&out)?;
-            Ok::<_, Box<dyn std::error::Error + Send + Sync>>(ds)
+    let ds = py.detach(|| {
+        crate::on_threads(threads, || {
+            let ds = ftrnav_data::collect(&maps, &config, &makers, &mut |_| {}).map_err(|e| bad(e.to_string()))?;
+            ds.write_mcap(&out).map_err(|e| bad(e.to_string()))?;
+            Ok(ds)
         })
-        .map_err(|e| bad(e.to_string()))?;
+    })?;
     dataset_dict(py, &ds)
 }

@@ -12,7 +12,7 @@ use crate::errors::{bad, must_exist, to_py};
 /// Runs `suites` for `controllers` and returns the report as JSON text
 /// (exactly `ftrnav evaluate --json`) and as markdown tables.
 #[pyfunction]
-#[pyo3(signature = (suites, controllers, pairs = None, seed = 0, model_ft = None, model_ftr = None, maps = None, scale = None, barn_dir = None, barn_scale = None, barn_k = None, model_nav = None, global_planner = None, unmapped = None))]
+#[pyo3(signature = (suites, controllers, pairs = None, seed = 0, model_ft = None, model_ftr = None, maps = None, scale = None, barn_dir = None, barn_scale = None, barn_k = None, model_nav = None, global_planner = None, unmapped = None, threads = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate(
     py: Python<'_>,
@@ -30,6 +30,7 @@ pub fn evaluate(
     model_nav: Option<PathBuf>,
     global_planner: Option<String>,
     unmapped: Option<f32>,
+    threads: Option<usize>,
 ) -> PyResult<(String, String)> {
     let global = match global_planner.as_deref() {
         None => false,
@@ -57,7 +58,9 @@ pub fn evaluate(
         },
     };
     py.detach(|| {
-        let report = request.prepare().and_then(|p| p.run(&mut |_| {})).map_err(to_py)?;
-        Ok((report.to_json().map_err(to_py)?, report.markdown()))
+        crate::on_threads(threads, || {
+            let report = request.prepare().and_then(|p| p.run(&mut |_| {})).map_err(to_py)?;
+            Ok((report.to_json().map_err(to_py)?, report.markdown()))
+        })
     })
 }

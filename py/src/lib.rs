@@ -6,9 +6,12 @@
 //!
 //! - Maps: [`map::PyMap`] (`load_map`, `map_from_toml`, `shipped_maps`).
 //! - Episodes: [`sim::Simulator`] (one step at a time) and `run_episode`
-//!   (a built-in controller, or a Python callable).
+//!   (a built-in controller, or a Python callable); [`vector::VecNav`], many
+//!   episodes stepped together (the Gymnasium vector environment).
 //! - Files: `read_dataset`, `read_log`, `collect`.
 //! - `evaluate`: the CLI's suites; returns the report's JSON text.
+//! - Training: `pretrain`, `refine`, and the L25 study's `oed_settings`
+//!   and `oed_report` (the sweeps of `ftrnav.sweep` call these).
 //!
 //! Errors: a missing file raises `FileNotFoundError`; everything else the
 //! crates reject raises [`errors::FtrnavError`] (a `ValueError`) with the
@@ -20,8 +23,20 @@ mod eval;
 mod map;
 mod record;
 mod sim;
+mod train;
+mod vector;
 
 use pyo3::prelude::*;
+
+/// Runs `work` on a pool of `threads` worker threads (default: rayon's
+/// global pool). Results never depend on the count.
+pub(crate) fn on_threads<T: Send>(threads: Option<usize>, work: impl FnOnce() -> PyResult<T> + Send) -> PyResult<T> {
+    match threads {
+        None => work(),
+        Some(0) => Err(errors::bad("threads must be at least 1")),
+        Some(n) => rayon::ThreadPoolBuilder::new().num_threads(n).build().map_err(errors::to_py)?.install(work),
+    }
+}
 
 /// The native module.
 #[pymodule]
@@ -31,6 +46,7 @@ fn _ftrnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("FtrnavError", m.py().get_type::<errors::FtrnavError>())?;
     m.add_class::<map::PyMap>()?;
     m.add_class::<sim::Simulator>()?;
+    m.add_class::<vector::VecNav>()?;
     m.add_function(wrap_pyfunction!(map::load_map, m)?)?;
     m.add_function(wrap_pyfunction!(map::map_from_toml, m)?)?;
     m.add_function(wrap_pyfunction!(map::shipped_maps, m)?)?;
@@ -40,5 +56,10 @@ fn _ftrnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(data::read_log, m)?)?;
     m.add_function(wrap_pyfunction!(data::collect, m)?)?;
     m.add_function(wrap_pyfunction!(eval::evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(train::pretrain, m)?)?;
+    m.add_function(wrap_pyfunction!(train::oed_settings, m)?)?;
+    m.add_function(wrap_pyfunction!(train::oed_report, m)?)?;
+    m.add_function(wrap_pyfunction!(train::refine, m)?)?;
+    m.add_function(wrap_pyfunction!(train::refine_defaults, m)?)?;
     Ok(())
 }

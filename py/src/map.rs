@@ -93,14 +93,7 @@ impl PyMap {
     /// minimum separation of at most 40 % of the map's diagonal).
     #[pyo3(signature = (count, seed = 0))]
     fn sample_tasks<'py>(&self, py: Python<'py>, count: usize, seed: u64) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let mut sampler = self.map.sampler.clone().unwrap_or_else(|| {
-            let mut s = ftrnav_map::Sampler::new(count, seed);
-            let [w, h] = self.map.bounds.size();
-            s.min_separation = s.min_separation.min(0.4 * (w * w + h * h).sqrt());
-            s
-        });
-        sampler.count = count;
-        sampler.seed = seed;
+        let sampler = ftrnav_map::Sampler::for_map(&self.map, count, seed);
         let map = self.map.clone();
         let tasks = py.detach(|| sampler.sample(&map, &map.robot_profile(), seed)).map_err(to_py)?;
         tasks_array(py, &tasks)

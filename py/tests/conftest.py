@@ -32,10 +32,18 @@ MAPS = REPO / "maps"
 def pytest_runtest_makereport(item, call):
     """With ``FTRNAV_NO_SKIP=1`` (as ``scripts/test`` runs the suite) a skip
     is a failure: CI has the CLI, the external maps and every optional
-    package, so nothing may go untested there unnoticed."""
+    package, so nothing may go untested there unnoticed. The one exception:
+    ``FTRNAV_RAY_UNAVAILABLE=1`` (set by ``scripts/test`` when Ray has no
+    wheel for the platform) lets the Ray sweep tests skip."""
     outcome = yield
     report = outcome.get_result()
-    if os.environ.get("FTRNAV_NO_SKIP") == "1" and report.skipped and not hasattr(report, "wasxfail"):
+    ray_missing_ok = os.environ.get("FTRNAV_RAY_UNAVAILABLE") == "1" and "Ray is not installed" in str(report.longrepr)
+    if (
+        os.environ.get("FTRNAV_NO_SKIP") == "1"
+        and report.skipped
+        and not hasattr(report, "wasxfail")
+        and not ray_missing_ok
+    ):
         report.outcome = "failed"
         report.longrepr = f"skipped with FTRNAV_NO_SKIP=1: {report.longrepr}"
 

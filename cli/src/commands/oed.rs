@@ -2,15 +2,14 @@
 
 use std::process::ExitCode;
 
-use anyhow::{Result, bail};
-use ftrnav_data::{Dataset, Sequence, Split};
-use ftrnav_lstm::{Arch, FastPlanner, Metrics, TrainConfig, train};
-use ftrnav_oed::{BATCH, EPOCHS, Fit, HIDDEN, L25, LR, StudyRun, StudySetup, study_csv, study_markdown};
+use anyhow::{Context, Result, bail};
+use ftrnav_data::{Dataset, Split};
+use ftrnav_lstm::{Arch, Metrics, Pretrained, SuccessTest, TrainConfig, pretrain};
+use ftrnav_oed::{Fit, L25, RunSettings, StudyRun, StudySetup, study_csv, study_markdown};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::args::PretrainArgs;
 use crate::output::{check_writable_dir, write_atomic};
-use crate::success::success_rate;
 
 /// Runs the 25 trainings, then writes the Table 4 and Table 5 layouts.
 pub fn run(args: &PretrainArgs) -> Result<ExitCode> {
@@ -19,9 +18,8 @@ pub fn run(args: &PretrainArgs) -> Result<ExitCode> {
     }
     let ds = Dataset::read_mcap(&args.data)?;
     crate::commands::pretrain::guard_splits(args, &ds)?;
-    let train_set: Vec<Sequence> = ds.split(Split::Train).cloned().collect();
-    let test_set: Vec<Sequence> = ds.split(Split::Test).cloned().collect();
-    if train_set.is_empty() {
+    let sequences = (ds.split(Split::Train).count(), ds.split(Split::Test).count());
+    if sequences.0 == 0 {
         bail!("{}: the dataset has no training sequences", args.data.display());
     }
     check_writable_dir(&args.out)?;
@@ -33,15 +31,15 @@ pub fn run(args: &PretrainArgs) -> Result<ExitCode> {
             .progress_chars("=> "),
     );
     let mut runs = Vec::with_capacity(L25.len());
-    for (k, levels) in L25.iter().enumerate() {
-        runs.push(train_run(args, &ds, (&train_set, &test_set), *levels, map.as_ref(), &bar)?);
+    for k in 0..L25.len() {
+        runs.push(train_run(args, &ds, k, map.as_ref(), &bar)?);
         bar.set_position(k as u64 + 1);
     }
     bar.finish_and_clear();
 
     let setup = StudySetup {
         data: args.data.display().to_string(),
-        sequences: (train_set.len(), test_set.len()),
+        sequences,
         epoch_scale: args.epoch_scale,
         seed: args.seed,
         success: (args.success_pairs, args.success_map.clone()),
@@ -57,46 +55,43 @@ pub fn run(args: &PretrainArgs) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// One run of the study: trains at the factor levels `levels`, then (with
-/// a success map) measures the planner's success rate.
+/// One run of the study: trains with run `k`'s settings, then (with a
+/// success map) measures the planner's success rate.
 fn train_run(
     args: &PretrainArgs,
     ds: &Dataset,
-    (train_set, test_set): (&[Sequence], &[Sequence]),
-    levels: [usize; 4],
+    k: usize,
     map: Option<&ftrnav_map::Map>,
     bar: &ProgressBar,
 ) -> Result<StudyRun> {
-    let epochs = ((EPOCHS[levels[2]] as f64 * args.epoch_scale).round() as usize).max(1);
-    let hidden = HIDDEN[levels[3]];
+    let settings = RunSettings::of_run(k, args.epoch_scale).context("the study has 25 runs")?;
     let mut config = TrainConfig {
-        learning_rate: LR[levels[0]],
-        batch_size: BATCH[levels[1]],
-        epochs,
+        learning_rate: settings.lr,
+        batch_size: settings.batch,
+        epochs: settings.epochs,
         seed: args.seed,
-        dataset_digest: ds.digest(),
         ..TrainConfig::default()
     };
-    config.model.arch = hidden.parse::<Arch>()?;
-    bar.set_message(format!("lr {} batch {} epochs {epochs} {hidden}", config.learning_rate, config.batch_size));
-    let out = train(&config, train_set, test_set, &mut |r| {
+    config.model.arch = settings.hidden.parse::<Arch>()?;
+    let hidden = settings.hidden;
+    bar.set_message(format!("lr {} batch {} epochs {} {hidden}", settings.lr, settings.batch, settings.epochs));
+    let success = map.map(|map| SuccessTest { map, pairs: args.success_pairs });
+    let out = pretrain(ds, &config, success, &mut |r| {
         bar.set_message(format!("{hidden} epoch {}/{} loss {:.5}", r.epoch, r.epochs, r.loss));
     })?;
-    let success = match map {
-        Some(m) => {
-            let model = &out.model;
-            success_rate(m, args.success_pairs, || Box::new(FastPlanner::new(model, "lstm")))?.rate()
-        }
-        None => f64::NAN,
-    };
+    Ok(study_run(settings, &out))
+}
+
+/// A pretraining's row of the study (success `NaN` when not measured).
+fn study_run(settings: RunSettings, out: &Pretrained) -> StudyRun {
     let fit = |m: &Metrics| Fit { r2: m.r2, rmse: m.rmse, loss: m.loss };
-    Ok(StudyRun {
-        lr: config.learning_rate,
-        batch: config.batch_size,
-        epochs,
-        hidden,
-        train: fit(&out.train),
-        test: fit(&out.test),
-        success,
-    })
+    StudyRun {
+        lr: settings.lr,
+        batch: settings.batch,
+        epochs: settings.epochs,
+        hidden: settings.hidden,
+        train: fit(&out.outcome.train),
+        test: fit(&out.outcome.test),
+        success: out.success.map_or(f64::NAN, |s| s.rate()),
+    }
 }

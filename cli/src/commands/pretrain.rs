@@ -3,12 +3,11 @@
 use std::process::ExitCode;
 
 use anyhow::{Context, Result, bail};
-use ftrnav_data::{Dataset, Sequence, Split};
-use ftrnav_lstm::{Arch, FastPlanner, TrainConfig, train};
+use ftrnav_data::{Dataset, Split};
+use ftrnav_lstm::{Arch, Pretrained, SuccessTest, TrainConfig, pretrain};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::args::PretrainArgs;
-use crate::success::success_rate;
 
 /// Trains, saves the model and prints the Table 7-style report.
 pub fn run(args: PretrainArgs) -> Result<ExitCode> {
@@ -20,9 +19,7 @@ pub fn run(args: PretrainArgs) -> Result<ExitCode> {
         bail!("--epochs must be at least 1");
     }
     let ds = Dataset::read_mcap(&args.data)?;
-    let train_set: Vec<Sequence> = ds.split(Split::Train).cloned().collect();
-    let test_set: Vec<Sequence> = ds.split(Split::Test).cloned().collect();
-    if train_set.is_empty() {
+    if ds.split(Split::Train).next().is_none() {
         bail!("{}: the dataset has no training sequences", args.data.display());
     }
     guard_splits(&args, &ds)?;
@@ -31,11 +28,11 @@ pub fn run(args: PretrainArgs) -> Result<ExitCode> {
         batch_size: args.batch,
         epochs: args.epochs,
         seed: args.seed,
-        dataset_digest: ds.digest(),
         ..TrainConfig::default()
     };
     config.model.arch = arch;
     crate::output::check_writable_dir(&args.out)?;
+    let map = if args.success_pairs == 0 { None } else { Some(ftrnav_map::load_named(&args.success_map, None)?) };
 
     let bar = ProgressBar::new(args.epochs as u64);
     bar.set_style(
@@ -43,27 +40,18 @@ pub fn run(args: PretrainArgs) -> Result<ExitCode> {
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
     );
-    let out = train(&config, &train_set, &test_set, &mut |r| {
+    let success = map.as_ref().map(|map| SuccessTest { map, pairs: args.success_pairs });
+    let Pretrained { outcome: out, success, sequences } = pretrain(&ds, &config, success, &mut |r| {
         bar.set_position(r.epoch as u64);
         bar.set_message(format!("loss {:.5} rmse {:.4}", r.loss, r.rmse));
     })?;
     bar.finish_and_clear();
     out.model.save(&args.out)?;
-
-    let success = if args.success_pairs == 0 {
-        None
-    } else {
-        let map = ftrnav_map::load_named(&args.success_map, None)?;
-        let model = &out.model;
-        Some((
-            map.name.clone(),
-            success_rate(&map, args.success_pairs, || Box::new(FastPlanner::new(model, "lstm-ft")))?,
-        ))
-    };
+    let success = map.as_ref().zip(success).map(|(m, s)| (m.name.clone(), s));
     let last = out.history.last().map(|h| h.elapsed_s).unwrap_or_default();
     let mut lines = vec![
         format!("model       {} ({}, {} parameters)", args.out.display(), args.hidden, out.model.parameter_count()),
-        format!("data        {} ({} train / {} test sequences)", args.data.display(), train_set.len(), test_set.len()),
+        format!("data        {} ({} train / {} test sequences)", args.data.display(), sequences.0, sequences.1),
         format!(
             "training    {} epochs, lr {}, batch {}, seed {} in {:.1} s",
             args.epochs, args.lr, args.batch, args.seed, last

@@ -292,20 +292,9 @@ impl Observer for Bars {
 /// The maps of the `--validation-suite`s (their tasks join the success
 /// test); only validation suites are accepted.
 fn validation_maps(args: &RefineArgs) -> Result<Vec<Map>> {
-    if args.validation_suites.is_empty() {
-        return Ok(Vec::new());
-    }
     let options = ftrnav_eval::suites::SuiteOptions {
         barn_dir: args.barn_dir.clone(),
         ..ftrnav_eval::suites::SuiteOptions::default()
     };
-    let suites = ftrnav_eval::suites::build_suites(&args.validation_suites, &options)?;
-    let mut out = Vec::new();
-    for s in suites {
-        if s.kind.split() != Some(ftrnav_map::Split::Validation) {
-            bail!("--validation-suite {}: not a validation suite (use fig10 or barn-val)", s.name());
-        }
-        out.extend(s.maps.into_iter().map(|m| m.map));
-    }
-    Ok(out)
+    ftrnav_eval::suites::validation_maps(&args.validation_suites, &options).context("--validation-suite")
 }

@@ -82,6 +82,26 @@ fn kind_of_file(path: &Path) -> Option<SuiteKind> {
     }
 }
 
+/// The maps of validation suites (`barn-val`, `gen-val`, `grid-val`…),
+/// whose tasks join a refinement's success test. A suite of another split
+/// is refused: choosing a model on it would leak test data.
+pub fn validation_maps(suites: &[String], options: &SuiteOptions) -> Result<Vec<ftrnav_map::Map>, EvalError> {
+    let mut out = Vec::new();
+    if suites.is_empty() {
+        return Ok(out);
+    }
+    for s in build_suites(suites, options)? {
+        if s.kind.split() != Some(ftrnav_map::Split::Validation) {
+            return Err(EvalError::BadSetting {
+                name: "validation_suite".into(),
+                reason: format!("{} is not a validation suite (use barn-val, gen-val or grid-val)", s.name()),
+            });
+        }
+        out.extend(s.maps.into_iter().map(|m| m.map));
+    }
+    Ok(out)
+}
+
 /// The suites named (see [`SuiteKind::name`]), each once, in the order
 /// first named, with their maps loaded and their tasks drawn.
 ///

@@ -46,6 +46,15 @@ pub enum LstmError {
         /// Mini-batch, from 1.
         iteration: usize,
     },
+    /// The success test after a pretraining could not be run (too few
+    /// pairs on its map, a start inside an obstacle…).
+    #[error("success test on {map}: {reason}")]
+    SuccessTest {
+        /// The test map's file.
+        map: PathBuf,
+        /// Why.
+        reason: String,
+    },
     /// A tensor computation failed (candle).
     #[error("tensor computation failed: {0}")]
     Candle(#[from] candle_core::Error),

@@ -32,6 +32,10 @@
 //! - **Length bucketing** is not done: since padded rows cost nothing, it
 //!   would only shorten a batch's step loop, and it would make the batches
 //!   less random.
+//! - **One pretraining** ([`pretrain()`]): a dataset's training split fitted,
+//!   its test split measured and, if asked, the trained planner's success
+//!   test on a map's first pairs — what `ftrnav pretrain`, its L25 study
+//!   and the Python module's `pretrain` (and so the sweeps) all run.
 //! - **Model files** ([`Model::save`], [`Model::load`]): a directory with
 //!   `model.safetensors` and `model.json`, written atomically, loaded back
 //!   bit-exactly, with clear errors naming the bad file.
@@ -120,6 +124,7 @@ mod layer;
 mod model;
 mod net;
 mod planner;
+mod pretrain;
 mod track;
 mod train;
 
@@ -135,6 +140,7 @@ pub use model::{
     DenseWeights, INPUTS, LstmWeights, Model, Normalization, OMEGA_LIMIT, StageKind, TrainingStage, Weights,
 };
 pub use planner::{CandlePlanner, FastPlanner, LockstepPlanner, Precision, encode};
+pub use pretrain::{Pretrained, SuccessTest, pretrain};
 pub use track::Track;
 pub use train::{
     EpochReport, FineTuneConfig, Metrics, ModelConfig, TrainConfig, TrainOutcome, evaluate, evaluate_tracks, fine_tune,

@@ -90,16 +90,44 @@ impl Sampler {
         Ok(())
     }
 
+    /// The sampler of `count` tasks on `map` with `seed`: the map's own
+    /// settings when it has a sampler, else the defaults with a minimum
+    /// separation of at most 40 % of the map's diagonal (so a small map
+    /// still has tasks).
+    pub fn for_map(map: &Map, count: usize, seed: u64) -> Sampler {
+        let mut s = map.sampler.clone().unwrap_or_else(|| {
+            let mut s = Sampler::new(count, seed);
+            let [w, h] = map.bounds.size();
+            s.min_separation = s.min_separation.min(0.4 * (w * w + h * h).sqrt());
+            s
+        });
+        s.count = count;
+        s.seed = seed;
+        s
+    }
+
     /// Draws `self.count` pairs on `map` with the RNG seeded by `seed`.
     pub fn sample(&self, map: &Map, profile: &RobotProfile, seed: u64) -> Result<Vec<StartGoal>, MapError> {
-        let scene = map.static_scene()?;
+        self.sample_in(map, &map.static_scene()?, profile, seed)
+    }
+
+    /// [`Sampler::sample`] with the map's scene already built (`scene` must
+    /// be `map.static_scene()`'s): what a caller drawing many tasks on one
+    /// map uses.
+    pub fn sample_in(
+        &self,
+        map: &Map,
+        scene: &ftrnav_geom::StaticScene,
+        profile: &RobotProfile,
+        seed: u64,
+    ) -> Result<Vec<StartGoal>, MapError> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let [lo, hi] = self.region.unwrap_or([map.bounds.min, map.bounds.max]);
         let draw = |rng: &mut ChaCha8Rng, budget: &mut usize| -> Option<[f32; 2]> {
             while *budget > 0 {
                 *budget -= 1;
                 let p = [rng.random_range(lo[0]..hi[0]), rng.random_range(lo[1]..hi[1])];
-                if map.point_problem(&scene, profile, p, self.clearance).is_none() {
+                if map.point_problem(scene, profile, p, self.clearance).is_none() {
                     return Some(p);
                 }
             }

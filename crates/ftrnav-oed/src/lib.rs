@@ -35,7 +35,7 @@ mod study;
 
 use serde::{Deserialize, Serialize};
 use statrs::distribution::{ContinuousCDF, FisherSnedecor};
-pub use study::{BATCH, EPOCHS, Fit, HIDDEN, LR, StudyRun, StudySetup, study_csv, study_markdown};
+pub use study::{BATCH, EPOCHS, Fit, HIDDEN, LR, RunSettings, StudyRun, StudySetup, study_csv, study_markdown};
 
 /// Number of factors.
 pub const FACTORS: usize = 4;

@@ -4,6 +4,8 @@
 
 use std::fmt::Write as _;
 
+use serde::Serialize;
+
 use crate::{L25, anova};
 
 /// Learning rates, in Table 4's level order.
@@ -14,6 +16,33 @@ pub const BATCH: [usize; 5] = [10, 20, 50, 100, 150];
 pub const EPOCHS: [usize; 5] = [200, 300, 400, 500, 600];
 /// Hidden layers, as the paper writes them.
 pub const HIDDEN: [&str; 5] = ["L128", "L150", "L100F50", "L128F64", "L100L50"];
+
+/// The training settings of run `k` (0-based, [`L25`] order) of the
+/// study, with its epochs multiplied by `epoch_scale` (rounded, at least 1).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RunSettings {
+    /// Learning rate.
+    pub lr: f64,
+    /// Batch size.
+    pub batch: usize,
+    /// Epochs (scaled).
+    pub epochs: usize,
+    /// Hidden layers, as the paper writes them.
+    pub hidden: &'static str,
+}
+
+impl RunSettings {
+    /// Run `k` of [`L25`] at `epoch_scale`; `None` past the 25th run.
+    pub fn of_run(k: usize, epoch_scale: f64) -> Option<RunSettings> {
+        let levels = L25.get(k)?;
+        Some(RunSettings {
+            lr: LR[levels[0]],
+            batch: BATCH[levels[1]],
+            epochs: ((EPOCHS[levels[2]] as f64 * epoch_scale).round() as usize).max(1),
+            hidden: HIDDEN[levels[3]],
+        })
+    }
+}
 
 /// Fit of one trained network on one split.
 #[derive(Debug, Clone, Copy, PartialEq)]

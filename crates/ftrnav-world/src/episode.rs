@@ -179,6 +179,11 @@ pub struct Episode {
     turn_sum: f64,
     decision_ns: u64,
     outcome: Option<Outcome>,
+    /// Steps taken (`steps.len()` when recording).
+    taken: usize,
+    /// Keep a [`StepRecord`] per step (off for the vector environment,
+    /// which never asks for them).
+    record: bool,
 }
 
 impl Episode {
@@ -234,12 +239,24 @@ impl Episode {
             turn_sum: 0.0,
             decision_ns: 0,
             outcome: None,
+            taken: 0,
+            record: true,
         };
         if ep.budget == 0 {
             ep.outcome = Some(Outcome::Timeout);
         }
         ep.sense(world);
         Ok(ep)
+    }
+
+    /// The same episode keeping no per-step records ([`Episode::steps`]
+    /// stays empty and [`Episode::finish`] gives a record without steps);
+    /// the pose, outcome and summary are the same. For callers that only
+    /// step and observe, such as the vector environment.
+    pub fn unrecorded(mut self) -> Episode {
+        self.record = false;
+        self.steps = Vec::new();
+        self
     }
 
     /// Scans from the current pose and computes the features.
@@ -253,7 +270,7 @@ impl Episode {
     /// (after the last step too, for a terminal observation).
     pub fn observation(&self) -> Observation<'_> {
         Observation {
-            step: self.steps.len(),
+            step: self.taken,
             pose: self.pose,
             goal: self.goal,
             scan: &self.scan,
@@ -301,7 +318,7 @@ impl Episode {
     ///
     /// Errors: a non-finite command, or a call after the episode ended.
     pub fn apply(&mut self, world: &mut World, command: Action, decision_ns: u64) -> Result<StepResult, EngineError> {
-        let k = self.steps.len();
+        let k = self.taken;
         if let Some(outcome) = self.outcome {
             return Err(EngineError::Finished { name: self.controller.clone(), outcome: outcome.as_str() });
         }
@@ -318,14 +335,17 @@ impl Episode {
             omega: command.omega.clamp(-self.profile.max_turn, self.profile.max_turn),
         };
         self.last_distance = Some((self.goal - self.pose.position()).length());
-        self.steps.push(StepRecord {
-            step: k as u32,
-            pose: self.pose,
-            scan: self.scan.clone(),
-            features: self.features,
-            action,
-            decision_ns,
-        });
+        if self.record {
+            self.steps.push(StepRecord {
+                step: k as u32,
+                pose: self.pose,
+                scan: self.scan.clone(),
+                features: self.features,
+                action,
+                decision_ns,
+            });
+        }
+        self.taken += 1;
         self.decision_ns += decision_ns;
         let r = world.step(self.pose, action.v, action.omega, self.goal);
         self.path_length += r.travelled;
@@ -336,7 +356,7 @@ impl Episode {
             Some(Outcome::Collision)
         } else if r.reached {
             Some(Outcome::Reached)
-        } else if self.steps.len() >= self.budget {
+        } else if self.taken >= self.budget {
             Some(Outcome::Timeout)
         } else {
             None
@@ -348,9 +368,9 @@ impl Episode {
     /// The record of the episode so far (an unfinished one counts as a
     /// timeout). `world` names the map.
     pub fn finish(self, world: &World) -> EpisodeRecord {
-        let n = self.steps.len().max(1);
+        let n = self.taken.max(1);
         let summary = Summary {
-            steps: self.steps.len(),
+            steps: self.taken,
             path_length: self.path_length,
             turn_max: self.turn_max,
             turn_mean: (self.turn_sum / n as f64) as f32,

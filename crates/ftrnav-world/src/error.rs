@@ -42,6 +42,10 @@ pub enum EngineError {
         /// Angular speed returned.
         omega: f32,
     },
+    /// The vector environment was set up or driven wrongly (no maps, maps
+    /// of different lidars, a step before the first reset …).
+    #[error("vector env: {0}")]
+    Vector(String),
     /// A command was given after the episode had ended.
     #[error("episode of `{name}` is over ({outcome}); start a new one")]
     Finished {

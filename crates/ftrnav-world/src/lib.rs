@@ -36,6 +36,7 @@ mod error;
 mod features;
 mod kinematics;
 mod shield;
+pub mod vector;
 mod world;
 
 pub use batch::{Job, LANES, SuccessStats, lockstep_lanes, run_alike, run_batch, run_groups, run_kinds, success_rate};

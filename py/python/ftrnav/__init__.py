@@ -16,7 +16,8 @@ period; the engine clamps ``v`` to ``[0, max_speed]`` and ``omega`` to
 rejects raises :class:`FtrnavError` (a ``ValueError``).
 
 The Gymnasium environment lives in :mod:`ftrnav.gym` (``import ftrnav.gym``
-registers ``ftrnav/Nav-v0``).
+registers ``ftrnav/Nav-v0``); sweeps of many trainings and evaluations, on
+this machine or a Ray cluster, in :mod:`ftrnav.sweep`.
 """
 
 from __future__ import annotations
@@ -32,7 +33,9 @@ from ._api import (  # noqa: E402
     Report,
     collect,
     evaluate,
+    pretrain,
     read_dataset,
+    refine,
     read_log,
     run_episode,
 )
@@ -66,8 +69,10 @@ __all__ = [
     "evaluate",
     "load_map",
     "map_from_toml",
+    "pretrain",
     "read_dataset",
     "read_log",
+    "refine",
     "run_episode",
     "shipped_maps",
 ]

@@ -147,17 +147,94 @@ def collect(
     keep_failures: bool = False,
     mirror: bool = True,
     allow_test_maps: bool = False,
+    threads: Optional[int] = None,
 ) -> dict:
     """Runs the fuzzy teachers and writes a training dataset to ``out`` (as
     ``ftrnav collect``, same defaults, same bytes for the same seed).
     ``maps``: names or files (not :class:`Map` objects). Maps of the test
     split (``home``, the Fig. 19 maps, ROS and MovingAI maps …) raise
-    :class:`FtrnavError` unless ``allow_test_maps=True``. Returns what
+    :class:`FtrnavError` unless ``allow_test_maps=True``. ``threads``: worker
+    threads (default: all); the bytes do not depend on it. Returns what
     :func:`read_dataset` would."""
     names = None if maps is None else [os.fspath(m) for m in maps]  # type: ignore[arg-type]
     ctl = None if controllers is None else list(controllers)
     return _ftrnav.collect(
-        os.fspath(out), names, episodes, test_episodes, seed, ctl, keep_failures, mirror, allow_test_maps
+        os.fspath(out), names, episodes, test_episodes, seed, ctl, keep_failures, mirror, allow_test_maps, threads
+    )
+
+
+def pretrain(
+    data: PathLike,
+    out: PathLike,
+    *,
+    hidden: str = "L128F64",
+    lr: float = 0.005,
+    batch: int = 150,
+    epochs: int = 600,
+    seed: int = 0,
+    success_map: PathLike = "fig10-success-test",
+    success_pairs: int = 100,
+    allow_test_maps: bool = False,
+    threads: Optional[int] = None,
+) -> dict:
+    """Trains the LSTM planner on a dataset from :func:`collect` and saves
+    it to the folder ``out`` (as ``ftrnav pretrain``, same defaults, same
+    bytes for the same settings on any ``threads``). Returns the fits
+    (``train``, ``test``: ``r2``, ``rmse``, ``loss``), the success test
+    (``success_rate`` …; ``None`` with ``success_pairs=0``), ``digest`` and
+    ``elapsed_s``."""
+    return _ftrnav.pretrain(
+        os.fspath(data),
+        os.fspath(out),
+        hidden,
+        lr,
+        batch,
+        epochs,
+        seed,
+        os.fspath(success_map),
+        success_pairs,
+        allow_test_maps,
+        threads,
+    )
+
+
+def refine(
+    model: PathLike,
+    out: PathLike,
+    *,
+    config: Optional[dict] = None,
+    dense_map: PathLike = "fig15a-discrete-dense",
+    mixed_map: PathLike = "fig15b-mixed",
+    fl_maps: Optional[Iterable[PathLike]] = None,
+    test_map: PathLike = "fig10-success-test",
+    validation_suites: Optional[Iterable[str]] = None,
+    barn_dir: Optional[PathLike] = None,
+    resume: bool = False,
+    stop_after: Optional[int] = None,
+    allow_test_maps: bool = False,
+    threads: Optional[int] = None,
+) -> dict:
+    """Refines a pretrained model (LSTM_FT → LSTM_FTR, as ``ftrnav refine``)
+    into the folder ``out``: the same checkpoints, ``state.json``, ``best/``
+    and ``curve.csv``, without the figures. ``config``: the settings that
+    differ from the defaults, by their names in ``state.json`` (``rounds``,
+    ``epsilon``, ``paths_per_pair``, ``dense_pairs``, ``test_pairs`` …); an
+    unknown name raises :class:`FtrnavError`. Returns the learning curve
+    and the best iteration."""
+    return _ftrnav.refine(
+        os.fspath(model),
+        os.fspath(out),
+        None if config is None else json.dumps(config),
+        os.fspath(dense_map),
+        os.fspath(mixed_map),
+        None if fl_maps is None else [os.fspath(m) for m in fl_maps],
+        os.fspath(test_map),
+        None if validation_suites is None else list(validation_suites),
+        _opt_path(barn_dir),
+        resume,
+        stop_after,
+        allow_test_maps,
+        threads,
     )
 
 
@@ -189,6 +266,7 @@ def evaluate(
     model_nav: Optional[PathLike] = None,
     global_planner: Optional[str] = None,
     unmapped: Optional[float] = None,
+    threads: Optional[int] = None,
 ) -> Report:
     """Runs the benchmark suites (``paper-static``, ``home``, ``dynamic``,
     ``barn``, ``movingai``, ``rosmap``; none = ``paper-static`` and ``home``)
@@ -197,7 +275,8 @@ def evaluate(
     under ``"missing"`` while the others run. ``global_planner="astar"``
     runs each controller both alone and as ``NAME+global`` (``--global
     astar``); ``unmapped`` adds that many unmapped obstacles per 100 m² to
-    every map (``--unmapped``)."""
+    every map (``--unmapped``). ``threads``: worker threads (default: all);
+    the results do not depend on it."""
     s = [suites] if isinstance(suites, str) else list(suites)
     c = [x.strip() for x in controllers.split(",")] if isinstance(controllers, str) else list(controllers)
     text, markdown = _ftrnav.evaluate(
@@ -215,6 +294,7 @@ def evaluate(
         _opt_path(model_nav),
         global_planner,
         unmapped,
+        threads,
     )
     report = Report(json.loads(text))
     report.markdown = markdown

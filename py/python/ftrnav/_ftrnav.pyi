@@ -102,7 +102,49 @@ def collect(
     keep_failures: bool = False,
     mirror: bool = True,
     allow_test_maps: bool = False,
+    threads: Optional[int] = None,
 ) -> dict[str, Any]: ...
+def pretrain(
+    data: str,
+    out: str,
+    hidden: str = "L128F64",
+    lr: float = 0.005,
+    batch: int = 150,
+    epochs: int = 600,
+    seed: int = 0,
+    success_map: str = "fig10-success-test",
+    success_pairs: int = 100,
+    allow_test_maps: bool = False,
+    threads: Optional[int] = None,
+) -> dict[str, Any]: ...
+def oed_settings(k: int, epoch_scale: float = 1.0) -> dict[str, Any]:
+    """Run k (0-24) of the L25 study: lr, batch, epochs, hidden."""
+def oed_report(
+    runs: list[dict[str, Any]],
+    data: str,
+    epoch_scale: float,
+    seed: int,
+    success_pairs: int,
+    success_map: str,
+) -> Tuple[str, str]:
+    """oed.csv and oed.md from the 25 runs' pretrain dicts."""
+def refine(
+    model: str,
+    out: str,
+    config: Optional[str] = None,
+    dense_map: str = "fig15a-discrete-dense",
+    mixed_map: str = "fig15b-mixed",
+    fl_maps: Optional[list[str]] = None,
+    test_map: str = "fig10-success-test",
+    validation_suites: Optional[list[str]] = None,
+    barn_dir: Optional[str] = None,
+    resume: bool = False,
+    stop_after: Optional[int] = None,
+    allow_test_maps: bool = False,
+    threads: Optional[int] = None,
+) -> dict[str, Any]: ...
+def refine_defaults() -> str:
+    """The refinement's default settings as JSON."""
 def evaluate(
     suites: list[str],
     controllers: list[str],
@@ -118,5 +160,6 @@ def evaluate(
     model_nav: Optional[str] = None,
     global_planner: Optional[str] = None,
     unmapped: Optional[float] = None,
+    threads: Optional[int] = None,
 ) -> Tuple[str, str]:
     """The report as JSON text and as markdown."""

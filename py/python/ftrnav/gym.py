@@ -10,6 +10,10 @@ Importing this module registers the environment::
     obs, info = env.reset(seed=0)
     obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
 
+    envs = gym.make_vec("ftrnav/Nav-v0", num_envs=64)     # all 64 stepped together in Rust
+    obs, infos = envs.reset(seed=0)                      # obs: (64, 7)
+    obs, rewards, terminated, truncated, infos = envs.step(envs.action_space.sample())
+
 **Episodes.** Each ``reset`` picks a map (uniformly from ``maps``; the
 default ``"random"`` builds a fresh seeded room of discs and boxes each
 time) and a free start–goal task from the map's seeded sampler, all drawn
@@ -56,11 +60,13 @@ from typing import Any, Optional, Sequence, Union
 import gymnasium
 import numpy as np
 from gymnasium import spaces
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
 
 from . import _ftrnav
 from ._ftrnav import Map, Simulator
 
-__all__ = ["NavEnv", "random_room"]
+__all__ = ["NavEnv", "NavVectorEnv", "random_room"]
 
 ENV_ID = "ftrnav/Nav-v0"
 
@@ -281,4 +287,117 @@ class NavEnv(gymnasium.Env):
         return img
 
 
-gymnasium.register(id=ENV_ID, entry_point="ftrnav.gym:NavEnv", max_episode_steps=None)
+class NavVectorEnv(VectorEnv):
+    """``num_envs`` copies of :class:`NavEnv` stepped together in Rust:
+    one call advances every episode (in parallel, the GIL released), numpy
+    arrays in and out. ``gym.make_vec("ftrnav/Nav-v0", num_envs=N)`` builds
+    it. Observation, action and reward are :class:`NavEnv`'s, with the
+    same arguments.
+
+    **Autoreset** is Gymnasium's ``NEXT_STEP`` mode: after a step that
+    terminates or truncates a sub-environment, its next step ignores the
+    action and returns the new episode's first observation, reward 0,
+    neither terminated nor truncated.
+
+    **Episodes.** ``reset(seed=s)`` draws a pool of ``pool`` random rooms
+    (with ``maps="random"``, the default; the same rooms as
+    :func:`random_room`) or takes the ``maps`` given, and seeds each
+    sub-environment; each episode then picks a map of the pool and a free
+    task on it from the sub-environment's own generator, so ``reset(seed=s)``
+    fixes everything, on any thread count. (The single env draws a fresh
+    room for every episode; a pool keeps building worlds out of the step
+    loop.)
+
+    **info**: ``outcome`` (``"reached"``, ``"collision"``, ``"timeout"``)
+    with its mask ``_outcome`` on the steps where some episode ends, and
+    ``task`` (start x, y, θ, goal x, y) with ``_task`` on the steps where
+    some sub-environment starts a new one (all of them after ``reset``).
+    ``global_planner`` and rendering are not available here; use
+    ``gym.make_vec(..., vectorization_mode="sync")`` for them."""
+
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+    OUTCOMES = np.array([None, "reached", "collision", "timeout"], dtype=object)
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        maps: Union[str, Sequence[Union[str, Map]]] = "random",
+        observation: str = "features",
+        action: str = "omega",
+        progress_weight: float = 1.0,
+        step_cost: float = 0.01,
+        success_bonus: float = 10.0,
+        collision_penalty: float = -10.0,
+        pool: int = 64,
+        render_mode: Optional[str] = None,
+        global_planner: Optional[str] = None,
+        max_episode_steps: Optional[int] = None,
+    ) -> None:
+        if global_planner is not None:
+            raise ValueError(
+                "the vector env has no global planner; use gym.make_vec(..., vectorization_mode='sync') for it"
+            )
+        if render_mode is not None:
+            raise ValueError("the vector env does not render; use gym.make_vec(..., vectorization_mode='sync')")
+        if max_episode_steps is not None:
+            raise ValueError("max_episode_steps: the step budget is the map's (robot profile max_steps)")
+        if not isinstance(num_envs, int) or num_envs < 1:
+            raise ValueError(f"num_envs must be an integer ≥ 1, got {num_envs!r}")
+        if not isinstance(pool, int) or pool < 1:
+            raise ValueError(f"pool must be an integer ≥ 1, got {pool!r}")
+        single = NavEnv(maps, observation, action, progress_weight, step_cost, success_bonus, collision_penalty)
+        self._random, self._maps, self._pool = single._random, single._maps, pool
+        self._settings = (observation, action, progress_weight, step_cost, success_bonus, collision_penalty)
+        self.num_envs = num_envs
+        self.single_observation_space = single.observation_space
+        self.single_action_space = single.action_space
+        self.observation_space = batch_space(self.single_observation_space, num_envs)
+        self.action_space = batch_space(self.single_action_space, num_envs)
+        self._low, self._high = self.single_observation_space.low, self.single_observation_space.high
+        self._act = self.single_action_space.shape[0]
+        self._native: Optional[Any] = None
+        self.pool_maps: list = []
+
+    def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None) -> tuple:
+        super().reset(seed=seed)
+        if options:
+            raise ValueError("the vector env takes no reset options (choose maps with maps=…)")
+        self.pool_maps = [random_room(self.np_random) for _ in range(self._pool)] if self._random else self._maps
+        self._native = _ftrnav.VecNav(
+            self.pool_maps, self.num_envs, self._low.tolist(), self._high.tolist(), *self._settings
+        )
+        obs = self._native.reset(int(self.np_random.integers(2**63 - 1)))
+        _, tasks = self._native.tasks()
+        return obs, {"task": tasks, "_task": np.ones(self.num_envs, dtype=bool)}
+
+    def step(self, actions: Any) -> tuple:
+        if self._native is None:
+            raise RuntimeError("call reset() before step()")
+        a = np.asarray(actions)
+        if a.dtype.kind not in "fiu":
+            raise ValueError(f"actions must be numbers, got an array of dtype {a.dtype}")
+        if a.size != self.num_envs * self._act or (a.ndim != 1 and a.shape != (self.num_envs, self._act)):
+            raise ValueError(f"actions must have shape {self.action_space.shape}, got {a.shape}")
+        a = np.ascontiguousarray(a, dtype=np.float32).reshape(self.num_envs, self._act)
+        try:
+            obs, rewards, terminated, truncated, reset, outcome, tasks = self._native.step(a)
+        except _ftrnav.FtrnavError as e:
+            if "not a finite number" not in str(e):
+                raise
+            # Checked before any episode moves: the envs are as they were.
+            raise ValueError(f"actions must be finite: {e}") from None
+        infos: dict = {}
+        ended = outcome > 0
+        if ended.any():
+            infos["outcome"], infos["_outcome"] = self.OUTCOMES[outcome], ended
+        if tasks is not None:
+            infos["task"], infos["_task"] = tasks, reset
+        return obs, rewards, terminated, truncated, infos
+
+
+gymnasium.register(
+    id=ENV_ID,
+    entry_point="ftrnav.gym:NavEnv",
+    vector_entry_point="ftrnav.gym:NavVectorEnv",
+    max_episode_steps=None,
+)
