@@ -183,6 +183,7 @@ def test_seeds_replicate_every_cell_and_summarise_mean_and_sd(tmp_path):
         ("version = 1\nstage = 'pretrain'\nout = 'o'\n[pretrain]\ndata = 'd'\n[design]\nkind = 'l16'", 'kind must be "l25"'),
         ("version = 1\nstage = 'collect'\nout = 'o'\n[refine]\nrounds = 1", "[refine] is given but `refine` is not among"),
         ("version = 1\nstage = 'collect'\nout = 'o'\nseeds = 2", "seeds needs a pretrain or refine stage"),
+        ("version = 1\nstage = 'pretrain'\nout = 'o'\nseeds = 2\n[pretrain]\ndata = 'd'\n[grid]\nseed = [1, 2]", "seeds sets pretrain.seed itself"),
         ("version = 1\nstage = 'collect'\nout = 'o'\n[collect]\nout = 'x'", "`out` is set by the sweep itself"),
         ("version = 1\nstage = 'refine'\nout = 'o'\n[refine]\nmodel = 'm'\nepsilon = nan", "not a finite number"),
         ("version = [", "not valid TOML"),

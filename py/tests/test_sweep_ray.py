@@ -145,26 +145,42 @@ def node_workers(raylet_port: int) -> list:
 def test_killing_the_second_nodes_workers_mid_sweep_changes_nothing(cluster, reference, tmp_path):
     address, raylet_port = cluster
     out, table = reference
-    killed: list = []
-    stop = threading.Event()
+    # A sweep in which no task of the second node was caught running (the
+    # head can be quick enough to take them all) proves nothing: it is run
+    # again in a fresh folder, up to three times.
+    for attempt in range(3):
+        killed: list = []
+        errors: list = []
+        stop = threading.Event()
 
-    def killer() -> None:
-        while not stop.is_set() and len(killed) < 2:
-            for pid in node_workers(raylet_port):
-                os.kill(pid, signal.SIGKILL)
-                killed.append(pid)
-                time.sleep(1.0)  # let the retry start before the next kill
-                break
-            time.sleep(0.05)
+        def killer() -> None:
+            while not stop.is_set() and len(killed) < 2:
+                try:
+                    for pid in node_workers(raylet_port):
+                        os.kill(pid, signal.SIGKILL)
+                        killed.append(pid)
+                        time.sleep(1.0)  # let the retry start before the next kill
+                        break
+                except ProcessLookupError:
+                    pass  # the task ended between the look and the kill
+                except Exception as e:  # noqa: BLE001 - reported below
+                    errors.append(repr(e))
+                    return
+                time.sleep(0.01)
 
-    thread = threading.Thread(target=killer, daemon=True)
-    thread.start()
-    try:
-        got = sweep.run(write(tmp_path, SPEC.format(out="out")), address, progress=False)
-    finally:
-        stop.set()
-        thread.join()
-    assert killed, "no task of the second node was seen running"
-    assert len(got) == 6 and got.attrs["ran"] == 7
-    assert artefacts(tmp_path / "out") == artefacts(out)
-    same_table(got, table)
+        folder = tmp_path / str(attempt)
+        folder.mkdir()
+        thread = threading.Thread(target=killer, daemon=True)
+        thread.start()
+        try:
+            got = sweep.run(write(folder, SPEC.format(out="out")), address, progress=False)
+        finally:
+            stop.set()
+            thread.join()
+        assert not errors, errors
+        assert len(got) == 6 and got.attrs["ran"] == 7
+        assert artefacts(folder / "out") == artefacts(out)
+        same_table(got, table)
+        if killed:
+            return
+    pytest.fail("in three sweeps no task of the second node was seen running")

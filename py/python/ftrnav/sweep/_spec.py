@@ -162,6 +162,9 @@ class Spec:
             raise SpecError(f"{self.origin}: seeds must be at least 1")
         if not any(s in self.stages for s in SEEDED):
             raise SpecError(f"{self.origin}: seeds needs a pretrain or refine stage")
+        varied = sorted({f"{s}.seed" for s in SEEDED} & (set(self.grid) | {k for c in self.cells for k in c}))
+        if varied:
+            raise SpecError(f"{self.origin}: seeds sets {varied[0]} itself; remove it from the grid and the cells")
         return Spec(**{**self.__dict__, "seeds": k})
 
     def plan(self) -> "Plan":
