@@ -94,9 +94,9 @@ def test_rerun_skips_every_task_and_gives_the_same_table(pipeline):
     pd.testing.assert_frame_equal(again, table)
 
 
-def test_a_grown_grid_runs_only_the_new_cells(pipeline, tmp_path):
-    spec, _ = pipeline
-    grown = write(spec.parent, PIPELINE.replace("[0, 1]", "[0, 1, 2]"), "grown.toml")
+def test_a_grown_grid_runs_only_the_new_cells(tmp_path):
+    sweep.run(write(tmp_path, PIPELINE), "serial", progress=False)
+    grown = write(tmp_path, PIPELINE.replace("[0, 1]", "[0, 1, 2]"), "grown.toml")
     table = sweep.run(grown, "serial", progress=False)
     assert len(table) == 3 and table.attrs["ran"] == 2 and table.attrs["skipped"] == 5
 
@@ -152,6 +152,26 @@ epoch_scale = 0.005
     assert (tmp_path / "l25" / "oed.md").read_text() == (tmp_path / "cli" / "oed.md").read_text()
 
 
+def test_the_serial_backend_leaves_the_thread_variable_as_it_was(tmp_path, monkeypatch):
+    monkeypatch.setenv("RAYON_NUM_THREADS", "2")
+    spec = write(tmp_path, PIPELINE.replace("[0, 1]", "[0]"))
+    sweep.run(spec, "serial", progress=False)
+    import os
+
+    assert os.environ["RAYON_NUM_THREADS"] == "2"
+
+
+def test_a_result_file_of_another_kind_is_refused_naming_it(tmp_path):
+    spec = write(tmp_path, PIPELINE.replace("[0, 1]", "[0]"))
+    table = sweep.run(spec, "serial", progress=False)
+    bad = tmp_path / "out" / table["collect.folder"][0] / "result.json"
+    bad.write_text("{}")
+    with pytest.raises(ValueError, match="not an ftrnav sweep result"):
+        sweep.run(spec, "serial", progress=False)
+    run = subprocess.run([sys.executable, "-m", "ftrnav.sweep", "plan", spec], capture_output=True, text=True)
+    assert run.returncode == 1 and "not an ftrnav sweep result" in run.stderr and "Traceback" not in run.stderr
+
+
 def test_seeds_replicate_every_cell_and_summarise_mean_and_sd(tmp_path):
     spec = write(tmp_path, PIPELINE.replace('"pretrain.seed" = [0, 1]', '"pretrain.lr" = [0.01, 0.005]'))
     table = sweep.run(spec, "serial", seeds=3, progress=False)
@@ -165,6 +185,9 @@ def test_seeds_replicate_every_cell_and_summarise_mean_and_sd(tmp_path):
     assert "pretrain.test_rmse" in (tmp_path / "out" / "summary.md").read_text()
 
 
+P = "version = 1\nstage = 'pretrain'\nout = 'o'\n[pretrain]\ndata = 'd'\n"
+
+
 @pytest.mark.parametrize(
     "text, message",
     [
@@ -175,11 +198,11 @@ def test_seeds_replicate_every_cell_and_summarise_mean_and_sd(tmp_path):
         ("version = 1\nstage = 'pretrain'\nout = 'o'\nthreds = 2", "unknown key `threds`"),
         ("version = 1\nstage = 'pretrain'\nout = 'o'", "stage pretrain needs `data`"),
         ("version = 1\nstage = 'pretrain'\nout = 'o'\n[pretrain]\ndata = 'd'\nlr = 'fast'", "`lr` must be a number"),
-        ("version = 1\nstage = 'pretrain'\nout = 'o'\n[pretrain]\ndata = 'd'\nepoch = 3", "unknown setting `epoch`"),
+        ("version = 1\nstage = 'pretrain'\nout = 'o'\n[pretrain]\ndata = 'd'\nepoch = 3", "unknown pretrain setting `epoch`"),
         ("version = 1\nstage = 'pretrain'\nout = 'o'\n[pretrain]\ndata = 'd'\nepochs = 2.5", "`epochs` must be an integer"),
         ("version = 1\nstages = ['collect', 'pretrain']\nout = 'o'\n[pretrain]\ndata = 'd'", "comes from the collect stage"),
         ("version = 1\nstages = ['collect', 'pretrain']\nout = 'o'\n[grid]\nseed = [1]", "`seed` is a setting of collect and pretrain"),
-        ("version = 1\nstage = 'pretrain'\nout = 'o'\n[pretrain]\ndata = 'd'\n[grid]\nlr = []", "grid `lr` must be a non-empty list"),
+        ("version = 1\nstage = 'pretrain'\nout = 'o'\n[pretrain]\ndata = 'd'\n[grid]\nlr = []", "[grid] `lr` must be a non-empty list"),
         ("version = 1\nstage = 'pretrain'\nout = 'o'\n[pretrain]\ndata = 'd'\n[design]\nkind = 'l16'", 'kind must be "l25"'),
         ("version = 1\nstage = 'collect'\nout = 'o'\n[refine]\nrounds = 1", "[refine] is given but `refine` is not among"),
         ("version = 1\nstage = 'collect'\nout = 'o'\nseeds = 2", "seeds needs a pretrain or refine stage"),
@@ -187,6 +210,19 @@ def test_seeds_replicate_every_cell_and_summarise_mean_and_sd(tmp_path):
         ("version = 1\nstage = 'collect'\nout = 'o'\n[collect]\nout = 'x'", "`out` is set by the sweep itself"),
         ("version = 1\nstage = 'refine'\nout = 'o'\n[refine]\nmodel = 'm'\nepsilon = nan", "not a finite number"),
         ("version = [", "not valid TOML"),
+        ("version = true\nstage = 'pretrain'\nout = 'o'", "`version = 1` is required"),
+        (P + "[grid]\nlr = [0.1]\n[design]\nkind = 'l25'", "[grid] sets pretrain.lr, which [design]"),
+        (P + "hidden = 'L8'\n[design]\nkind = 'l25'", "[pretrain] sets pretrain.hidden, which [design]"),
+        (P + "[grid]\nlr = [0.1]\n[[cells]]\nlr = 0.5", 'cells[0] "pretrain.lr" is also in [grid]'),
+        (P + "[grid]\nlr = [0.1]\n\"pretrain.lr\" = [0.2]", "is given twice"),
+        (P + "[grid]\npretrain.lr = [0.1]", "write a stage's setting in quotes"),
+        (P + "hidden = 128", "[pretrain] `hidden` must be a string"),
+        (P + "[grid]\nhidden = [128]", '[grid] "pretrain.hidden" must be a string'),
+        ("version = 1\nstage = 'collect'\nout = 'o'\n[collect]\nmaps = 'empty'", "`maps` must be a list of strings"),
+        ("version = 1\nstage = 'evaluate'\nout = 'o'\n[evaluate]\npairs = 'three'", "`pairs` must be an integer"),
+        ("version = 1\nstages = ['pretrain', 'evaluate']\nout = 'o'\n[pretrain]\ndata = 'd'\n[evaluate]\nmodel_ft = 'm'",
+         "comes from the pretrain stage"),
+        ("version = 1\nstage = 'pretrain'\nout = 'o'\nseeds = 2\n[pretrain]\ndata = 'd'\nseed = 3", "seeds sets pretrain.seed itself"),
     ],
 )
 def test_bad_specs_are_refused_naming_the_file_and_the_key(tmp_path, text, message):
@@ -217,3 +253,16 @@ def test_the_shipped_sweeps_are_valid(data_dir):
         assert plan.cells and plan.tasks, path
     l25 = sweep.load(data_dir.parent / "sweeps" / "l25.toml").plan()
     assert (len(l25.cells), len(l25.tasks)) == (25, 26)  # one dataset for the 25 trainings
+
+
+def test_task_keys_follow_the_file_not_the_spelling(tmp_path):
+    shared = tmp_path / "shared"
+    keys = []
+    for folder, data, content in [("a", "d.mcap", b"one"), ("b", "d.mcap", b"two"), ("a", "./d.mcap", b"one")]:
+        (tmp_path / folder).mkdir(exist_ok=True)
+        if not (tmp_path / folder / "d.mcap").exists():
+            (tmp_path / folder / "d.mcap").write_bytes(content)
+        text = f"version = 1\nstage = 'pretrain'\nout = '{shared}'\n[pretrain]\ndata = '{data}'\n"
+        keys.append(sweep.parse(text, "s.toml", tmp_path / folder).plan().tasks[0].key)
+    assert keys[0] != keys[1], "another file at the same relative path must be another task"
+    assert keys[0] == keys[2], "the same file written two ways is the same task"

@@ -5,6 +5,7 @@ mid-sweep. The tests start and stop their own cluster."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import signal
@@ -55,24 +56,40 @@ def ray_cli(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([str(exe), *args], capture_output=True, text=True, timeout=120)
 
 
-@pytest.fixture(scope="module")
-def cluster():
+@contextlib.contextmanager
+def ray_cluster(head_cpus: int, node_cpus: int):
     """(address, node-2 raylet's node-manager port): a head and a second
-    node, one CPU each, both on 127.0.0.1."""
+    node joining it, both on 127.0.0.1; stopped and removed afterwards."""
     port, worker_port = free_port(), free_port()
-    common = ["--num-cpus=1", "--disable-usage-stats", "--object-store-memory=100000000"]
-    head = ray_cli("start", "--head", f"--port={port}", "--node-ip-address=127.0.0.1", "--include-dashboard=false", *common)
+    common = ["--disable-usage-stats", "--object-store-memory=100000000"]
+    head = ray_cli("start", "--head", f"--port={port}", "--node-ip-address=127.0.0.1", "--include-dashboard=false",
+                   f"--num-cpus={head_cpus}", *common)  # fmt: skip
     assert head.returncode == 0, head.stderr
     session = Path("/tmp/ray/session_latest").resolve()
     try:
         node = ray_cli("start", f"--address=127.0.0.1:{port}", "--node-ip-address=127.0.0.1",
-                       f"--node-manager-port={worker_port}", *common)  # fmt: skip
+                       f"--node-manager-port={worker_port}", f"--num-cpus={node_cpus}", *common)  # fmt: skip
         assert node.returncode == 0, node.stderr
         yield f"127.0.0.1:{port}", worker_port
     finally:
         ray.shutdown()  # the sweeps leave this process connected
         ray_cli("stop", "--force")
         shutil.rmtree(session, ignore_errors=True)
+
+
+@pytest.fixture
+def cluster():
+    """One CPU on each node: both take tasks."""
+    with ray_cluster(1, 1) as c:
+        yield c
+
+
+@pytest.fixture
+def headless_cluster():
+    """A head without CPUs (as on many real clusters) and a second node of
+    two: every task runs on the second node."""
+    with ray_cluster(0, 2) as c:
+        yield c
 
 
 @pytest.fixture(scope="module")
@@ -103,7 +120,7 @@ def test_local_ray_gives_the_serial_artefacts(reference, tmp_path):
     same_table(got, table)
 
 
-def test_a_two_node_cluster_gives_the_serial_artefacts(cluster, reference, tmp_path):
+def test_a_two_node_cluster_gives_the_serial_artefacts(cluster, reference, tmp_path, monkeypatch):
     address, _ = cluster
     out, table = reference
     spec = write(tmp_path, SPEC.format(out="out"))
@@ -112,7 +129,11 @@ def test_a_two_node_cluster_gives_the_serial_artefacts(cluster, reference, tmp_p
     assert len(nodes_used(tmp_path / "out")) == 2, "both nodes should have run tasks"
     assert artefacts(tmp_path / "out") == artefacts(out)
     same_table(got, table)
-    # A rerun starts no Ray at all.
+    # A rerun runs nothing: not even a connection to Ray is asked for.
+    def no_ray(*_args):
+        raise AssertionError("a finished sweep should not reach Ray")
+
+    monkeypatch.setattr(sweep, "_execute", no_ray)
     started = time.perf_counter()
     again = sweep.run(spec, address, progress=False)
     assert again.attrs["ran"] == 0 and time.perf_counter() - started < 2.0
@@ -142,45 +163,37 @@ def node_workers(raylet_port: int) -> list:
     return found
 
 
-def test_killing_the_second_nodes_workers_mid_sweep_changes_nothing(cluster, reference, tmp_path):
-    address, raylet_port = cluster
+def test_killing_the_second_nodes_workers_mid_sweep_changes_nothing(headless_cluster, reference, tmp_path):
+    address, raylet_port = headless_cluster
     out, table = reference
-    # A sweep in which no task of the second node was caught running (the
-    # head can be quick enough to take them all) proves nothing: it is run
-    # again in a fresh folder, up to three times.
-    for attempt in range(3):
-        killed: list = []
-        errors: list = []
-        stop = threading.Event()
+    killed: list = []
+    errors: list = []
+    stop = threading.Event()
 
-        def killer() -> None:
-            while not stop.is_set() and len(killed) < 2:
-                try:
-                    for pid in node_workers(raylet_port):
-                        os.kill(pid, signal.SIGKILL)
-                        killed.append(pid)
-                        time.sleep(1.0)  # let the retry start before the next kill
-                        break
-                except ProcessLookupError:
-                    pass  # the task ended between the look and the kill
-                except Exception as e:  # noqa: BLE001 - reported below
-                    errors.append(repr(e))
-                    return
-                time.sleep(0.01)
+    def killer() -> None:
+        while not stop.is_set() and len(killed) < 2:
+            try:
+                for pid in node_workers(raylet_port):
+                    os.kill(pid, signal.SIGKILL)
+                    killed.append(pid)
+                    time.sleep(1.0)  # let the retry start before the next kill
+                    break
+            except ProcessLookupError:
+                pass  # the task ended between the look and the kill
+            except Exception as e:  # noqa: BLE001 - reported below
+                errors.append(repr(e))
+                return
+            time.sleep(0.01)
 
-        folder = tmp_path / str(attempt)
-        folder.mkdir()
-        thread = threading.Thread(target=killer, daemon=True)
-        thread.start()
-        try:
-            got = sweep.run(write(folder, SPEC.format(out="out")), address, progress=False)
-        finally:
-            stop.set()
-            thread.join()
-        assert not errors, errors
-        assert len(got) == 6 and got.attrs["ran"] == 7
-        assert artefacts(folder / "out") == artefacts(out)
-        same_table(got, table)
-        if killed:
-            return
-    pytest.fail("in three sweeps no task of the second node was seen running")
+    thread = threading.Thread(target=killer, daemon=True)
+    thread.start()
+    try:
+        got = sweep.run(write(tmp_path, SPEC.format(out="out")), address, progress=False)
+    finally:
+        stop.set()
+        thread.join()
+    assert not errors, errors
+    assert len(killed) == 2, f"expected two tasks of the second node killed mid-run, killed {killed}"
+    assert len(got) == 6 and got.attrs["ran"] == 7
+    assert artefacts(tmp_path / "out") == artefacts(out)
+    same_table(got, table)

@@ -44,8 +44,9 @@ import statistics
 from pathlib import Path
 from typing import Any, Dict, Iterator, List, Optional, Union
 
+from . import _spec
 from ._cells import RESULT_FILE, TMP_PREFIX, read_result, run_task
-from ._spec import SPEC_VERSION, STAGES, Cell, Plan, Spec, SpecError, Task, load, parse, task_key
+from ._spec import SEEDED, SPEC_VERSION, STAGES, Cell, Plan, Spec, SpecError, Task, load, parse, task_key
 
 __all__ = [
     "SPEC_VERSION",
@@ -100,6 +101,8 @@ def run(
     ``threads`` CPUs and is retried up to ``retries`` times when its worker
     or node dies. ``seeds`` overrides the spec's ``seeds``."""
     spec = _spec_of(spec)
+    if not isinstance(retries, int) or retries < 0:
+        raise SweepError(f"retries must be an integer ≥ 0, got {retries!r}")
     if seeds is not None:
         spec = spec.with_seeds(seeds)
     plan = spec.plan()
@@ -143,10 +146,20 @@ def _driver_lock(out: Path) -> Iterator[None]:
 
 
 def _remove_stale(out: Path) -> None:
+    """Removes the private folders of tasks a killed driver left. Each is
+    renamed first, so a worker of that driver still running cannot publish
+    it half emptied: its own rename then fails."""
     cells = out / "cells"
     if cells.is_dir():
         for p in cells.iterdir():
-            if p.name.startswith(TMP_PREFIX):
+            if p.name.startswith(TMP_PREFIX) and not p.name.startswith(f"{TMP_PREFIX}trash-"):
+                trash = cells / f"{TMP_PREFIX}trash-{p.name[len(TMP_PREFIX):]}"
+                try:
+                    os.rename(p, trash)
+                except OSError:
+                    continue
+                shutil.rmtree(trash, ignore_errors=True)
+            elif p.name.startswith(f"{TMP_PREFIX}trash-"):
                 shutil.rmtree(p, ignore_errors=True)
 
 
@@ -200,8 +213,13 @@ def _connect(address: Optional[str]) -> None:
 
     if ray.is_initialized():
         ours = _started.get("gcs") == ray.get_runtime_context().gcs_address
-        if not ours or _started.get("address") == address:
+        if address is None or (ours and _started.get("address") == address):
             return
+        if not ours:
+            raise SweepError(
+                f"address={address!r}, but this process is already connected to a Ray it started itself "
+                "(ray.init): pass address=None to use that one, or call ray.shutdown() first"
+            )
         ray.shutdown()
     options: Dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
     if address is None:
@@ -215,6 +233,10 @@ def _run_ray(todo: List[Task], address: Optional[str], progress: bool, retries: 
     import ray
 
     _connect(address)
+    largest = max((n.get("Resources", {}).get("CPU", 0) for n in ray.nodes() if n.get("Alive")), default=0)
+    wanted = max(t.threads for t in todo)
+    if wanted > largest:
+        raise SweepError(f"threads = {wanted}, but the largest node of this Ray has {largest:g} CPUs: no task could start")
     remote = ray.remote(run_task)
     refs: Dict[str, Any] = {}
     task_of: Dict[Any, Task] = {}
@@ -301,7 +323,7 @@ def _write_text(path: Path, text: str) -> None:
     _write_atomic(path, lambda p: Path(p).write_text(text, encoding="utf-8"))
 
 
-DESIGN_KEYS = ("pretrain.lr", "pretrain.batch", "pretrain.epochs", "pretrain.hidden")
+DESIGN_KEYS = tuple(f"pretrain.{k}" for k in _spec.DESIGN_KEYS)
 
 
 def _write_oed(plan: Plan, table: Any) -> None:
@@ -353,7 +375,7 @@ def _write_summary(plan: Plan, table: Any, metric_cols: List[str]) -> None:
     `summary.md`."""
     import pandas as pd
 
-    seed_cols = {"seed"} | {f"{s}.seed" for s in STAGES}
+    seed_cols = {"seed"} | {f"{s}.seed" for s in SEEDED}
     skip = seed_cols | {"cell"} | set(metric_cols)
     keys = [c for c in table.columns if c not in skip and not c.endswith((".wall_s", ".folder"))]
     numeric = [c for c in metric_cols if pd.api.types.is_numeric_dtype(table[c])]

@@ -45,9 +45,13 @@ def main(argv: Optional[List[str]] = None) -> int:
         )
         print(f"wrote {spec.out / 'results.csv'} and {spec.out / 'results.parquet'}")
         return 0
-    except (SpecError, SweepError, FileNotFoundError) as e:
+    except (SpecError, FileNotFoundError) as e:
         print(f"error: {e}", file=sys.stderr)
-        return 2 if isinstance(e, (SpecError, FileNotFoundError)) else 1
+        return 2
+    except (SweepError, ValueError, ConnectionError, RuntimeError) as e:
+        # Failed tasks, a result file that is not one, an unreachable cluster.
+        print(f"error: {e}", file=sys.stderr)
+        return 1
 
 
 def _plan(path: str) -> int:

@@ -40,9 +40,15 @@ def read_result(folder: Path) -> Optional[Dict[str, Any]]:
         text = (folder / RESULT_FILE).read_text(encoding="utf-8")
     except FileNotFoundError:
         return None
-    doc = json.loads(text)
-    if doc.get("format") != RESULT_FORMAT or doc.get("version") != RESULT_VERSION:
-        raise ValueError(f"{folder / RESULT_FILE}: not an ftrnav sweep result of version {RESULT_VERSION}")
+    try:
+        doc = json.loads(text)
+    except ValueError as e:
+        raise ValueError(f"{folder / RESULT_FILE}: not valid JSON ({e}); remove the folder to run the task again") from None
+    if not isinstance(doc, dict) or doc.get("format") != RESULT_FORMAT or doc.get("version") != RESULT_VERSION:
+        raise ValueError(
+            f"{folder / RESULT_FILE}: not an ftrnav sweep result of version {RESULT_VERSION}; "
+            "remove the folder to run the task again"
+        )
     return doc
 
 
@@ -63,8 +69,20 @@ def run_task(payload: Dict[str, Any], *_upstream_done: Any) -> Dict[str, Any]:
             f"{payload['ftrnav']}: install the same version on every node (the task hashes include it)"
         )
     threads = int(payload["threads"])
-    # candle sizes its matrix products by this variable on every call.
+    # candle sizes its matrix products by this variable on every call; the
+    # caller's value comes back afterwards (the serial backend runs here).
+    saved = os.environ.get("RAYON_NUM_THREADS")
     os.environ["RAYON_NUM_THREADS"] = str(threads)
+    try:
+        return _run(payload, folder, threads)
+    finally:
+        if saved is None:
+            os.environ.pop("RAYON_NUM_THREADS", None)
+        else:
+            os.environ["RAYON_NUM_THREADS"] = saved
+
+
+def _run(payload: Dict[str, Any], folder: Path, threads: int) -> Dict[str, Any]:
     tmp = folder.parent / f"{TMP_PREFIX}{folder.name}-{uuid.uuid4().hex[:12]}"
     tmp.mkdir(parents=True)
     try:
@@ -87,7 +105,10 @@ def run_task(payload: Dict[str, Any], *_upstream_done: Any) -> Dict[str, Any]:
                 "ray_node": _ray_node(),
             },
         }
-        (tmp / RESULT_FILE).write_text(json.dumps(result, indent=2, sort_keys=True) + "\n", encoding="utf-8")
+        with open(tmp / RESULT_FILE, "w", encoding="utf-8") as f:
+            f.write(json.dumps(result, indent=2, sort_keys=True) + "\n")
+            f.flush()
+            os.fsync(f.fileno())
         if folder.exists() and read_result(folder) is None:
             # An unfinished folder (its result.json lost): moved aside, then removed.
             aside = folder.parent / f"{TMP_PREFIX}{folder.name}-stale-{uuid.uuid4().hex[:12]}"
@@ -178,9 +199,11 @@ def _evaluate(settings: Dict[str, Any], inputs: Dict[str, Path], out: Path, thre
 
     s = _given(settings)
     for stage, key in (("pretrain", "model_ft"), ("refine", "model_ftr")):
-        if stage in inputs and s.get(key) is None:
-            model = inputs[stage] / ("model" if stage == "pretrain" else "refine/best")
-            s[key] = str(model)
+        if stage in inputs:
+            files = (read_result(inputs[stage]) or {}).get("files", {})
+            if "model" not in files:
+                raise ValueError(f"{inputs[stage]}: the {stage} task left no model (no iteration became the best)")
+            s[key] = str(inputs[stage] / files["model"])
     suites, controllers = s.pop("suites"), s.pop("controllers")
     report = ftrnav.evaluate(suites, controllers, threads=threads, **s)
     tmp = out / "report.json.part"

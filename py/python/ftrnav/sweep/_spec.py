@@ -31,8 +31,25 @@ STAGES = ("collect", "pretrain", "refine", "evaluate")
 SEEDED = ("pretrain", "refine")
 #: Top-level keys of a spec.
 TOP_KEYS = {"version", "name", "stage", "stages", "out", "threads", "seeds", "design", "grid", "cells", *STAGES}
-#: The settings a stage takes from its upstream stage, never from the spec.
-FROM_UPSTREAM = {"pretrain": {"collect": "data"}, "refine": {"pretrain": "model"}}
+#: The settings a stage takes from an earlier stage of the pipeline, never
+#: from the spec (by stage, then by the stage that supplies them).
+FROM_UPSTREAM = {
+    "pretrain": {"collect": "data"},
+    "refine": {"pretrain": "model"},
+    "evaluate": {"pretrain": "model_ft", "refine": "model_ftr"},
+}
+#: Of those, the ones a stage cannot run without.
+REQUIRED = {"pretrain": ("collect", "data"), "refine": ("pretrain", "model")}
+#: The settings the L25 design sets itself.
+DESIGN_KEYS = ("lr", "batch", "epochs", "hidden")
+#: Types of the settings whose default (None, or a string) does not say it.
+STR_KEYS = {
+    "hidden", "success_map", "dense_map", "mixed_map", "test_map", "data", "model",
+    "barn_dir", "model_ft", "model_ftr", "model_nav", "global_planner",
+}  # fmt: skip
+STR_LIST_KEYS = {"maps", "controllers", "fl_maps", "validation_suites", "suites"}
+INT_KEYS = {"pairs", "stop_after"}
+FLOAT_KEYS = {"scale", "barn_scale", "barn_k", "unmapped", "grad_clip"}
 #: Settings that name a file or folder (resolved against the spec's folder);
 #: map settings are resolved only when such a file exists (else a shipped map's name).
 PATH_KEYS = {"data", "model", "barn_dir", "model_ft", "model_ftr", "model_nav"}
@@ -162,9 +179,10 @@ class Spec:
             raise SpecError(f"{self.origin}: seeds must be at least 1")
         if not any(s in self.stages for s in SEEDED):
             raise SpecError(f"{self.origin}: seeds needs a pretrain or refine stage")
-        varied = sorted({f"{s}.seed" for s in SEEDED} & (set(self.grid) | {k for c in self.cells for k in c}))
+        given = set(self.grid) | {k for c in self.cells for k in c} | {f"{s}.{k}" for s, t in self.base.items() for k in t}
+        varied = sorted({f"{s}.seed" for s in SEEDED} & given)
         if varied:
-            raise SpecError(f"{self.origin}: seeds sets {varied[0]} itself; remove it from the grid and the cells")
+            raise SpecError(f"{self.origin}: seeds sets {varied[0]} itself; remove it from its table, the grid and the cells")
         return Spec(**{**self.__dict__, "seeds": k})
 
     def plan(self) -> "Plan":
@@ -213,7 +231,7 @@ def _from_doc(doc: Mapping[str, Any], origin: str, root: Path) -> Spec:
     if unknown:
         raise _fail(origin, f"unknown key `{unknown[0]}` (known: {', '.join(sorted(TOP_KEYS))})")
     version = doc.get("version")
-    if version != SPEC_VERSION:
+    if isinstance(version, bool) or version != SPEC_VERSION:
         raise _fail(origin, f"`version = {SPEC_VERSION}` is required (got {version!r}); this ftrnav reads version {SPEC_VERSION}")
     stages = _stages(doc, origin)
     out = doc.get("out")
@@ -233,16 +251,21 @@ def _from_doc(doc: Mapping[str, Any], origin: str, root: Path) -> Spec:
         table = doc.get(s, {})
         if not isinstance(table, dict):
             raise _fail(origin, f"[{s}] must be a table")
-        base[s] = {k: _check_value(origin, s, k, v, stages) for k, v in table.items()}
+        base[s] = {k: _check_value(origin, f"[{s}]", s, k, v, stages) for k, v in table.items()}
     grid = doc.get("grid", {})
     if not isinstance(grid, dict):
         raise _fail(origin, "[grid] must be a table of lists")
     grid_keys: Dict[str, List[Any]] = {}
     for k, values in grid.items():
+        if isinstance(values, dict):
+            raise _fail(origin, f"[grid] `{k}.…`: write a stage's setting in quotes, as \"{k}.{next(iter(values), 'name')}\"")
         if not isinstance(values, list) or not values:
-            raise _fail(origin, f"grid `{k}` must be a non-empty list")
-        stage, key = _address(origin, k, stages)
-        grid_keys[f"{stage}.{key}"] = [_check_value(origin, stage, key, v, stages) for v in values]
+            raise _fail(origin, f"[grid] `{k}` must be a non-empty list")
+        stage, key = _address(f"{origin}: [grid]", k, stages)
+        where = f'[grid] "{stage}.{key}"'
+        if f"{stage}.{key}" in grid_keys:
+            raise _fail(origin, f"{where} is given twice (once as `{k}`)")
+        grid_keys[f"{stage}.{key}"] = [_check_value(origin, where, stage, key, v, stages) for v in values]
     cells = doc.get("cells", [])
     if not isinstance(cells, list) or not all(isinstance(c, dict) for c in cells):
         raise _fail(origin, "`cells` must be an array of tables ([[cells]])")
@@ -250,20 +273,35 @@ def _from_doc(doc: Mapping[str, Any], origin: str, root: Path) -> Spec:
     for i, c in enumerate(cells):
         resolved = {}
         for k, v in c.items():
+            if isinstance(v, dict):
+                raise _fail(origin, f"cells[{i}] `{k}.…`: write a stage's setting in quotes, as \"{k}.{next(iter(v), 'name')}\"")
             stage, key = _address(f"{origin}: cells[{i}]", k, stages)
-            resolved[f"{stage}.{key}"] = _check_value(origin, stage, key, v, stages)
+            full = f"{stage}.{key}"
+            if full in resolved:
+                raise _fail(origin, f'cells[{i}] "{full}" is given twice (once as `{k}`)')
+            if full in grid_keys:
+                raise _fail(origin, f'cells[{i}] "{full}" is also in [grid]: vary it in one of them')
+            resolved[full] = _check_value(origin, f"cells[{i}]", stage, key, v, stages)
         cell_list.append(resolved)
     design = _design(doc.get("design"), origin, stages)
+    if design is not None:
+        for where, keys in [("[pretrain]", {f"pretrain.{k}" for k in base.get("pretrain", {})}), ("[grid]", set(grid_keys))] + [
+            (f"cells[{i}]", set(c)) for i, c in enumerate(cell_list)
+        ]:
+            taken = sorted(keys & {f"pretrain.{k}" for k in DESIGN_KEYS})
+            if taken:
+                raise _fail(origin, f"{where} sets {taken[0]}, which [design] kind = \"l25\" sets for every run")
     name = doc.get("name", Path(origin).stem)
     if not isinstance(name, str):
         raise _fail(origin, "`name` must be a string")
-    spec = Spec(origin, root, name, stages, root / out, threads, seeds, design, base, grid_keys, cell_list)
+    spec = Spec(origin, root, name, stages, root / Path(out).expanduser(), threads, seeds, design, base, grid_keys, cell_list)
     if seeds is not None:
         spec = spec.with_seeds(seeds)
     for s in stages:
-        for needed, (up, key) in ((s, kv) for kv in FROM_UPSTREAM.get(s, {}).items()):
-            if up not in stages and _value_anywhere(spec, needed, key) is None:
-                raise _fail(origin, f"stage {needed} needs `{key}` (in [{needed}], the grid or the cells), or a {up} stage before it")
+        if s in REQUIRED:
+            up, key = REQUIRED[s]
+            if up not in stages and _value_anywhere(spec, s, key) is None:
+                raise _fail(origin, f"stage {s} needs `{key}` (in [{s}], the grid or the cells), or a {up} stage before it")
     return spec
 
 
@@ -311,27 +349,47 @@ def _address(origin: str, key: str, stages: Tuple[str, ...]) -> Tuple[str, str]:
     return takers[0], key
 
 
-def _check_value(origin: str, stage: str, key: str, value: Any, stages: Tuple[str, ...]) -> Any:
+def _check_value(origin: str, where: str, stage: str, key: str, value: Any, stages: Tuple[str, ...]) -> Any:
+    """`value` for `stage`'s setting `key` (written at `where`), checked
+    for its type; floats come back as floats, so `1` and `1.0` hash alike."""
     defaults = _defaults(stage)
+    if where == f"[{stage}]":
+        at = f"{where} `{key}`"
+    elif where.endswith(f'"{stage}.{key}"'):
+        at = where
+    else:
+        at = f'{where} "{stage}.{key}"'
     if key in OWN_KEYS:
-        raise _fail(origin, f"[{stage}] `{key}` is set by the sweep itself")
+        raise _fail(origin, f"{at} is set by the sweep itself")
     if key not in defaults:
-        raise _fail(origin, f"[{stage}] unknown setting `{key}` (known: {', '.join(sorted(defaults))})")
+        raise _fail(origin, f"{where}: unknown {stage} setting `{key}` (known: {', '.join(sorted(defaults))})")
     up = {v: u for u, v in FROM_UPSTREAM.get(stage, {}).items()}
     if key in up and up[key] in stages:
-        raise _fail(origin, f"[{stage}] `{key}` comes from the {up[key]} stage of this pipeline; remove it")
-    if isinstance(value, float) and not math.isfinite(value):
-        raise _fail(origin, f"[{stage}] `{key}` = {value}: not a finite number")
+        raise _fail(origin, f"{at} comes from the {up[key]} stage of this pipeline; remove it")
     default = defaults[key]
-    if isinstance(default, bool) and not isinstance(value, bool):
-        raise _fail(origin, f"[{stage}] `{key}` must be true or false (got {value!r})")
-    if isinstance(default, int) and not isinstance(default, bool) and (isinstance(value, bool) or not isinstance(value, int)):
-        raise _fail(origin, f"[{stage}] `{key}` must be an integer (got {value!r})")
-    if isinstance(default, float) and (isinstance(value, bool) or not isinstance(value, (int, float))):
-        raise _fail(origin, f"[{stage}] `{key}` must be a number (got {value!r})")
-    if isinstance(default, (list, tuple)) and not (isinstance(value, list) and all(isinstance(x, str) for x in value)):
-        raise _fail(origin, f"[{stage}] `{key}` must be a list of strings (got {value!r})")
-    return float(value) if isinstance(default, float) else value
+    is_int = lambda v: isinstance(v, int) and not isinstance(v, bool)  # noqa: E731
+    is_num = lambda v: isinstance(v, (int, float)) and not isinstance(v, bool)  # noqa: E731
+    if is_num(value) and not math.isfinite(value):
+        raise _fail(origin, f"{at} = {value}: not a finite number")
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise _fail(origin, f"{at} must be true or false (got {value!r})")
+    elif is_int(default) or key in INT_KEYS:
+        if not is_int(value):
+            raise _fail(origin, f"{at} must be an integer (got {value!r})")
+    elif isinstance(default, float) or key in FLOAT_KEYS:
+        if not is_num(value):
+            raise _fail(origin, f"{at} must be a number (got {value!r})")
+        return float(value)
+    elif isinstance(default, (list, tuple)) or key in STR_LIST_KEYS:
+        if not (isinstance(value, list) and all(isinstance(x, str) for x in value)):
+            raise _fail(origin, f"{at} must be a list of strings (got {value!r})")
+    elif isinstance(default, str) or key in STR_KEYS:
+        if not isinstance(value, str):
+            raise _fail(origin, f"{at} must be a string (got {value!r})")
+    else:
+        raise _fail(origin, f"{at}: this setting cannot be swept")
+    return value
 
 
 def _design(raw: Any, origin: str, stages: Tuple[str, ...]) -> Optional[Dict[str, Any]]:
@@ -370,10 +428,30 @@ def _resolve(root: Path, key: str, value: Any) -> Any:
     return [one(v) for v in value] if isinstance(value, list) else one(value)
 
 
+def _identity(out: Path, resolved: Any, given: Any) -> Any:
+    """What the hash sees of a setting: for a file or folder, its path from
+    the output folder with the size and modification time of the file (or
+    of each file in the folder), so another file at the same path, or the
+    same file named another way, is told apart; other values as given."""
+
+    def one(r: Any, g: Any) -> Any:
+        if not isinstance(r, str) or not os.path.isabs(r) or not os.path.exists(r):
+            return g
+        p = Path(r)
+        files = [p] if p.is_file() else sorted(q for q in p.iterdir() if q.is_file())
+        stamp = [[q.name, q.stat().st_size, q.stat().st_mtime_ns] for q in files]
+        return {"path": os.path.relpath(p, out), "files": stamp}
+
+    if isinstance(resolved, list):
+        return [one(r, g) for r, g in zip(resolved, given)]
+    return one(resolved, given)
+
+
 def task_key(stage: str, settings: Mapping[str, Any], upstream: Optional[str]) -> str:
     """The content hash that names a task's folder: the stage, its full
-    settings as the spec gives them (defaults included), its upstream
-    task's hash and the ftrnav version (16 hex digits of SHA-256)."""
+    settings (defaults included; files and folders by their path from the
+    output folder, sizes and times), its upstream task's hash and the
+    ftrnav version (16 hex digits of SHA-256)."""
     doc = {"ftrnav": _ftrnav.__version__, "stage": stage, "settings": dict(settings), "upstream": upstream}
     text = json.dumps(doc, sort_keys=True, separators=(",", ":"), allow_nan=False)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
@@ -409,15 +487,16 @@ def _plan(spec: Spec) -> Plan:
         by_stage: Dict[str, Task] = {}
         for stage in spec.stages:
             settings = dict(stage_defaults(stage))
-            for k in FROM_UPSTREAM.get(stage, {}).values():
-                if upstream is not None and upstream.stage in FROM_UPSTREAM[stage]:
+            for source, k in FROM_UPSTREAM.get(stage, {}).items():
+                if source in spec.stages:
                     settings.pop(k, None)
             settings.update(spec.base[stage])
             settings.update({k.split(".", 1)[1]: v for k, v in o.items() if k.split(".", 1)[0] == stage})
             settings = {k: (list(v) if isinstance(v, tuple) else v) for k, v in settings.items()}
-            key = task_key(stage, settings, upstream.key if upstream else None)
+            resolved = {k: _resolve(spec.root, k, v) for k, v in settings.items()}
+            identity = {k: _identity(spec.out, resolved[k], v) for k, v in settings.items()}
+            key = task_key(stage, identity, upstream.key if upstream else None)
             if key not in tasks:
-                resolved = {k: _resolve(spec.root, k, v) for k, v in settings.items()}
                 tasks[key] = Task(stage, settings, resolved, upstream, key, cells_dir / f"{stage}-{key}", spec.threads)
             upstream = tasks[key]
             by_stage[stage] = upstream
