@@ -117,3 +117,10 @@ def test_bad_use_is_refused_with_clear_errors():
         envs.reset(seed=0, options={"map": "home"})
     with pytest.raises(ValueError, match="observation"):
         NavVectorEnv(2, observation="pixels")
+
+
+def test_sync_vectorisation_still_uses_the_single_env():
+    envs = gym.make_vec("ftrnav/Nav-v0", num_envs=2, vectorization_mode="sync")
+    assert isinstance(envs, gym.vector.SyncVectorEnv)
+    obs, _ = envs.reset(seed=0)
+    assert obs.shape == (2, 7)

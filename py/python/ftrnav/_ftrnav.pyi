@@ -143,6 +143,41 @@ def refine(
     allow_test_maps: bool = False,
     threads: Optional[int] = None,
 ) -> dict[str, Any]: ...
+class VecNav:
+    """N navigation episodes stepped together (``ftrnav.gym.NavVectorEnv``)."""
+
+    def __init__(
+        self,
+        maps: list[Map],
+        num_envs: int,
+        low: list[float],
+        high: list[float],
+        observation: str = "features",
+        action: str = "omega",
+        progress_weight: float = 1.0,
+        step_cost: float = 0.01,
+        success_bonus: float = 10.0,
+        collision_penalty: float = -10.0,
+    ) -> None: ...
+    @property
+    def num_envs(self) -> int: ...
+    @property
+    def observation_len(self) -> int: ...
+    def reset(self, seed: int) -> npt.NDArray[np.float32]: ...
+    def step(
+        self, actions: npt.NDArray[np.float32]
+    ) -> Tuple[
+        npt.NDArray[np.float32],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.bool_],
+        npt.NDArray[np.uint8],
+        Optional[npt.NDArray[np.float32]],
+    ]:
+        """Observations, rewards, terminated, truncated, reset, outcome codes, tasks (or None)."""
+    def tasks(self) -> Tuple[list[int], npt.NDArray[np.float32]]: ...
+
 def refine_defaults() -> str:
     """The refinement's default settings as JSON."""
 def evaluate(
