@@ -28,16 +28,6 @@ impl VecNav {
             }
         }
     }
-
-    /// Start x, y, θ and goal x, y of every sub-environment's task.
-    fn task_rows(&self) -> Vec<f32> {
-        let mut rows = Vec::with_capacity(5 * self.env.len());
-        for (_, t) in self.env.tasks() {
-            let t = t.expect("every sub-environment has an episode after reset");
-            rows.extend([t.start.x, t.start.y, t.start.theta, t.goal[0], t.goal[1]]);
-        }
-        rows
-    }
 }
 
 /// Outcome codes of `step`'s last array.
@@ -156,11 +146,7 @@ impl VecNav {
         py.detach(|| env.step(&flat, out)).map_err(to_py)?;
         let mut obs = std::mem::take(&mut self.out.observations);
         self.clip(&mut obs);
-        let tasks = if self.out.reset.iter().any(|r| *r) {
-            Some(PyArray1::from_vec(py, self.task_rows()).reshape([n, 5])?)
-        } else {
-            None
-        };
+        let tasks = if self.out.reset.iter().any(|r| *r) { Some(self.tasks(py)?.1) } else { None };
         let observations = PyArray1::from_slice(py, &obs).reshape([n, d])?;
         self.out.observations = obs;
         let out = &self.out;

@@ -28,9 +28,7 @@
 //! assert!(out.rewards.iter().all(|r| r.is_finite()));
 //! ```
 
-use std::sync::Arc;
-
-use ftrnav_geom::{StaticScene, wrap_angle};
+use ftrnav_geom::wrap_angle;
 use ftrnav_map::{Map, Sampler, StartGoal, mix_seed};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -133,11 +131,11 @@ impl StepOutput {
     }
 }
 
-/// One map of the pool: the map, its built world and scene, its sampler.
+/// One map of the pool and its built world (whose scene the task sampler
+/// also uses).
 struct PoolMap {
-    map: Arc<Map>,
+    map: Map,
     world: World,
-    scene: StaticScene,
 }
 
 /// One sub-environment.
@@ -147,8 +145,6 @@ struct Slot {
     world: World,
     episode: Option<Episode>,
     rng: ChaCha8Rng,
-    /// The episode ended on the last step: reset on this one.
-    ended: bool,
 }
 
 /// What one sub-environment's step gives besides its observation row.
@@ -184,8 +180,7 @@ impl VectorEnv {
         let mut pool = Vec::with_capacity(maps.len());
         for map in maps {
             let world = World::new(&map)?;
-            let scene = map.static_scene()?;
-            pool.push(PoolMap { map: Arc::new(map), world, scene });
+            pool.push(PoolMap { map, world });
         }
         let beams = pool[0].world.lidar().beam_count();
         if let Some(p) = pool.iter().find(|p| p.world.lidar().beam_count() != beams) {
@@ -196,13 +191,7 @@ impl VectorEnv {
             )));
         }
         let slots = (0..envs)
-            .map(|_| Slot {
-                map: 0,
-                world: pool[0].world.clone(),
-                episode: None,
-                rng: ChaCha8Rng::seed_from_u64(0),
-                ended: false,
-            })
+            .map(|_| Slot { map: 0, world: pool[0].world.clone(), episode: None, rng: ChaCha8Rng::seed_from_u64(0) })
             .collect();
         Ok(VectorEnv { pool, settings, slots, beams })
     }
@@ -308,9 +297,8 @@ impl Slot {
         }
         let sampler = Sampler::for_map(&p.map, 1, 0);
         let task_seed: u64 = self.rng.random();
-        let task = sampler.sample_in(&p.map, &p.scene, self.world.profile(), task_seed)?.remove(0);
+        let task = sampler.sample_in(&p.map, p.world.scene(), self.world.profile(), task_seed)?.remove(0);
         self.episode = Some(Episode::start(&mut self.world, &task, self.rng.random(), "vector")?.unrecorded());
-        self.ended = false;
         Ok(())
     }
 
@@ -321,10 +309,11 @@ impl Slot {
         action: &[f32],
         row: &mut [f32],
     ) -> Result<SlotStep, EngineError> {
-        if self.ended || self.episode.is_none() {
-            if self.episode.is_none() {
-                return Err(EngineError::Vector("call reset() before step()".into()));
-            }
+        let Some(episode) = &self.episode else {
+            return Err(EngineError::Vector("call reset() before step()".into()));
+        };
+        // The episode ended on the last step: this step starts the next.
+        if episode.outcome().is_some() {
             self.restart(pool)?;
             self.observe(settings.observation, row);
             return Ok(SlotStep { reward: 0.0, outcome: None, reset: true });
@@ -347,7 +336,6 @@ impl Slot {
                 Some(Outcome::Collision) => w.collision,
                 _ => 0.0,
             };
-        self.ended = outcome.is_some();
         self.observe(settings.observation, row);
         Ok(SlotStep { reward, outcome, reset: false })
     }

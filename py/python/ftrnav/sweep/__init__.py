@@ -76,8 +76,11 @@ class SweepError(RuntimeError):
 def status(spec: Union[Spec, str, "os.PathLike[str]"]) -> Dict[str, List[Task]]:
     """The sweep's tasks split into ``done`` and ``todo``."""
     plan = _spec_of(spec).plan()
-    done = [t for t in plan.tasks if read_result(t.folder) is not None]
-    return {"done": done, "todo": [t for t in plan.tasks if read_result(t.folder) is None]}
+    finished = {t.key for t in plan.tasks if read_result(t.folder) is not None}
+    return {
+        "done": [t for t in plan.tasks if t.key in finished],
+        "todo": [t for t in plan.tasks if t.key not in finished],
+    }
 
 
 def run(
