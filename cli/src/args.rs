@@ -154,6 +154,8 @@ pub struct EvaluateArgs {
     /// version in each episode's metadata; read back with `ftrnav log info`.
     #[arg(long, value_name = "FILE.mcap")]
     pub record: Option<PathBuf>,
+    #[command(flatten)]
+    pub live: LiveArgs,
     /// Folder of BARN grids (grid_N.txt, with path_N.npy in ../path).
     /// Default: data/barn/grid (from the current folder, else
     /// from the repository).
@@ -379,6 +381,8 @@ pub struct RunArgs {
     /// viewable in Foxglove; read back with `ftrnav log info`.
     #[arg(long, value_name = "FILE.mcap")]
     pub record: Option<PathBuf>,
+    #[command(flatten)]
+    pub live: LiveArgs,
 }
 
 /// `ftrnav map …`.
@@ -479,6 +483,8 @@ pub struct RefineArgs {
     /// the iterations this invocation runs).
     #[arg(long, value_name = "FILE.mcap")]
     pub record: Option<PathBuf>,
+    #[command(flatten)]
+    pub live: LiveArgs,
     /// Master seed of the pairs, the roulette, the FL picks and the
     /// fine-tuning shuffles.
     #[arg(long, default_value_t = 0, value_name = "N")]
@@ -721,4 +727,25 @@ pub struct ImitateArgs {
     /// Allow test-split maps among the training or validation maps.
     #[arg(long)]
     pub allow_test_maps: bool,
+}
+
+/// `--live` and its pace, shared by `run`, `evaluate` and `refine`.
+#[derive(Debug, Clone, Args)]
+pub struct LiveArgs {
+    /// Stream the episodes to the Foxglove app while the command runs
+    /// (the Foxglove SDK's WebSocket server; in the app: Open connection →
+    /// Foxglove WebSocket → ws://HOST:PORT). Default address
+    /// 127.0.0.1:8765; port 0 picks a free one. `run` waits for a client
+    /// before it streams and exits once the last client disconnects;
+    /// `evaluate` and `refine` never wait: they hand an episode to the view
+    /// whenever it has finished playing the last one, and skip the others.
+    /// `refine` also sends each iteration's success rate and mean path
+    /// length on /refine/progress. Topics as in `--record`; layout:
+    /// docs/foxglove-layout.json.
+    #[arg(long, value_name = "HOST:PORT", num_args = 0..=1, default_missing_value = ftrnav_data::live::DEFAULT_ADDR)]
+    pub live: Option<String>,
+    /// Pace of the live view, in steps per second (1 is real time at the
+    /// paper's T = 1 s per step; 0 streams as fast as the server sends).
+    #[arg(long, default_value_t = ftrnav_data::live::DEFAULT_RATE, value_name = "STEPS/S", requires = "live")]
+    pub live_rate: f32,
 }

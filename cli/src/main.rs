@@ -11,6 +11,7 @@ use clap::Parser;
 mod args;
 mod commands;
 mod hints;
+mod live;
 mod maps;
 mod output;
 

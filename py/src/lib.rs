@@ -9,6 +9,8 @@
 //!   (a built-in controller, or a Python callable); [`vector::VecNav`], many
 //!   episodes stepped together (the Gymnasium vector environment).
 //! - Files: `read_dataset`, `read_log`, `collect`.
+//! - The live view: [`live::PyLiveView`] (`LiveView`), which
+//!   `run_episode(live=…)` and `Simulator(live=…)` stream to.
 //! - `evaluate`: the CLI's suites; returns the report's JSON text.
 //! - Training: `pretrain`, `refine`, and the L25 study's `oed_settings`
 //!   and `oed_report` (the sweeps of `ftrnav.sweep` call these).
@@ -20,6 +22,7 @@
 mod data;
 mod errors;
 mod eval;
+mod live;
 mod map;
 mod record;
 mod sim;
@@ -47,6 +50,7 @@ fn _ftrnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<map::PyMap>()?;
     m.add_class::<sim::Simulator>()?;
     m.add_class::<vector::VecNav>()?;
+    m.add_class::<live::PyLiveView>()?;
     m.add_function(wrap_pyfunction!(map::load_map, m)?)?;
     m.add_function(wrap_pyfunction!(map::map_from_toml, m)?)?;
     m.add_function(wrap_pyfunction!(map::shipped_maps, m)?)?;

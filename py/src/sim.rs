@@ -4,14 +4,19 @@
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 
-use ftrnav_map::{Map, StartGoal, TaskChoice};
-use ftrnav_world::{Action, Controller, ControllerError, Episode, EpisodeSetup, Observation, World};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use ftrnav_data::live::{LiveEpisode, LiveView};
+use ftrnav_data::topics::Stage;
+use ftrnav_map::{Map, RobotProfile, StartGoal, TaskChoice};
+use ftrnav_world::{Action, Controller, ControllerError, Episode, EpisodeRecord, EpisodeSetup, Observation, World};
 use numpy::PyArray1;
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::errors::{bad, must_exist, to_object, to_py};
+use crate::live::PyLiveView;
 use crate::map::PyMap;
 use crate::record::{observation_dict, record_dict};
 
@@ -40,6 +45,10 @@ pub struct Simulator {
     /// features of the current observation it gave.
     planner: Option<ftrnav_baselines::CarrotPlanner>,
     local: Option<(ftrnav_geom::Vec2, ftrnav_world::Features)>,
+    /// `live=`: the view, and the episode streamed on it.
+    live: Option<(Arc<LiveView>, Option<LiveEpisode>)>,
+    /// Episodes started (the `episode` of the live view's messages).
+    episodes: u32,
 }
 
 /// Whether `global_planner` asks for the global planner (`"astar"`).
@@ -49,6 +58,12 @@ fn wants_global(global_planner: Option<&str>) -> PyResult<bool> {
         Some("astar") => Ok(true),
         Some(other) => Err(bad(format!("global_planner={other:?}: the only planner is \"astar\""))),
     }
+}
+
+/// What [`Simulator::stream`] sends.
+enum Stream {
+    Start,
+    Step,
 }
 
 impl Simulator {
@@ -61,6 +76,30 @@ impl Simulator {
         if let (Some(planner), Some(ep)) = (self.planner.as_mut(), self.episode.as_ref()) {
             let local = planner.local(&ep.observation()).map_err(|e| bad(e.to_string()))?;
             self.local = Some((local.goal, local.features));
+        }
+        Ok(())
+    }
+
+    /// `live=`: the episode's start, its last step, or its end.
+    fn stream(&mut self, what: Stream) -> PyResult<()> {
+        let Some((view, live_ep)) = self.live.as_mut() else { return Ok(()) };
+        let Some(ep) = self.episode.as_ref() else { return Ok(()) };
+        let stage = Stage { map: &self.map, profile: self.world.profile(), episode: self.episodes.saturating_sub(1) };
+        match what {
+            Stream::Start => {
+                let g = ep.setup().goal;
+                *live_ep = Some(view.begin(stage, [g.x, g.y]));
+            }
+            Stream::Step => {
+                if let (Some(le), Some(s)) = (live_ep.as_mut(), ep.steps().last()) {
+                    view.step(le, stage, s).map_err(to_py)?;
+                }
+                if ep.outcome().is_some()
+                    && let Some(le) = live_ep.take()
+                {
+                    view.end(le, stage, ep.clone().finish(&self.world).final_pose);
+                }
+            }
         }
         Ok(())
     }
@@ -84,13 +123,29 @@ impl Simulator {
     /// carry. `global_planner="astar"` runs the global planner on the
     /// known map (unmapped obstacles left out): each observation's
     /// `features` then point at the carrot (also given as `carrot`), as
-    /// the local controller of `NAME+global` sees them.
+    /// the local controller of `NAME+global` sees them. `live`: a
+    /// `LiveView` that every step is streamed to as it is taken.
     #[new]
-    #[pyo3(signature = (map, name = "python", global_planner = None))]
-    fn new(map: &PyMap, name: &str, global_planner: Option<&str>) -> PyResult<Self> {
+    #[pyo3(signature = (map, name = "python", global_planner = None, live = None))]
+    fn new(
+        map: &PyMap,
+        name: &str,
+        global_planner: Option<&str>,
+        live: Option<PyRef<'_, PyLiveView>>,
+    ) -> PyResult<Self> {
         let planner = wants_global(global_planner)?.then(ftrnav_baselines::CarrotPlanner::global);
         let world = World::new(&map.map).map_err(to_py)?;
-        Ok(Simulator { map: map.map.clone(), world, episode: None, name: name.to_string(), planner, local: None })
+        let live = live.map(|l| l.get()).transpose()?.map(|v| (v, None));
+        Ok(Simulator {
+            map: map.map.clone(),
+            world,
+            episode: None,
+            name: name.to_string(),
+            planner,
+            local: None,
+            live,
+            episodes: 0,
+        })
     }
 
     /// Starts an episode and returns its first observation. `seed` seeds
@@ -110,6 +165,8 @@ impl Simulator {
             planner.reset(&ep.setup());
         }
         self.episode = Some(ep);
+        self.episodes += 1;
+        self.stream(Stream::Start)?;
         self.plan()?;
         self.observed(py)
     }
@@ -128,6 +185,7 @@ impl Simulator {
         let r = ep.apply(&mut self.world, Action { v, omega }, 0).map_err(to_py)?;
         let done = ep.steps().last().map(|s| s.action).unwrap_or_default();
         let outcome = ep.outcome().map(|o| o.as_str());
+        self.stream(Stream::Step)?;
         self.plan()?;
         let d = PyDict::new(py);
         d.set_item("action", (done.v, done.omega))?;
@@ -262,10 +320,37 @@ fn callable_name(f: &Bound<'_, PyAny>) -> String {
         .unwrap_or_else(|_| "python".into())
 }
 
+/// Plays `rec` on `view` at its pace with the GIL released; Ctrl-C stops
+/// it (and raises `KeyboardInterrupt`).
+fn play(py: Python<'_>, view: &LiveView, map: &Map, profile: &RobotProfile, rec: &EpisodeRecord) -> PyResult<()> {
+    let stop = AtomicBool::new(false);
+    let done = AtomicBool::new(false);
+    std::thread::scope(|scope| -> PyResult<()> {
+        let worker = scope.spawn(|| {
+            let r = view.play(Stage { map, profile, episode: 0 }, rec, &stop);
+            done.store(true, Ordering::Release);
+            r
+        });
+        let mut interrupted = Ok(());
+        while !done.load(Ordering::Acquire) {
+            py.detach(|| std::thread::sleep(std::time::Duration::from_millis(50)));
+            if let Err(e) = py.check_signals() {
+                stop.store(true, Ordering::Relaxed);
+                interrupted = Err(e);
+                break;
+            }
+        }
+        let played = py.detach(|| worker.join()).map_err(|_| bad("the live view panicked"))?;
+        interrupted?;
+        played.map_err(to_py)
+    })
+}
+
 /// Runs one episode of `controller` (a built-in name or a callable) on
-/// `map`. Optionally records it to an MCAP file.
+/// `map`. Optionally records it to an MCAP file, and plays it on a live
+/// view.
 #[pyfunction]
-#[pyo3(signature = (map, controller, seed = 0, start = None, goal = None, pair = 0, model = None, record = None, global_planner = None))]
+#[pyo3(signature = (map, controller, seed = 0, start = None, goal = None, pair = 0, model = None, record = None, global_planner = None, live = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn run_episode<'py>(
     py: Python<'py>,
@@ -278,7 +363,9 @@ pub fn run_episode<'py>(
     model: Option<PathBuf>,
     record: Option<PathBuf>,
     global_planner: Option<String>,
+    live: Option<PyRef<'py, PyLiveView>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let live = live.map(|l| l.get()).transpose()?;
     let global = wants_global(global_planner.as_deref())?;
     let task = task_for(&map.map, start, goal, pair)?;
     if global {
@@ -321,6 +408,9 @@ pub fn run_episode<'py>(
             log.finish_to(path)
         };
         write().map_err(to_py)?;
+    }
+    if let Some(view) = live {
+        play(py, &view, &map.map, world.profile(), &rec)?;
     }
     record_dict(py, &rec)
 }

@@ -57,6 +57,16 @@ def data_dir() -> Path:
     assert DATA.is_dir(), f"{DATA} is missing: the benchmark maps ship with the repository"
     return DATA
 
+# The episode topics in Foxglove's own types (protobuf), as recordings and
+# the live view write them; /features is ftrnav.StepFeatures (JSON).
+FOXGLOVE_TOPICS = {
+    "/scan": "foxglove.LaserScan",
+    "/tf": "foxglove.FrameTransform",
+    "/path": "foxglove.PosesInFrame",
+    "/scene": "foxglove.SceneUpdate",
+    "/goal": "foxglove.PoseInFrame",
+}
+
 
 def truncated_copy(path: Path, folder: Path, keep: float) -> Path:
     """``folder/cut.mcap``: the first ``keep`` fraction of ``path``'s bytes."""

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import ftrnav
-from conftest import truncated_copy
+from conftest import FOXGLOVE_TOPICS as PROTOBUF, truncated_copy
 
 TOPICS = {"/scan", "/tf", "/path", "/scene", "/goal", "/features"}
 
@@ -66,74 +66,73 @@ def test_read_log_channel_counts(logged):
     assert log["schemas"]["/scan"] == "foxglove.LaserScan"
 
 
+
+
+def decoded_messages(path, topics):
+    """(channel, decoded message) on `topics`, decoded by `mcap-protobuf-support`
+    from the FileDescriptorSet stored in the file."""
+    reader_mod = pytest.importorskip("mcap.reader")
+    decoder = pytest.importorskip("mcap_protobuf.decoder")
+    with open(path, "rb") as f:
+        reader = reader_mod.make_reader(f, decoder_factories=[decoder.DecoderFactory()])
+        return [(c, d) for _, c, _, d in reader.iter_decoded_messages(topics=list(topics))]
+
+
 def test_mcap_package_reads_the_log(logged):
-    """Topics, json message encoding and jsonschema schemas, as the `mcap` package sees them."""
+    """Topics, message encodings and schema encodings as the `mcap` package
+    sees them: the SDK's protobuf for Foxglove's types, JSON for /features."""
     path, rec = logged
     msgs = mcap_messages(path)
     assert {c.topic for _, c, _ in msgs} == TOPICS
-    assert {c.message_encoding for _, c, _ in msgs} == {"json"}
-    assert {s.encoding for s, _, _ in msgs} == {"jsonschema"}
+    for schema, channel, _ in msgs:
+        if channel.topic == "/features":
+            assert (channel.message_encoding, schema.encoding, schema.name) == ("json", "jsonschema", "ftrnav.StepFeatures")
+        else:
+            assert (channel.message_encoding, schema.encoding) == ("protobuf", "protobuf")
+            assert schema.name == PROTOBUF[channel.topic]
     assert sum(c.topic == "/scan" for _, c, _ in msgs) == rec.steps
 
 
 def test_scan_messages_carry_the_scans(logged):
     path, rec = logged
-    scans = [json.loads(m.data) for _, c, m in mcap_messages(path) if c.topic == "/scan"]
-    np.testing.assert_array_equal(np.array([s["ranges"] for s in scans], dtype=np.float32), rec.scans)
+    scans = [m.ranges for c, m in decoded_messages(path, ["/scan"])]
+    np.testing.assert_array_equal(np.array(scans, dtype=np.float32), rec.scans)
 
 
-def test_foxglove_messages_validate_against_their_schemas(logged):
-    """Every message on a foxglove.* channel is valid under the schema stored in the file."""
+def test_every_foxglove_message_decodes_under_its_schema(logged):
+    """Each protobuf channel decodes into its Foxglove type, with the
+    fields the 3D panel needs."""
+    path, rec = logged
+    by_topic = {}
+    for channel, message in decoded_messages(path, PROTOBUF):
+        assert message.DESCRIPTOR.full_name == PROTOBUF[channel.topic]
+        by_topic.setdefault(channel.topic, []).append(message)
+    assert set(by_topic) == set(PROTOBUF)
+    tfs = by_topic["/tf"]
+    assert {(t.parent_frame_id, t.child_frame_id) for t in tfs} == {("world", "robot")}
+    xy = np.array([[t.translation.x, t.translation.y] for t in tfs], dtype=np.float32)
+    np.testing.assert_array_equal(xy, rec.poses[:, :2])
+    (path_msg,) = by_topic["/path"]
+    assert path_msg.frame_id == "world" and len(path_msg.poses) == rec.steps + 1
+    (goal,) = by_topic["/goal"]
+    assert (goal.pose.position.x, goal.pose.position.y) == tuple(float(g) for g in np.float32(rec.goal))
+    (scene,) = by_topic["/scene"]
+    ids = {e.id for e in scene.entities}
+    assert "robot" in ids and any(i.startswith("obstacle/") for i in ids)
+    assert all(e.cubes or e.cylinders or e.triangles or e.arrows for e in scene.entities)
+
+
+def test_the_features_schema_refuses_broken_messages(logged):
+    """The JSON Schema of /features bites: a step without its features is refused."""
     jsonschema = pytest.importorskip("jsonschema")
     path, _ = logged
-    validators, checked = {}, set()
-    for schema, _, message in mcap_messages(path):
-        if not schema.name.startswith("foxglove."):
-            continue
-        if schema.name not in validators:
-            spec = json.loads(schema.data)
-            cls = jsonschema.validators.validator_for(spec)
-            cls.check_schema(spec)
-            validators[schema.name] = cls(spec)
-        validators[schema.name].validate(json.loads(message.data))
-        checked.add(schema.name)
-    assert checked == {
-        "foxglove.FrameTransform",
-        "foxglove.LaserScan",
-        "foxglove.PoseInFrame",
-        "foxglove.PosesInFrame",
-        "foxglove.SceneUpdate",
-    }
-
-
-def test_the_schemas_refuse_broken_messages(logged):
-    """The validation above bites: a scan without ranges, a step without its
-    features, an entity without its primitive lists are refused."""
-    jsonschema = pytest.importorskip("jsonschema")
-    path, _ = logged
-    schemas = {s.name: json.loads(s.data) for s, _, _ in mcap_messages(path)}
-    stamp = {"sec": 0, "nsec": 0}
-    pose = {"position": {"x": 0, "y": 0, "z": 0}, "orientation": {"x": 0, "y": 0, "z": 0, "w": 1}}
+    schemas = {s.name: json.loads(s.data) for s, _, _ in mcap_messages(path) if s.encoding == "jsonschema"}
     broken = {
-        "foxglove.LaserScan": {
-            "timestamp": stamp, "frame_id": "robot", "start_angle": 0, "end_angle": 1,
-            "intensities": [], "pose": pose,
-        },
-        "ftrnav.StepFeatures": {
-            "episode": 0, "step": 0, "pose": {"x": 0, "y": 0, "theta": 0},
-            "action": {"v": 0, "omega": 0}, "decision_ns": 5,
-        },
-        "foxglove.SceneUpdate": {
-            "deletions": [],
-            "entities": [{
-                "timestamp": stamp, "frame_id": "world", "id": "x", "lifetime": stamp,
-                "frame_locked": False, "metadata": [], "cubes": [],
-            }],
-        },
+        "episode": 0, "step": 0, "pose": {"x": 0, "y": 0, "theta": 0},
+        "action": {"v": 0, "omega": 0}, "decision_ns": 5,
     }
-    for name, message in broken.items():
-        with pytest.raises(jsonschema.ValidationError):
-            jsonschema.validate(message, schemas[name])
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate(broken, schemas["ftrnav.StepFeatures"])
 
 
 def test_feature_messages_validate_against_their_schema(logged):

@@ -78,10 +78,21 @@ pub fn run(args: EvaluateArgs) -> Result<ExitCode> {
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> "),
     );
+    let live = crate::live::start(&args.live)?.map(ftrnav_data::LivePlayer::new);
+    if let (Some(player), Some(first)) = (&live, prepared.suites.first().and_then(|s| s.maps.first())) {
+        player.preview(&first.map);
+    }
     let t0 = Instant::now();
-    let (report, paths, log) = run_with_outputs(&args, &prepared, &bar)?;
+    let (report, paths, log) = run_with_outputs(&args, &prepared, &bar, live.as_ref())?;
     let elapsed = t0.elapsed();
     bar.finish_and_clear();
+    if let Some(player) = live {
+        let played = player.finish(true).map_err(|e| anyhow::anyhow!("--live: {e}"))?;
+        #[allow(clippy::print_stderr)]
+        {
+            eprintln!("live: streamed {played} of the {} episodes", prepared.episodes());
+        }
+    }
     #[allow(clippy::print_stdout)]
     {
         print!("{}", report.markdown());
@@ -151,14 +162,16 @@ fn request(args: &EvaluateArgs) -> NamedEvaluation {
     }
 }
 
-/// Runs the evaluation with the progress bar, keeping the paths to draw
-/// and, with `--record`, logging every episode. The log is written on its
+/// Runs the evaluation with the progress bar, keeping the paths to draw,
+/// with `--record` logging every episode and with `--live` offering each
+/// to the live view (which takes it only when idle). The log is written on its
 /// own thread, fed in episode order through a bounded channel, so encoding
 /// overlaps the simulation.
 fn run_with_outputs(
     args: &EvaluateArgs,
     prepared: &Prepared,
     bar: &ProgressBar,
+    live: Option<&ftrnav_data::LivePlayer>,
 ) -> Result<(ftrnav_eval::Report, Paths, Option<LogWriter>)> {
     let suites = &prepared.suites;
     let wanted = plot_tasks(suites);
@@ -191,6 +204,9 @@ fn run_with_outputs(
                     length: ep.record.summary.path_length,
                     points: ep.record.path(),
                 });
+            }
+            if let Some(player) = live {
+                player.offer(&suites[key.0].maps[key.1].map, (ep.done - 1) as u32, ep.record);
             }
             if writer.is_some() {
                 // A send fails only when the writer has stopped on an

@@ -42,10 +42,21 @@ pub fn run(args: RefineArgs) -> Result<ExitCode> {
     let learning_maps = [maps.dense.clone(), maps.mixed.clone()];
     let started = Instant::now();
     let mut refiner = Refiner::new(config, maps)?;
-    let mut observer = Bars::new(&args.out, args.record.is_some(), learning_maps)?;
+    let live = crate::live::start(&args.live)?.map(ftrnav_data::LivePlayer::new);
+    if let Some(player) = &live {
+        player.preview(&learning_maps[0]);
+    }
+    let mut observer = Bars::new(&args.out, args.record.is_some(), learning_maps, live)?;
     let options = RunOptions { resume: args.resume, stop_after: args.stop_after };
     let summary = refiner.run(&initial, &args.out, options, &mut observer)?;
     observer.finish();
+    if let Some(player) = observer.live.take() {
+        let played = player.finish(true).map_err(|e| anyhow::anyhow!("--live: {e}"))?;
+        #[allow(clippy::print_stderr)]
+        {
+            eprintln!("live: streamed {played} chosen paths");
+        }
+    }
     if let Some(e) = observer.error.take() {
         // The run itself is done and checkpointed; a figure or the
         // recording failed on the way.
@@ -183,6 +194,8 @@ struct Bars {
     log: Option<LogWriter>,
     next_episode: u32,
     learning_maps: [Map; 2],
+    /// `--live`: the chosen paths as they come, and the curve.
+    live: Option<ftrnav_data::LivePlayer>,
     /// The first error from drawing or recording inside a callback,
     /// returned at the end (callbacks cannot fail).
     error: Option<anyhow::Error>,
@@ -193,7 +206,7 @@ fn style(template: &str) -> ProgressStyle {
 }
 
 impl Bars {
-    fn new(out: &Path, record: bool, learning_maps: [Map; 2]) -> Result<Bars> {
+    fn new(out: &Path, record: bool, learning_maps: [Map; 2], live: Option<ftrnav_data::LivePlayer>) -> Result<Bars> {
         let multi = MultiProgress::new();
         let iterations = multi.add(ProgressBar::new(0));
         iterations.set_style(style("refine  [{bar:40}] iteration {pos}/{len} {msg} ({elapsed}, eta {eta})"));
@@ -206,13 +219,37 @@ impl Bars {
         } else {
             None
         };
-        Ok(Bars { multi, iterations, inner, out: out.to_path_buf(), log, next_episode: 0, learning_maps, error: None })
+        Ok(Bars {
+            multi,
+            iterations,
+            inner,
+            out: out.to_path_buf(),
+            log,
+            next_episode: 0,
+            learning_maps,
+            live,
+            error: None,
+        })
     }
 
     fn finish(&mut self) {
         self.inner.finish_and_clear();
         self.iterations.finish_and_clear();
         let _ = self.multi.clear();
+    }
+
+    /// `--live`: the iteration's point on /refine/progress, and its chosen
+    /// paths offered to the view (the first it is free for plays).
+    fn stream(&self, report: &IterationReport<'_>) -> Result<()> {
+        let Some(player) = &self.live else { return Ok(()) };
+        progress(player, report.point)?;
+        for (i, c) in report.chosen.iter().enumerate() {
+            let map = &self.learning_maps[if c.pair.map == LearningMap::Dense { 0 } else { 1 }];
+            if player.offer(map, i as u32, &c.record) {
+                break;
+            }
+        }
+        Ok(())
     }
 
     fn record(&mut self, report: &IterationReport<'_>) -> Result<()> {
@@ -239,8 +276,27 @@ impl Bars {
     }
 }
 
+/// One curve point on the live view's /refine/progress.
+fn progress(player: &ftrnav_data::LivePlayer, p: &CurvePoint) -> Result<()> {
+    let progress = ftrnav_data::RefineProgress {
+        iteration: p.iteration,
+        round: p.round,
+        reached: p.success.reached,
+        total: p.success.total,
+        success_rate: 100.0 * p.success.rate(),
+        mean_path_length: p.success.mean_path_length,
+    };
+    player.view().refine_progress(&progress).map_err(|e| anyhow::anyhow!("--live: {e}"))
+}
+
 impl Observer for Bars {
     fn started(&mut self, first: usize, last: usize, state: &RefineState) {
+        // The curve so far (the starting model; a resumed run's history).
+        if let Some(player) = &self.live
+            && let Err(e) = state.curve.iter().try_for_each(|p| progress(player, p))
+        {
+            self.error.get_or_insert(e);
+        }
         self.iterations.set_length(last as u64);
         self.iterations.set_position(first.saturating_sub(1) as u64);
         self.iterations.reset_eta();
@@ -282,7 +338,9 @@ impl Observer for Bars {
         ));
         self.inner.set_length(0);
         if self.error.is_none()
-            && let Err(e) = draw_curve(&self.out, &report.state.curve).and_then(|()| self.record(report))
+            && let Err(e) = draw_curve(&self.out, &report.state.curve)
+                .and_then(|()| self.record(report))
+                .and_then(|()| self.stream(report))
         {
             self.error = Some(e);
         }

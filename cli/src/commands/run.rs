@@ -43,6 +43,7 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
         };
         ftrnav_baselines::check_plannable(&map, &task).with_context(|| format!("{}: {which}", args.map.display()))?;
     }
+    let live = crate::live::start(&args.live)?;
     let mut world = World::new(&map)?;
     let rec = run_episode(&mut world, &task, controller.as_mut(), args.seed)
         .with_context(|| format!("{}", args.map.display()))?;
@@ -114,5 +115,29 @@ pub fn run(args: RunArgs) -> Result<ExitCode> {
         };
         ftrnav_plot::render_map(&fig, path)?;
     }
+    if let Some(view) = live {
+        stream(&view, &map, world.profile(), &rec)?;
+    }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Waits for a Foxglove client, streams the episode at the view's pace,
+/// then serves until the last client disconnects.
+fn stream(
+    view: &ftrnav_data::LiveView,
+    map: &ftrnav_map::Map,
+    profile: &ftrnav_map::RobotProfile,
+    rec: &ftrnav_world::EpisodeRecord,
+) -> Result<()> {
+    #[allow(clippy::print_stderr)]
+    let say = |s: &str| eprintln!("{s}");
+    say("live: waiting for a Foxglove client to subscribe (Ctrl-C to quit)");
+    view.wait_for_subscriber(None);
+    // A client subscribes topic by topic: a moment for the rest.
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let stage = ftrnav_data::topics::Stage { map, profile, episode: 0 };
+    view.play(stage, rec, &std::sync::atomic::AtomicBool::new(false)).map_err(|e| anyhow::anyhow!("--live: {e}"))?;
+    say(&format!("live: streamed {} steps; serving until the client disconnects", rec.steps.len()));
+    view.wait_until_no_clients(None);
+    Ok(())
 }

@@ -12,6 +12,7 @@ mod disk;
 mod evaluate;
 mod imitate;
 mod kill;
+mod live;
 mod refine;
 
 /// Runs the built `ftrnav` from the repository root with `threads` worker threads.

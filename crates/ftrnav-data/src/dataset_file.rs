@@ -106,6 +106,7 @@ impl Dataset {
                 kind: "dataset",
                 found: version,
                 supported: DATASET_FORMAT_VERSION,
+                oldest: DATASET_FORMAT_VERSION,
             });
         }
         let info: DatasetInfo = serde_json::from_str(meta.get("info").map(String::as_str).unwrap_or(""))

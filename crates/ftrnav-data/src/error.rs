@@ -25,7 +25,7 @@ pub enum DataError {
         message: String,
     },
     /// The file was written by an incompatible format version.
-    #[error("{path}: {kind} format version {found} is not supported (this build reads version {supported})")]
+    #[error("{path}: {kind} format version {found} is not supported (this build reads {})", versions(*.oldest, *.supported))]
     Version {
         /// The file.
         path: PathBuf,
@@ -33,7 +33,14 @@ pub enum DataError {
         kind: &'static str,
         /// Version in the file.
         found: u32,
-        /// Version this build reads.
+        /// Newest version this build reads.
         supported: u32,
+        /// Oldest version this build reads.
+        oldest: u32,
     },
+}
+
+/// "version 2", or "versions 1 to 2".
+fn versions(oldest: u32, newest: u32) -> String {
+    if oldest == newest { format!("version {newest}") } else { format!("versions {oldest} to {newest}") }
 }

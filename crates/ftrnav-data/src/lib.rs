@@ -7,11 +7,14 @@
 //!   image in its [`SequenceMeta`]. `ftrnav collect` writes it
 //!   ([`collect()`]), `ftrnav pretrain` reads exactly it. The file layout is
 //!   documented in [`dataset_file`].
-//! - [`LogWriter`] / [`read_log`]: episode logs (`--record`), with
-//!   Foxglove-compatible channels (`/scan` LaserScan, `/tf`, `/path`,
-//!   `/scene`, `/goal`) and our own `/features`; see [`log`] and
-//!   [`foxglove`].
-//! - [`mcap_io`]: the one MCAP layer every ftrnav file goes through.
+//! - [`LogWriter`] / [`read_log`]: episode logs (`--record`), written
+//!   through the Foxglove SDK with its typed messages (`/scan` LaserScan,
+//!   `/tf`, `/path`, `/scene`, `/goal`) and our own `/features`; see
+//!   [`log`] and [`topics`].
+//! - [`live`]: the same topics streamed to the Foxglove app while
+//!   episodes run (`--live`), through the SDK's WebSocket server.
+//! - [`mcap_io`]: the dataset writer and the MCAP reader of every ftrnav
+//!   file.
 //!
 //! ```
 //! use ftrnav_data::{Sequence, SequenceMeta, Split};
@@ -29,14 +32,16 @@ pub mod collect;
 mod dataset;
 pub mod dataset_file;
 mod error;
-pub mod foxglove;
+pub mod live;
 pub mod log;
 pub mod mcap_io;
+pub mod topics;
 
 pub use collect::{CollectConfig, CollectError, CollectProgress, DEFAULT_COLLECT_MAPS, collect};
 pub use dataset::{Dataset, DatasetInfo, FEATURES, Sequence, SequenceMeta, Split, SplitStats};
 pub use dataset_file::DATASET_FORMAT_VERSION;
 pub use error::DataError;
+pub use live::{LiveError, LivePlayer, LiveView, RefineProgress};
 pub use log::{
     ChannelSummary, EpisodeSummary, LOG_FORMAT_VERSION, Log, LogSummary, LogWriter, LoggedEpisode, LoggedStep,
     log_summary, read_log,

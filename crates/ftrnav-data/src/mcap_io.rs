@@ -1,5 +1,7 @@
-//! The one MCAP layer of ftrnav: JSON-schema channels, JSON messages,
-//! metadata records; whole-file reads that refuse truncated files.
+//! ftrnav's MCAP layer: the dataset writer (JSON-schema channels, JSON
+//! messages, metadata records) and whole-file reads, of datasets and
+//! episode logs alike, that refuse truncated files. Episode logs are
+//! written through the Foxglove SDK ([`crate::LogWriter`]).
 
 use std::collections::BTreeMap;
 use std::io::Cursor;
@@ -94,9 +96,11 @@ pub struct McapMessage {
     pub topic: String,
     /// Schema name of the channel.
     pub schema: String,
+    /// Message encoding of the channel (`json`, `protobuf`).
+    pub encoding: String,
     /// Log time (ns).
     pub log_time: u64,
-    /// The JSON payload.
+    /// The payload.
     pub data: Vec<u8>,
 }
 
@@ -133,7 +137,7 @@ pub fn read_mcap(path: &Path) -> Result<McapIn, DataError> {
     check_chunks(&bytes).map_err(|e| corrupt(format!("corrupt MCAP chunk: {e}")))?;
     let mut out = McapIn::default();
     let mut schemas: BTreeMap<u16, String> = BTreeMap::new();
-    let mut channels: BTreeMap<u16, (String, u16)> = BTreeMap::new();
+    let mut channels: BTreeMap<u16, (String, u16, String)> = BTreeMap::new();
     let options = LinearReaderOptions::default().with_record_length_limit(RECORD_LIMIT);
     let mut reader = LinearReader::new_with_options(options);
     let mut rest: &[u8] = &bytes;
@@ -160,16 +164,17 @@ pub fn read_mcap(path: &Path) -> Result<McapIn, DataError> {
                 schemas.insert(header.id, header.name);
             }
             Record::Channel(c) => {
-                channels.insert(c.id, (c.topic, c.schema_id));
+                channels.insert(c.id, (c.topic, c.schema_id, c.message_encoding));
             }
             Record::Message { header, data } => {
-                let (topic, sid) = channels
+                let (topic, sid, encoding) = channels
                     .get(&header.channel_id)
                     .cloned()
                     .ok_or_else(|| corrupt(format!("message on unknown channel {}", header.channel_id)))?;
                 out.messages.push(McapMessage {
                     topic,
                     schema: schemas.get(&sid).cloned().unwrap_or_default(),
+                    encoding,
                     log_time: header.log_time,
                     data: data.into_owned(),
                 });

@@ -1,9 +1,12 @@
-//! Episode logs round-trip exactly, every message matches its channel's
-//! embedded JSON Schema, and bad files are refused clearly.
+//! Episode logs round-trip exactly, every message is the Foxglove SDK's
+//! type with its schema, format-1 logs still read, and bad files are
+//! refused clearly.
 
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use foxglove::messages::{FrameTransform, LaserScan, PoseInFrame, PosesInFrame, SceneUpdate};
+use foxglove::{Decode, Encode};
 use ftrnav_data::log::{STEP_FEATURES, STEP_FEATURES_SCHEMA};
 use ftrnav_data::{DataError, Dataset, DatasetInfo, LogWriter, Sequence, SequenceMeta, log_summary, read_log};
 use ftrnav_geom::LidarConfig;
@@ -84,7 +87,7 @@ fn two_episodes_round_trip_exactly() {
     write(&p, &map, &recs, true);
     let log = read_log(&p).unwrap();
 
-    assert_eq!(log.meta["format_version"], "1");
+    assert_eq!(log.meta["format_version"], ftrnav_data::log::LOG_FORMAT_VERSION.to_string());
     assert_eq!(log.meta["episodes"], "2");
     assert_eq!(log.meta["command"], "test");
     assert!(log.meta["program_version"].starts_with("ftrnav "));
@@ -141,7 +144,7 @@ fn two_episodes_round_trip_exactly() {
     assert_eq!(log.schemas["/features"], STEP_FEATURES);
 
     let s = log_summary(&log);
-    assert_eq!(s.format_version, "1");
+    assert_eq!(s.format_version, ftrnav_data::log::LOG_FORMAT_VERSION.to_string());
     assert_eq!(s.steps, n);
     assert_eq!(s.episodes.len(), 2);
     assert_eq!(s.episodes[1].model_digest.as_deref(), Some("digest-1"));
@@ -171,13 +174,14 @@ fn uncompressed_logs_read_the_same() {
     assert!(za * 3 < zb, "compression pays: {za} vs {zb} bytes");
 }
 
-/// Every message, through the `mcap` crate itself: the schema record each
-/// channel carries is the embedded one, the encodings are `jsonschema` and
-/// `json`, and every message parses as JSON. (Validating each message
-/// against its schema is `py/tests/test_log.py`'s job, with Python's
-/// `jsonschema`; a Rust validator crate would double the test build.)
+/// Every message, through the `mcap` crate itself: each Foxglove channel
+/// carries the SDK's own protobuf schema (a `FileDescriptorSet`) and its
+/// messages decode as the SDK's types; `/features` carries its JSON Schema
+/// and JSON messages. (Validating `/features` against its schema, and
+/// decoding the protobuf messages from the embedded descriptors alone, is
+/// `py/tests/test_log.py`'s job.)
 #[test]
-fn every_channel_carries_its_schema_and_json_messages() {
+fn every_channel_carries_its_schema_and_decodable_messages() {
     let map = map();
     let recs = episodes(&map);
     let dir = tempfile::tempdir().unwrap();
@@ -185,18 +189,36 @@ fn every_channel_carries_its_schema_and_json_messages() {
     write(&p, &map, &recs, true);
     let bytes = std::fs::read(&p).unwrap();
 
-    let embedded: BTreeMap<&str, &str> =
-        ftrnav_data::foxglove::SCHEMAS.into_iter().chain([(STEP_FEATURES, STEP_FEATURES_SCHEMA)]).collect();
+    fn sdk<T: Encode + Decode>(name: &str, schema: &mcap::Schema<'_>, data: &[u8]) -> Result<(), String> {
+        let want = T::get_schema().ok_or("no SDK schema")?;
+        assert_eq!(schema.name, want.name, "{name}");
+        assert_eq!(schema.encoding, want.encoding, "{name}");
+        assert_eq!(&schema.data[..], &want.data[..], "{name}: the schema is the SDK's");
+        T::decode(data).map(|_| ()).map_err(|e| format!("{name}: {e}"))
+    }
     let mut checked: BTreeMap<String, usize> = BTreeMap::new();
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
         let schema = m.channel.schema.as_ref().expect("every channel has a schema");
-        assert_eq!(schema.encoding, "jsonschema");
-        assert_eq!(m.channel.message_encoding, "json");
-        assert_eq!(std::str::from_utf8(&schema.data).unwrap(), embedded[schema.name.as_str()], "{}", schema.name);
-        let _: serde_json::Value = serde_json::from_slice(&schema.data).expect("the schema is JSON");
-        let msg: serde_json::Value = serde_json::from_slice(&m.data).expect("the message is JSON");
-        assert!(msg.is_object(), "{} message at {} ns", m.channel.topic, m.log_time);
+        let topic = m.channel.topic.as_str();
+        if topic == "/features" {
+            assert_eq!((schema.encoding.as_str(), m.channel.message_encoding.as_str()), ("jsonschema", "json"));
+            assert_eq!(std::str::from_utf8(&schema.data).unwrap(), STEP_FEATURES_SCHEMA);
+            assert_eq!(schema.name, STEP_FEATURES);
+            let msg: serde_json::Value = serde_json::from_slice(&m.data).expect("the message is JSON");
+            assert!(msg.is_object(), "{topic} message at {} ns", m.log_time);
+        } else {
+            assert_eq!((schema.encoding.as_str(), m.channel.message_encoding.as_str()), ("protobuf", "protobuf"));
+            let r = match topic {
+                "/tf" => sdk::<FrameTransform>(topic, schema, &m.data),
+                "/scan" => sdk::<LaserScan>(topic, schema, &m.data),
+                "/scene" => sdk::<SceneUpdate>(topic, schema, &m.data),
+                "/goal" => sdk::<PoseInFrame>(topic, schema, &m.data),
+                "/path" => sdk::<PosesInFrame>(topic, schema, &m.data),
+                other => Err(format!("unexpected topic {other}")),
+            };
+            r.unwrap();
+        }
         *checked.entry(schema.name.clone()).or_insert(0) += 1;
     }
     let names: Vec<&str> = checked.keys().map(String::as_str).collect();
@@ -213,6 +235,10 @@ fn every_channel_carries_its_schema_and_json_messages() {
     );
 }
 
+fn decoded<T: Decode>(file: &ftrnav_data::mcap_io::McapIn, topic: &str) -> Vec<T> {
+    file.messages.iter().filter(|m| m.topic == topic).map(|m| T::decode(m.data.as_slice()).expect("decodes")).collect()
+}
+
 #[test]
 fn scene_shows_every_obstacle_kind_and_moves_the_mover() {
     let map = map();
@@ -221,15 +247,10 @@ fn scene_shows_every_obstacle_kind_and_moves_the_mover() {
     let p = dir.path().join("run.mcap");
     write(&p, &map, &recs[..1], true);
     let file = ftrnav_data::mcap_io::read_mcap(&p).unwrap();
-    let scenes: Vec<serde_json::Value> = file
-        .messages
-        .iter()
-        .filter(|m| m.topic == "/scene")
-        .map(|m| serde_json::from_slice(&m.data).unwrap())
-        .collect();
+    let scenes: Vec<SceneUpdate> = decoded(&file, "/scene");
     let first = &scenes[0];
-    assert_eq!(first["deletions"][0]["type"], 1, "each episode starts from an empty scene");
-    let ids: Vec<&str> = first["entities"].as_array().unwrap().iter().map(|e| e["id"].as_str().unwrap()).collect();
+    assert_eq!(first.deletions[0].r#type, 1, "each episode starts from an empty scene");
+    let ids: Vec<&str> = first.entities.iter().map(|e| e.id.as_str()).collect();
     assert_eq!(
         ids,
         [
@@ -245,31 +266,67 @@ fn scene_shows_every_obstacle_kind_and_moves_the_mover() {
             "mover/0"
         ]
     );
-    let e = &first["entities"];
-    assert_eq!(e[0]["cubes"].as_array().unwrap().len(), 1, "box");
-    assert!((e[0]["cubes"][0]["pose"]["orientation"]["z"].as_f64().unwrap() - 15f64.to_radians().sin()).abs() < 1e-6);
-    assert_eq!(e[1]["cylinders"][0]["size"]["x"], 2.0, "disc of radius 1");
-    assert_eq!(e[2]["cubes"][0]["size"]["x"], 4.0, "wall 4 m long");
-    assert_eq!(e[3]["triangles"][0]["points"].as_array().unwrap().len(), 3 * (1 + 2 * 3), "triangle prism");
-    assert_eq!(e[8]["frame_locked"], true);
+    let e = &first.entities;
+    assert_eq!(e[0].cubes.len(), 1, "box");
+    let q = e[0].cubes[0].pose.as_ref().and_then(|p| p.orientation.as_ref()).unwrap();
+    assert!((q.z - 15f64.to_radians().sin()).abs() < 1e-6);
+    assert_eq!(e[1].cylinders[0].size.as_ref().unwrap().x, 2.0, "disc of radius 1");
+    assert_eq!(e[2].cubes[0].size.as_ref().unwrap().x, 4.0, "wall 4 m long");
+    assert_eq!(e[3].triangles[0].points.len(), 3 * (1 + 2 * 3), "triangle prism");
+    assert!(e[8].frame_locked);
+    assert_eq!(e[8].metadata[0].key, "episode");
     // The mover is where Mover::position_at puts it, at every step.
     for (k, s) in scenes.iter().enumerate() {
-        let mv = if k == 0 { &s["entities"][9] } else { &s["entities"][0] };
-        assert_eq!(mv["id"], "mover/0");
+        let mv = if k == 0 { &s.entities[9] } else { &s.entities[0] };
+        assert_eq!(mv.id, "mover/0");
         let at = map.movers[0].position_at(k as f32);
-        let pos = &mv["cubes"][0]["pose"]["position"];
-        assert_eq!(pos["x"].as_f64().unwrap() as f32, at.x, "step {k}");
-        assert_eq!(pos["y"].as_f64().unwrap() as f32, at.y, "step {k}");
+        let pos = mv.cubes[0].pose.as_ref().and_then(|p| p.position.as_ref()).unwrap();
+        assert_eq!(pos.x as f32, at.x, "step {k}");
+        assert_eq!(pos.y as f32, at.y, "step {k}");
     }
-    let scans: Vec<serde_json::Value> =
-        file.messages.iter().filter(|m| m.topic == "/scan").map(|m| serde_json::from_slice(&m.data).unwrap()).collect();
-    assert_eq!(scans[0]["frame_id"], "robot");
-    assert_eq!(scans[0]["start_angle"].as_f64().unwrap() as f32, -std::f32::consts::FRAC_PI_2);
-    assert_eq!(scans[0]["end_angle"].as_f64().unwrap() as f32, std::f32::consts::FRAC_PI_2);
-    assert_eq!(scans[0]["ranges"].as_array().unwrap().len(), 37);
-    let path: Vec<serde_json::Value> =
-        file.messages.iter().filter(|m| m.topic == "/path").map(|m| serde_json::from_slice(&m.data).unwrap()).collect();
-    assert_eq!(path[0]["poses"].as_array().unwrap().len(), recs[0].steps.len() + 1);
+    let scans: Vec<LaserScan> = decoded(&file, "/scan");
+    assert_eq!(scans[0].frame_id, "robot");
+    assert_eq!(scans[0].start_angle as f32, -std::f32::consts::FRAC_PI_2);
+    assert_eq!(scans[0].end_angle as f32, std::f32::consts::FRAC_PI_2);
+    assert_eq!(scans[0].ranges.len(), 37);
+    let path: Vec<PosesInFrame> = decoded(&file, "/path");
+    assert_eq!(path[0].poses.len(), recs[0].steps.len() + 1);
+    let goal: Vec<PoseInFrame> = decoded(&file, "/goal");
+    let g = goal[0].pose.as_ref().and_then(|p| p.position.as_ref()).unwrap();
+    assert_eq!([g.x as f32, g.y as f32], recs[0].task.goal);
+}
+
+/// A format-1 log (JSON messages, written by ftrnav before the SDK) still
+/// reads, step for step: `tests/data/log-v1.mcap` holds one `ftrnav run`
+/// episode recorded by that version, and its metadata's digest is the
+/// record's.
+#[test]
+fn format_1_logs_still_read() {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/log-v1.mcap");
+    let log = read_log(&p).unwrap();
+    assert_eq!(log.meta["format_version"], "1");
+    assert_eq!(log.episodes.len(), 1);
+    let ep = &log.episodes[0];
+    assert!(ep.steps.len() >= 5, "{} steps", ep.steps.len());
+    assert_eq!(ep.get("steps").and_then(|s| s.parse::<usize>().ok()), Some(ep.steps.len()));
+    assert!(ep.steps.iter().all(|s| s.scan.len() == 37 && s.scan.iter().all(|r| r.is_finite() && *r > 0.0)));
+    // Consecutive poses are the actions' consequences: each step moves at
+    // most v + a little.
+    for w in ep.steps.windows(2) {
+        let d = (w[1].pose.x - w[0].pose.x).hypot(w[1].pose.y - w[0].pose.y);
+        assert!(d <= w[0].action.0 + 1e-4, "step {}: moved {d} with v = {}", w[0].step, w[0].action.0);
+    }
+    // And a future format is refused by name.
+    let dir = tempfile::tempdir().unwrap();
+    let q = dir.path().join("future.mcap");
+    let mut out = ftrnav_data::mcap_io::McapOut::new(false).unwrap();
+    let meta =
+        BTreeMap::from([("format_version".to_string(), "9".to_string()), ("episodes".to_string(), "0".to_string())]);
+    out.metadata("ftrnav.log", meta).unwrap();
+    out.finish_to(&q).unwrap();
+    let e = read_log(&q).unwrap_err();
+    assert!(matches!(e, DataError::Version { found: 9, .. }), "{e}");
+    assert!(e.to_string().contains("future.mcap") && e.to_string().contains("versions 1 to 2"), "{e}");
 }
 
 #[test]

@@ -44,6 +44,7 @@ from ._ftrnav import (  # noqa: E402
 )
 from ._ftrnav import (  # noqa: E402
     FtrnavError,
+    LiveView,
     Map,
     Simulator,
     __version__,
@@ -60,6 +61,7 @@ __all__ = [
     "FEATURE_NAMES",
     "EpisodeRecord",
     "FtrnavError",
+    "LiveView",
     "Map",
     "Report",
     "Simulator",

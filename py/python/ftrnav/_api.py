@@ -82,6 +82,7 @@ def run_episode(
     model: Optional[PathLike] = None,
     record: Optional[PathLike] = None,
     global_planner: Optional[str] = None,
+    live: Optional["_ftrnav.LiveView"] = None,
 ) -> EpisodeRecord:
     """Runs one episode and returns its :class:`EpisodeRecord`.
 
@@ -97,7 +98,9 @@ def run_episode(
     to this MCAP file (as the CLI's ``--record``). ``global_planner="astar"``
     puts the controller (a name or a callable) behind A* on the known map,
     which hands it a carrot 3 m along the path as its goal (the CLI's
-    ``--global astar``; ``global`` itself is a Python keyword).
+    ``--global astar``; ``global`` itself is a Python keyword). ``live``: a
+    :class:`LiveView` to play the episode on, at its ``rate`` (the call
+    returns once it has been played; Ctrl-C stops it).
     """
     d = _ftrnav.run_episode(
         _map(map),
@@ -109,6 +112,7 @@ def run_episode(
         _opt_path(model),
         _opt_path(record),
         global_planner,
+        live,
     )
     return EpisodeRecord._from(d)
 

@@ -47,13 +47,45 @@ def map_from_toml(text: str, origin: str = "<string>") -> Map: ...
 def shipped_maps() -> list[str]: ...
 def controller_names() -> list[str]: ...
 
+class LiveView:
+    """A Foxglove WebSocket server (the Foxglove SDK's) that episodes are
+    streamed to: the topics of a recording (``/tf``, ``/scan``,
+    ``/features``, ``/scene``, ``/goal``, ``/path``), with wall-clock times.
+    In the Foxglove app: Open connection → Foxglove WebSocket → :attr:`url`.
+    A context manager; closing stops the server."""
+
+    def __init__(self, address: str = "127.0.0.1:8765", rate: float = 5.0) -> None:
+        """``address``: ``HOST:PORT`` (port 0 picks a free one). ``rate``:
+        steps per second at which :func:`run_episode` plays an episode (0:
+        unpaced)."""
+    @property
+    def url(self) -> str: ...
+    @property
+    def port(self) -> int: ...
+    @property
+    def rate(self) -> float: ...
+    @property
+    def app_url(self) -> str: ...
+    @property
+    def clients(self) -> int: ...
+    def wait_for_client(self, timeout: Optional[float] = None) -> bool:
+        """Waits until a client subscribes to a topic; whether one did."""
+    def wait_until_no_clients(self, timeout: Optional[float] = None) -> bool: ...
+    def close(self) -> None: ...
+    def __enter__(self) -> "LiveView": ...
+    def __exit__(self, *args: Any) -> None: ...
+
 class Simulator:
     """One episode at a time, stepped by the caller."""
 
-    def __init__(self, map: Map, name: str = "python", global_planner: Optional[str] = None) -> None:
+    def __init__(
+        self, map: Map, name: str = "python", global_planner: Optional[str] = None, live: Optional[LiveView] = None
+    ) -> None:
         """``global_planner="astar"``: observations point at the global
         planner's carrot (``features`` toward it; ``carrot`` and ``replans``
-        added), as the local controller of ``NAME+global`` sees them."""
+        added), as the local controller of ``NAME+global`` sees them.
+        ``live``: every step is streamed to this :class:`LiveView` as it is
+        taken."""
     def reset(
         self,
         start: Optional[Sequence[float]] = None,
@@ -89,6 +121,7 @@ def run_episode(
     model: Optional[str] = None,
     record: Optional[str] = None,
     global_planner: Optional[str] = None,
+    live: Optional[LiveView] = None,
 ) -> dict[str, Any]: ...
 def read_dataset(path: str) -> dict[str, Any]: ...
 def read_log(path: str) -> dict[str, Any]: ...

@@ -1,11 +1,15 @@
 //! Episode logs: MCAP files that Foxglove opens as they are, and that
 //! [`read_log`] turns back into the recorded steps.
 //!
-//! [`LogWriter`] writes one or more [`EpisodeRecord`]s; it only reads them,
-//! so recording never changes a result. Every channel has a JSON Schema
-//! (schema encoding `jsonschema`, message encoding `json`): Foxglove's own
-//! types (see [`crate::foxglove`]) for what its 3D panel draws, and
-//! `ftrnav.StepFeatures` ([`STEP_FEATURES_SCHEMA`]) for the numbers.
+//! [`LogWriter`] writes one or more [`EpisodeRecord`]s through the
+//! Foxglove SDK (its MCAP sink on a private context); it only reads them,
+//! so recording never changes a result. What Foxglove's 3D panel draws is
+//! in the SDK's typed messages and its default encoding (message encoding
+//! `protobuf`, schema encoding `protobuf`: a `FileDescriptorSet`); the
+//! numbers are `ftrnav.StepFeatures` (message encoding `json`, schema
+//! encoding `jsonschema`: [`STEP_FEATURES_SCHEMA`]), which Foxglove's plot
+//! panel reads by field name. [`crate::topics`] builds every message; the
+//! live view ([`crate::live`]) sends the same ones.
 //!
 //! | channel | schema | when | content |
 //! |---|---|---|---|
@@ -35,9 +39,17 @@
 //! entries (model digest, program version …); on a clash the recorded
 //! values win.
 //!
-//! **Exactness.** Every `f32` is written as its shortest decimal and read
-//! back as `f32` (serde_json's `float_roundtrip`), so poses, ranges,
-//! features and actions come back bit for bit.
+//! **Exactness.** Foxglove's fields are doubles: every `f32` widens to
+//! `f64` exactly and narrows back exactly. `/features` writes each `f32`
+//! as its shortest decimal and reads it back as `f32` (serde_json's
+//! `float_roundtrip`). Poses, ranges, features and actions come back bit
+//! for bit.
+//!
+//! **Versions.** Format 2 (this one) writes through the SDK. Format 1
+//! (ftrnav 0.1 before the SDK) had the same topics, metadata and times
+//! with every message in JSON against Foxglove's JSON Schemas; [`read_log`]
+//! reads both, choosing the decoder by each channel's message encoding,
+//! and refuses a newer version by name.
 //!
 //! ```
 //! use std::collections::BTreeMap;
@@ -60,7 +72,6 @@
 //! ```
 
 mod read;
-mod scene;
 mod summary;
 mod write;
 
@@ -72,7 +83,7 @@ pub use write::LogWriter;
 use ftrnav_world::Pose;
 
 /// Version of the log layout this build reads and writes.
-pub const LOG_FORMAT_VERSION: u32 = 1;
+pub const LOG_FORMAT_VERSION: u32 = 2;
 
 /// Name of the `/features` schema.
 pub const STEP_FEATURES: &str = "ftrnav.StepFeatures";

@@ -9,7 +9,9 @@ use serde::Deserialize;
 
 use super::*;
 use crate::DataError;
-use crate::mcap_io::{McapIn, read_mcap};
+use crate::mcap_io::{McapIn, McapMessage, read_mcap};
+use foxglove::Decode;
+use foxglove::messages::{FrameTransform, LaserScan};
 
 /// An episode log read back.
 #[derive(Debug, Clone, PartialEq)]
@@ -59,26 +61,58 @@ pub struct LoggedStep {
     pub decision_ns: u64,
 }
 
+// Format 1 wrote `/scan` and `/tf` as JSON; these read the two fields
+// ftrnav needs back.
 #[derive(Deserialize)]
-struct ScanIn {
+struct ScanJson {
     ranges: Vec<f32>,
 }
 
 #[derive(Deserialize)]
-struct XyIn {
+struct XyJson {
     x: f32,
     y: f32,
 }
 
 #[derive(Deserialize)]
-struct TfIn {
-    translation: XyIn,
+struct TfJson {
+    translation: XyJson,
 }
 
-/// Reads a log written by [`LogWriter`]. A truncated or corrupt file, an
-/// MCAP that is not an ftrnav log (a dataset, say), another format
-/// version, or channels that disagree with each other or with the
-/// metadata are errors naming the file.
+/// The ranges of a `/scan` message, in the channel's encoding.
+fn scan_ranges(m: &McapMessage) -> Result<Vec<f32>, String> {
+    match m.encoding.as_str() {
+        "protobuf" => {
+            let scan = LaserScan::decode(m.data.as_slice()).map_err(|e| e.to_string())?;
+            // Written as f64::from(f32): narrowing back is exact.
+            Ok(scan.ranges.iter().map(|&r| r as f32).collect())
+        }
+        "json" => serde_json::from_slice::<ScanJson>(&m.data).map(|s| s.ranges).map_err(|e| e.to_string()),
+        other => Err(format!("unknown message encoding `{other}`")),
+    }
+}
+
+/// The (x, y) of a `/tf` message, in the channel's encoding.
+fn tf_xy(m: &McapMessage) -> Result<(f32, f32), String> {
+    match m.encoding.as_str() {
+        "protobuf" => {
+            let tf = FrameTransform::decode(m.data.as_slice()).map_err(|e| e.to_string())?;
+            let t = tf.translation.ok_or("no translation")?;
+            Ok((t.x as f32, t.y as f32))
+        }
+        "json" => serde_json::from_slice::<TfJson>(&m.data)
+            .map(|t| (t.translation.x, t.translation.y))
+            .map_err(|e| e.to_string()),
+        other => Err(format!("unknown message encoding `{other}`")),
+    }
+}
+
+/// Reads a log written by [`LogWriter`], of this format or of format 1
+/// (JSON messages, ftrnav 0.1 before the SDK; see the [module docs](self)). A
+/// truncated or corrupt file, an MCAP that is not an ftrnav log (a
+/// dataset, say), a format version newer than this build's, or channels
+/// that disagree with each other or with the metadata are errors naming
+/// the file.
 pub fn read_log(path: &Path) -> Result<Log, DataError> {
     let file = read_mcap(path)?;
     let corrupt = |message: String| DataError::Corrupt { path: path.to_path_buf(), message };
@@ -93,12 +127,13 @@ pub fn read_log(path: &Path) -> Result<Log, DataError> {
         .get("format_version")
         .and_then(|v| v.parse().ok())
         .ok_or_else(|| corrupt("log metadata has no valid format_version".into()))?;
-    if version != LOG_FORMAT_VERSION {
+    if !(1..=LOG_FORMAT_VERSION).contains(&version) {
         return Err(DataError::Version {
             path: path.to_path_buf(),
             kind: "log",
             found: version,
             supported: LOG_FORMAT_VERSION,
+            oldest: 1,
         });
     }
 
@@ -125,10 +160,10 @@ pub fn read_log(path: &Path) -> Result<Log, DataError> {
     }
 
     let (channels, schemas) = channel_counts(&file);
-    let by_time = |topic: &str| -> Result<BTreeMap<u64, &[u8]>, DataError> {
+    let by_time = |topic: &str| -> Result<BTreeMap<u64, &McapMessage>, DataError> {
         let mut out = BTreeMap::new();
         for m in file.messages.iter().filter(|m| m.topic == topic) {
-            if out.insert(m.log_time, m.data.as_slice()).is_some() {
+            if out.insert(m.log_time, m).is_some() {
                 return Err(corrupt(format!("two {topic} messages at log time {} ns", m.log_time)));
             }
         }
@@ -144,20 +179,19 @@ pub fn read_log(path: &Path) -> Result<Log, DataError> {
             .get_mut(&f.episode)
             .ok_or_else(|| corrupt(format!("/features at {at} ns names episode {}, which has no record", f.episode)))?;
         let scan = scans.get(&at).ok_or_else(|| corrupt(format!("no /scan message at {at} ns, beside /features")))?;
-        let scan: ScanIn =
-            serde_json::from_slice(scan).map_err(|e| corrupt(format!("/scan message at {at} ns: {e}")))?;
+        let ranges = scan_ranges(scan).map_err(|e| corrupt(format!("/scan message at {at} ns: {e}")))?;
         let tf = tfs.get(&at).ok_or_else(|| corrupt(format!("no /tf message at {at} ns, beside /features")))?;
-        let tf: TfIn = serde_json::from_slice(tf).map_err(|e| corrupt(format!("/tf message at {at} ns: {e}")))?;
-        if tf.translation.x != f.pose.x || tf.translation.y != f.pose.y {
+        let (x, y) = tf_xy(tf).map_err(|e| corrupt(format!("/tf message at {at} ns: {e}")))?;
+        if x != f.pose.x || y != f.pose.y {
             return Err(corrupt(format!(
-                "/tf at {at} ns puts the robot at ({}, {}) but /features says ({}, {})",
-                tf.translation.x, tf.translation.y, f.pose.x, f.pose.y
+                "/tf at {at} ns puts the robot at ({x}, {y}) but /features says ({}, {})",
+                f.pose.x, f.pose.y
             )));
         }
         ep.steps.push(LoggedStep {
             step: f.step,
             pose: f.pose,
-            scan: scan.ranges,
+            scan: ranges,
             features: f.features.to_array(),
             action: (f.action.v, f.action.omega),
             decision_ns: f.decision_ns,
