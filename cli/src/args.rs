@@ -745,7 +745,8 @@ pub struct LiveArgs {
     #[arg(long, value_name = "HOST:PORT", num_args = 0..=1, default_missing_value = ftrnav_data::live::DEFAULT_ADDR)]
     pub live: Option<String>,
     /// Pace of the live view, in steps per second (1 is real time at the
-    /// paper's T = 1 s per step; 0 streams as fast as the server sends).
+    /// paper's T = 1 s per step; 0: unpaced, each client's queue keeping the
+    /// last 16 384 messages).
     #[arg(long, default_value_t = ftrnav_data::live::DEFAULT_RATE, value_name = "STEPS/S", requires = "live")]
     pub live_rate: f32,
 }

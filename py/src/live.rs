@@ -46,6 +46,15 @@ fn wait(py: Python<'_>, timeout: Option<f64>, mut poll: impl FnMut(Duration) -> 
     }
 }
 
+impl Drop for PyLiveView {
+    fn drop(&mut self) {
+        if let Some(view) = self.view.take() {
+            // Collected with the GIL held: stop the server without it.
+            Python::attach(|py| py.detach(move || view.close()));
+        }
+    }
+}
+
 #[pymethods]
 impl PyLiveView {
     /// Starts the server on `address` (`HOST:PORT`; port 0 picks a free
@@ -88,6 +97,12 @@ impl PyLiveView {
         Ok(self.get()?.clients())
     }
 
+    /// Subscriptions now (one per client and topic).
+    #[getter]
+    fn subscriptions(&self) -> PyResult<usize> {
+        Ok(self.get()?.subscriptions())
+    }
+
     /// Waits until a client subscribes to a topic (at most `timeout`
     /// seconds); whether one did.
     #[pyo3(signature = (timeout = None))]
@@ -104,10 +119,12 @@ impl PyLiveView {
         wait(py, timeout, |slice| view.wait_until_no_clients(Some(slice)))
     }
 
-    /// Stops the server (also done when the object is collected).
+    /// Stops the server, also while a `Simulator` still holds the view
+    /// (its later steps then go nowhere); also done when the object is
+    /// collected.
     fn close(&mut self, py: Python<'_>) {
         if let Some(view) = self.view.take() {
-            py.detach(move || drop(view));
+            py.detach(move || view.close());
         }
     }
 

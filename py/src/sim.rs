@@ -342,7 +342,7 @@ fn play(py: Python<'_>, view: &LiveView, map: &Map, profile: &RobotProfile, rec:
         }
         let played = py.detach(|| worker.join()).map_err(|_| bad("the live view panicked"))?;
         interrupted?;
-        played.map_err(to_py)
+        played.map(|_| ()).map_err(to_py)
     })
 }
 

@@ -55,10 +55,16 @@ class Client:
                     self.channels[c["id"]] = c
         return {c["topic"]: c for c in self.channels.values()}
 
-    def subscribe_all(self):
+    def subscribe_all(self, view):
+        """Subscribes to every advertised channel; returns once `view` has them all."""
         subs = [{"id": i, "channelId": cid} for i, cid in enumerate(self.channels)]
         self.subs = {i: self.channels[cid] for i, cid in enumerate(self.channels)}
+        before = view.subscriptions
         self.ws.send(json.dumps({"op": "subscribe", "subscriptions": subs}))
+        deadline = time.monotonic() + 10
+        while view.subscriptions < before + len(subs):
+            assert time.monotonic() < deadline, f"{view.subscriptions} of {len(subs)} subscriptions"
+            time.sleep(0.01)
 
     def messages(self, until, timeout=20.0):
         """(topic, log time, payload) of binary messages until `until(topic, payload)`."""
@@ -107,9 +113,7 @@ def test_run_episode_streams_the_episode(view, fl_home):
     """Every step's scan and pose arrive, decode, and equal the record."""
     c = Client(view.url)
     c.advertised(EPISODE_TOPICS)
-    c.subscribe_all()
-    assert view.wait_for_client(timeout=5)
-    time.sleep(0.2)
+    c.subscribe_all(view)
     out = {}
     runner = threading.Thread(target=lambda: out.update(rec=ftrnav.run_episode("home", "fl", seed=0, pair=3, live=view)))
     runner.start()
@@ -152,8 +156,7 @@ def test_the_rate_paces_the_stream(fl_home):
     with ftrnav.LiveView("127.0.0.1:0", rate=40) as v:
         c = Client(v.url)
         c.advertised(EPISODE_TOPICS)
-        c.subscribe_all()
-        assert v.wait_for_client(timeout=5)
+        c.subscribe_all(v)
         t0 = time.monotonic()
         ftrnav.run_episode("home", "fl", seed=0, pair=3, live=v)
         took = time.monotonic() - t0
@@ -164,9 +167,8 @@ def test_the_rate_paces_the_stream(fl_home):
 def test_simulator_streams_each_step(view, empty, seeker):
     c = Client(view.url)
     c.advertised(EPISODE_TOPICS)
-    c.subscribe_all()
-    assert view.wait_for_client(timeout=5)
-    time.sleep(0.2)
+    c.subscribe_all(view)
+    assert view.wait_for_client(timeout=1)
     sim = ftrnav.Simulator(empty, live=view)
     obs = sim.reset(seed=0, pair=0)
     c.messages(lambda t, _: t == "/goal", timeout=5)
@@ -185,9 +187,7 @@ def test_a_late_subscriber_gets_the_scene(view, empty, seeker):
     obs = sim.step(*seeker(obs["features"], obs["scan"]))["observation"]
     c = Client(view.url)
     c.advertised(EPISODE_TOPICS)
-    c.subscribe_all()
-    assert view.wait_for_client(timeout=5)
-    time.sleep(0.2)
+    c.subscribe_all(view)
     sim.step(*seeker(obs["features"], obs["scan"]))
     got = c.messages(lambda t, _: t == "/path", timeout=5)
     assert {"/scene", "/goal", "/scan"} <= {t for t, _, _ in got}
@@ -246,3 +246,35 @@ def test_the_shipped_layout_names_what_the_view_serves(view):
             assert field in node.get("properties", {}), f"{value}: no field {field}"
             node = node["properties"][field]
         assert {"number", "integer"} & set(np.atleast_1d(node["type"])), value
+
+
+def test_nobody_watching_means_no_waiting(fl_home):
+    """At 1 step/s the episode would take its steps in seconds to play;
+    with no client subscribed run_episode returns at once."""
+    with ftrnav.LiveView("127.0.0.1:0", rate=1) as v:
+        assert not v.wait_for_client(timeout=0.05)
+        t0 = time.monotonic()
+        rec = ftrnav.run_episode("home", "fl", seed=0, pair=3, live=v)
+        assert time.monotonic() - t0 < fl_home.steps / 4
+    assert rec.digest == fl_home.digest
+
+
+def test_close_frees_the_port_while_a_simulator_holds_the_view(empty, seeker):
+    v = ftrnav.LiveView("127.0.0.1:0")
+    port = v.port
+    sim = ftrnav.Simulator(empty, live=v)
+    obs = sim.reset(seed=0, pair=0)
+    v.close()
+    # The SDK releases the socket on its runtime a moment after the stop.
+    deadline = time.monotonic() + 5
+    while True:
+        try:
+            again = ftrnav.LiveView(f"127.0.0.1:{port}")
+            break
+        except ftrnav.FtrnavError:
+            assert time.monotonic() < deadline, f"port {port} still taken"
+            time.sleep(0.05)
+    assert again.port == port
+    again.close()
+    # The simulator goes on; its steps go nowhere.
+    assert sim.step(*seeker(obs["features"], obs["scan"]))["outcome"] is None

@@ -133,11 +133,27 @@ fn stream(
     let say = |s: &str| eprintln!("{s}");
     say("live: waiting for a Foxglove client to subscribe (Ctrl-C to quit)");
     view.wait_for_subscriber(None);
-    // A client subscribes topic by topic: a moment for the rest.
-    std::thread::sleep(std::time::Duration::from_millis(300));
+    // A client may subscribe topic by topic: wait until the count has held
+    // still for 0.1 s (at most 1 s), so that no topic misses the start.
+    let settle = std::time::Instant::now() + std::time::Duration::from_secs(1);
+    let mut seen = view.subscriptions();
+    while std::time::Instant::now() < settle {
+        std::thread::sleep(std::time::Duration::from_millis(100));
+        let now = view.subscriptions();
+        if now == seen {
+            break;
+        }
+        seen = now;
+    }
     let stage = ftrnav_data::topics::Stage { map, profile, episode: 0 };
-    view.play(stage, rec, &std::sync::atomic::AtomicBool::new(false)).map_err(|e| anyhow::anyhow!("--live: {e}"))?;
-    say(&format!("live: streamed {} steps; serving until the client disconnects", rec.steps.len()));
-    view.wait_until_no_clients(None);
+    let whole = view
+        .play(stage, rec, &std::sync::atomic::AtomicBool::new(false))
+        .map_err(|e| anyhow::anyhow!("--live: {e}"))?;
+    if whole {
+        say(&format!("live: streamed {} steps; serving until the client disconnects", rec.steps.len()));
+        view.wait_until_no_clients(None);
+    } else {
+        say("live: the client left before the end of the episode");
+    }
     Ok(())
 }

@@ -1,10 +1,12 @@
-//! The error of reading or writing a data file; every variant names the file.
+//! The error of reading or writing a data file; every variant but
+//! [`DataError::Write`] (raised before there is a file) names the file.
 
 use std::path::PathBuf;
 
 use thiserror::Error;
 
-/// Why a data file could not be read or written. Every variant names the file.
+/// Why a data file could not be read or written. Every variant but
+/// [`DataError::Write`] names the file.
 #[derive(Debug, Error)]
 pub enum DataError {
     /// The file could not be read or written.
@@ -24,6 +26,11 @@ pub enum DataError {
         /// What is wrong.
         message: String,
     },
+    /// A file being built refused an entry before it was written
+    /// anywhere: a message that could not be encoded, an episode index
+    /// used twice. The caller names the file it was for.
+    #[error("{0}")]
+    Write(String),
     /// The file was written by an incompatible format version.
     #[error("{path}: {kind} format version {found} is not supported (this build reads {})", versions(*.oldest, *.supported))]
     Version {

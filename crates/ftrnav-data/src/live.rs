@@ -14,7 +14,9 @@
 //!   again with the next step, so it never waits for the next episode to
 //!   see the map;
 //! - [`LiveView::play`] paces a finished episode at `rate` steps per
-//!   second (0: as fast as the server sends).
+//!   second (0: unpaced; each client's queue then holds the last
+//!   [`BACKLOG`] messages and drops older ones), and plays only while a
+//!   client is subscribed: with nobody watching it returns at once.
 //!
 //! [`LivePlayer`] plays episodes on its own thread for callers that must
 //! not wait (an evaluation, a refinement): [`LivePlayer::offer`] hands over
@@ -40,6 +42,13 @@ use crate::topics::{EpisodeTopics, Stage};
 pub const DEFAULT_ADDR: &str = "127.0.0.1:8765";
 /// The default pace (steps per second).
 pub const DEFAULT_RATE: f32 = 5.0;
+/// Messages queued per client before the oldest are dropped (the SDK's
+/// queue is lossy so that a slow client never slows the sender).
+pub const BACKLOG: usize = 16_384;
+/// How long [`LiveView::close`] lets connected clients' queues drain.
+const DRAIN: Duration = Duration::from_millis(250);
+/// The longest a paced sleep goes without looking at its stop flag.
+const SLICE: Duration = Duration::from_millis(50);
 /// Name of the `/refine/progress` schema.
 pub const REFINE_PROGRESS: &str = "ftrnav.RefineProgress";
 /// JSON Schema of one `/refine/progress` message ([`RefineProgress`]).
@@ -103,7 +112,7 @@ pub struct RefineProgress {
 struct Clients {
     connected: usize,
     subscriptions: usize,
-    /// A subscription arrived since the scene was last sent.
+    /// `/scene` was subscribed to since the scene was last sent.
     fresh: bool,
 }
 
@@ -151,10 +160,11 @@ impl Shared {
 struct Listener(Arc<Shared>);
 
 impl ServerListener for Listener {
-    fn on_subscribe(&self, _client: Client, _channel: ChannelView) {
+    fn on_subscribe(&self, _client: Client, channel: ChannelView) {
+        let scene = channel.topic() == "/scene";
         self.0.update(|c| {
             c.subscriptions += 1;
-            c.fresh = true;
+            c.fresh |= scene;
         });
     }
 
@@ -176,7 +186,7 @@ impl ServerListener for Listener {
 pub struct LiveView {
     topics: EpisodeTopics,
     progress: Arc<RawChannel>,
-    server: Option<WebSocketServerHandle>,
+    server: Mutex<Option<WebSocketServerHandle>>,
     _context: Arc<Context>,
     shared: Arc<Shared>,
     rate: f32,
@@ -229,12 +239,13 @@ impl LiveView {
             .bind(host.clone(), port)
             .context(&context)
             .listener(Arc::new(Listener(shared.clone())))
+            .message_backlog_size(BACKLOG)
             .start_blocking()
             .map_err(|e| LiveError::Server { addr: addr.to_string(), message: e.to_string() })?;
         Ok(LiveView {
             topics,
             progress,
-            server: Some(server),
+            server: Mutex::new(Some(server)),
             _context: context,
             shared,
             rate,
@@ -245,7 +256,7 @@ impl LiveView {
 
     /// The port it listens on.
     pub fn port(&self) -> u16 {
-        self.server.as_ref().map_or(0, WebSocketServerHandle::port)
+        self.server.lock().ok().and_then(|s| s.as_ref().map(WebSocketServerHandle::port)).unwrap_or(0)
     }
 
     /// `ws://HOST:PORT`, what the Foxglove app's "Open connection" takes.
@@ -256,7 +267,7 @@ impl LiveView {
 
     /// A link that opens the Foxglove app on this server.
     pub fn app_url(&self) -> String {
-        self.server.as_ref().map(|s| s.app_url().to_string()).unwrap_or_default()
+        self.server.lock().ok().and_then(|s| s.as_ref().map(|s| s.app_url().to_string())).unwrap_or_default()
     }
 
     /// The pace of [`LiveView::play`] (steps per second; 0: unpaced).
@@ -267,6 +278,11 @@ impl LiveView {
     /// Clients connected now.
     pub fn clients(&self) -> usize {
         self.shared.clients.lock().map_or(0, |c| c.connected)
+    }
+
+    /// Subscriptions (client × topic) now.
+    pub fn subscriptions(&self) -> usize {
+        self.shared.clients.lock().map_or(0, |c| c.subscriptions)
     }
 
     /// Waits until a client has subscribed to a topic (at most `timeout`);
@@ -325,25 +341,33 @@ impl LiveView {
         self.topics.path(ns, ep.poses.into_iter().chain(std::iter::once(final_pose)));
     }
 
-    /// Streams a finished episode at the view's pace; returns early (the
-    /// episode cut short) once `stop` is set.
-    pub fn play(&self, stage: Stage<'_>, rec: &EpisodeRecord, stop: &AtomicBool) -> Result<(), LiveError> {
+    /// Streams a finished episode at the view's pace. Returns early, the
+    /// episode cut short, once `stop` is set or no client is subscribed
+    /// (at once if none is); whether it was played to the end.
+    pub fn play(&self, stage: Stage<'_>, rec: &EpisodeRecord, stop: &AtomicBool) -> Result<bool, LiveError> {
+        let watched = || !stop.load(Ordering::Relaxed) && self.subscriptions() > 0;
+        if !watched() {
+            return Ok(false);
+        }
         let t0 = Instant::now();
         let mut ep = self.begin(stage, rec.task.goal);
         for (k, s) in rec.steps.iter().enumerate() {
             if self.rate > 0.0 {
                 let due = t0 + Duration::from_secs_f64(k as f64 / f64::from(self.rate));
-                if let Some(wait) = due.checked_duration_since(Instant::now()) {
-                    std::thread::sleep(wait);
+                while let Some(wait) = due.checked_duration_since(Instant::now()) {
+                    if !watched() {
+                        return Ok(false);
+                    }
+                    std::thread::sleep(wait.min(SLICE));
                 }
             }
-            if stop.load(Ordering::Relaxed) {
-                return Ok(());
+            if !watched() {
+                return Ok(false);
             }
             self.step(&mut ep, stage, s)?;
         }
         self.end(ep, stage, rec.final_pose);
-        Ok(())
+        Ok(true)
     }
 
     /// Sends one `/refine/progress` message.
@@ -353,21 +377,21 @@ impl LiveView {
         Ok(())
     }
 
-    /// Stops the server and waits for it to close.
-    pub fn stop(mut self) {
-        self.shutdown();
-    }
-
-    fn shutdown(&mut self) {
-        if let Some(server) = self.server.take() {
-            server.stop().wait_blocking();
+    /// Stops the server (after letting connected clients' queues drain
+    /// for a moment) and waits for it to close; later messages go
+    /// nowhere. Also done on drop.
+    pub fn close(&self) {
+        let Some(server) = self.server.lock().ok().and_then(|mut s| s.take()) else { return };
+        if self.clients() > 0 {
+            std::thread::sleep(DRAIN);
         }
+        server.stop().wait_blocking();
     }
 }
 
 impl Drop for LiveView {
     fn drop(&mut self) {
-        self.shutdown();
+        self.close();
     }
 }
 
@@ -384,7 +408,7 @@ struct Slot {
     job: Option<Job>,
     /// What an idle player shows a client that subscribes: the map given
     /// to [`LivePlayer::preview`], then the last episode's.
-    stage: Option<(Map, RobotProfile)>,
+    stage: Option<Arc<(Map, RobotProfile)>>,
     busy: bool,
     closed: bool,
 }
@@ -422,10 +446,17 @@ impl LivePlayer {
                             if s.closed {
                                 return Ok(played);
                             }
-                            if let Some((map, profile)) = &s.stage
+                            if let Some(stage) = s.stage.clone()
                                 && view.shared.take_fresh()
                             {
-                                view.show(Stage { map, profile, episode: 0 });
+                                // Drawn without the lock, so `offer` never waits on it.
+                                drop(s);
+                                view.show(Stage { map: &stage.0, profile: &stage.1, episode: 0 });
+                                s = match lock.lock() {
+                                    Ok(s) => s,
+                                    Err(_) => return Ok(played),
+                                };
+                                continue;
                             }
                             s = match cv.wait_timeout(s, IDLE_POLL) {
                                 Ok((s, _)) => s,
@@ -434,11 +465,10 @@ impl LivePlayer {
                         }
                     };
                     let stage = Stage { map: &job.map, profile: &job.profile, episode: job.episode };
-                    view.play(stage, &job.record, &stop)?;
-                    played += 1;
+                    played += usize::from(view.play(stage, &job.record, &stop)?);
                     if let Ok(mut s) = slot.0.lock() {
                         s.busy = false;
-                        s.stage = Some((job.map, job.profile));
+                        s.stage = Some(Arc::new((job.map, job.profile)));
                     }
                 }
             })
@@ -457,15 +487,16 @@ impl LivePlayer {
     /// episode.
     pub fn preview(&self, map: &Map) {
         if let Ok(mut s) = self.slot.0.lock() {
-            s.stage = Some((map.clone(), map.robot_profile()));
+            s.stage = Some(Arc::new((map.clone(), map.robot_profile())));
         }
     }
 
     /// Hands `record` (episode `episode`, run on `map` with the map's robot
-    /// profile) to the player if it is idle and a client is connected;
-    /// whether it took it. Never waits.
+    /// profile) to the player if it is idle and a client is subscribed;
+    /// whether it took it. Never waits (beyond the slot's lock, held only
+    /// to hand over or take a job).
     pub fn offer(&self, map: &Map, episode: u32, record: &EpisodeRecord) -> bool {
-        if self.view.clients() == 0 {
+        if self.view.subscriptions() == 0 {
             return false;
         }
         let (lock, cv) = &*self.slot;
@@ -478,20 +509,22 @@ impl LivePlayer {
         true
     }
 
-    /// Ends the player: the episode playing now is finished first when
-    /// `finish_current` is set (and a client still watches), else cut
-    /// short. Returns how many episodes it played.
+    /// Ends the player. With `finish_current` the episode it was handed
+    /// last is played to the end (while a client watches), else cut
+    /// short. Returns how many episodes it played to the end.
     pub fn finish(mut self, finish_current: bool) -> Result<usize, LiveError> {
-        if !finish_current || self.view.clients() == 0 {
+        if !finish_current {
             self.stop.store(true, Ordering::Relaxed);
         }
-        self.close_and_join()
+        self.close_and_join(finish_current)
     }
 
-    fn close_and_join(&mut self) -> Result<usize, LiveError> {
+    fn close_and_join(&mut self, keep_job: bool) -> Result<usize, LiveError> {
         if let Ok(mut s) = self.slot.0.lock() {
             s.closed = true;
-            s.job = None;
+            if !keep_job {
+                s.job = None;
+            }
         }
         self.slot.1.notify_all();
         match self.thread.take().map(JoinHandle::join) {
@@ -505,7 +538,7 @@ impl LivePlayer {
 impl Drop for LivePlayer {
     fn drop(&mut self) {
         self.stop.store(true, Ordering::Relaxed);
-        let _ = self.close_and_join();
+        let _ = self.close_and_join(false);
     }
 }
 
@@ -535,6 +568,7 @@ mod tests {
         assert!(first.url().starts_with("ws://127.0.0.1:"));
         assert_eq!(first.clients(), 0);
         assert!(!first.wait_for_subscriber(Some(Duration::from_millis(20))));
-        first.stop();
+        first.close();
+        assert_eq!(first.port(), 0, "closed");
     }
 }

@@ -26,7 +26,7 @@ pub struct McapOut {
 }
 
 fn write_err(e: mcap::McapError) -> DataError {
-    DataError::Corrupt { path: Default::default(), message: format!("MCAP writer: {e}") }
+    DataError::Write(format!("MCAP writer: {e}"))
 }
 
 impl McapOut {
@@ -60,10 +60,7 @@ impl McapOut {
 
     /// Writes one JSON message on `channel` at `log_time_ns`.
     pub fn write<T: Serialize>(&mut self, channel: u16, log_time_ns: u64, msg: &T) -> Result<(), DataError> {
-        let data = serde_json::to_vec(msg).map_err(|e| DataError::Corrupt {
-            path: Default::default(),
-            message: format!("encoding a message: {e}"),
-        })?;
+        let data = serde_json::to_vec(msg).map_err(|e| DataError::Write(format!("encoding a message: {e}")))?;
         let header = mcap::records::MessageHeader {
             channel_id: channel,
             sequence: self.sequence,

@@ -65,7 +65,7 @@ pub struct Stage<'a> {
 }
 
 fn sdk_error(e: foxglove::FoxgloveError) -> DataError {
-    DataError::Corrupt { path: Default::default(), message: format!("Foxglove SDK: {e}") }
+    DataError::Write(format!("Foxglove SDK: {e}"))
 }
 
 impl EpisodeTopics {
@@ -147,10 +147,7 @@ impl EpisodeTopics {
             action: StepAction { v: s.action.v, omega: s.action.omega },
             decision_ns: s.decision_ns,
         };
-        let json = serde_json::to_vec(&f).map_err(|e| DataError::Corrupt {
-            path: Default::default(),
-            message: format!("encoding /features: {e}"),
-        })?;
+        let json = serde_json::to_vec(&f).map_err(|e| DataError::Write(format!("encoding /features: {e}")))?;
         self.features.log_with_meta(&json, PartialMetadata::with_log_time(ns));
         if k > 0 {
             self.movers(ns, stage, k as f32);

@@ -57,7 +57,9 @@ class LiveView:
     def __init__(self, address: str = "127.0.0.1:8765", rate: float = 5.0) -> None:
         """``address``: ``HOST:PORT`` (port 0 picks a free one). ``rate``:
         steps per second at which :func:`run_episode` plays an episode (0:
-        unpaced)."""
+        unpaced; each client's queue then keeps the last 16 384 messages).
+        :func:`run_episode` plays only while a client is subscribed: with
+        nobody watching it returns at once."""
     @property
     def url(self) -> str: ...
     @property
@@ -68,10 +70,14 @@ class LiveView:
     def app_url(self) -> str: ...
     @property
     def clients(self) -> int: ...
+    @property
+    def subscriptions(self) -> int:
+        """One per client and topic subscribed to."""
     def wait_for_client(self, timeout: Optional[float] = None) -> bool:
         """Waits until a client subscribes to a topic; whether one did."""
     def wait_until_no_clients(self, timeout: Optional[float] = None) -> bool: ...
-    def close(self) -> None: ...
+    def close(self) -> None:
+        """Stops the server, also while a :class:`Simulator` holds the view."""
     def __enter__(self) -> "LiveView": ...
     def __exit__(self, *args: Any) -> None: ...
 

@@ -32,7 +32,7 @@ pub struct LogWriter {
 }
 
 fn writer_error(message: String) -> DataError {
-    DataError::Corrupt { path: Default::default(), message }
+    DataError::Write(message)
 }
 
 fn sdk_error(e: foxglove::FoxgloveError) -> DataError {
