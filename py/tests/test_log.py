@@ -172,3 +172,14 @@ def test_python_controller_episode_can_be_recorded(tmp_path, empty, seeker):
     log = ftrnav.read_log(path)
     assert log["episodes"][0]["meta"]["controller"] == "GoalSeeker"
     np.testing.assert_array_equal(log["action"], rec.actions)
+
+
+def test_format_1_recordings_still_read():
+    """A log written before the Foxglove SDK (JSON messages) reads as before."""
+    from conftest import REPO
+
+    log = ftrnav.read_log(REPO / "crates" / "ftrnav-data" / "tests" / "data" / "log-v1.mcap")
+    (ep,) = log["episodes"]
+    assert ep["steps"] == 8 and ep["meta"]["map"] == "home" and ep["meta"]["controller"] == "fl"
+    assert log["scan"].shape == (8, 37) and np.isfinite(log["scan"]).all()
+    assert log["schemas"]["/scan"] == "foxglove.LaserScan"

@@ -1,5 +1,7 @@
-//! `--live`: `ftrnav run --live` on a free loopback port, watched by a
-//! client speaking the Foxglove WebSocket protocol (`foxglove.sdk.v1`).
+//! The Foxglove side of the CLI: `--live` on `run`, `evaluate` and
+//! `refine` (on a free loopback port, watched by a client speaking the
+//! Foxglove WebSocket protocol, `foxglove.sdk.v1`), and `log info` on
+//! recordings of the format before the SDK.
 
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader};
@@ -305,4 +307,26 @@ fn refine_live_sends_the_learning_curve() {
         assert!(total > 0.0 && reached <= total, "{p}");
         assert!((p["success_rate"].as_f64().unwrap() - 100.0 * reached / total).abs() < 1e-9, "{p}");
     }
+}
+
+#[test]
+fn log_info_reads_format_1_recordings_and_refuses_newer_ones() {
+    let v1 = root().join("crates/ftrnav-data/tests/data/log-v1.mcap");
+    let o = super::ftrnav(&["log", "info", v1.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", super::stderr(&o));
+    let out = super::stdout(&o);
+    assert!(out.contains("format    1 ") && out.contains("episodes  1 (1 timeout), 8 steps"), "{out}");
+    assert!(out.contains("foxglove.LaserScan"), "{out}");
+    // A log from a newer ftrnav: refused, naming the file and the versions.
+    let dir = tempfile::tempdir().unwrap();
+    let future = dir.path().join("future.mcap");
+    let mut mcap = ftrnav_data::mcap_io::McapOut::new(false).unwrap();
+    let meta =
+        BTreeMap::from([("format_version".to_string(), "7".to_string()), ("episodes".to_string(), "0".to_string())]);
+    mcap.metadata("ftrnav.log", meta).unwrap();
+    mcap.finish_to(&future).unwrap();
+    let o = super::ftrnav(&["log", "info", future.to_str().unwrap()]);
+    assert!(!o.status.success());
+    let err = super::stderr(&o);
+    assert!(err.contains("future.mcap") && err.contains("version 7") && err.contains("versions 1 to 2"), "{err}");
 }
