@@ -455,7 +455,7 @@ pub enum MapCommand {
 pub enum LogCommand {
     /// Episodes, channels, message counts and outcomes of a log.
     Info {
-        /// Log file (MCAP) written with `--record`.
+        /// Log file (MCAP) written with `--record`: log format 2 (Foxglove SDK, protobuf) or 1 (JSON, before the SDK).
         file: PathBuf,
     },
 }

@@ -97,7 +97,7 @@ impl Simulator {
                 if ep.outcome().is_some()
                     && let Some(le) = live_ep.take()
                 {
-                    view.end(le, stage, ep.clone().finish(&self.world).final_pose);
+                    view.end(le, stage, ep.pose());
                 }
             }
         }
