@@ -740,8 +740,9 @@ pub struct LiveArgs {
     /// `evaluate` and `refine` never wait: they hand an episode to the view
     /// whenever it has finished playing the last one, and skip the others.
     /// `refine` also sends each iteration's success rate and mean path
-    /// length on /refine/progress. Topics as in `--record`; layout:
-    /// docs/foxglove-layout.json.
+    /// length on /refine/progress, and the whole curve so far on
+    /// /refine/curve (also to each client as it subscribes). Topics as in
+    /// `--record`; layout: docs/foxglove-layout.json.
     #[arg(long, value_name = "HOST:PORT", num_args = 0..=1, default_missing_value = ftrnav_data::live::DEFAULT_ADDR)]
     pub live: Option<String>,
     /// Pace of the live view, in steps per second (1 is real time at the

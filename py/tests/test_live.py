@@ -96,14 +96,19 @@ def view():
 def test_every_topic_is_advertised_with_its_schema(view):
     c = Client(view.url)
     try:
-        chans = c.advertised(EPISODE_TOPICS | {"/refine/progress"})
+        chans = c.advertised(EPISODE_TOPICS | {"/refine/progress", "/refine/curve"})
     finally:
         c.close()
     for topic, name in PROTOBUF.items():
         ch = chans[topic]
         assert (ch["encoding"], ch["schemaEncoding"], ch["schemaName"]) == ("protobuf", "protobuf", name)
         assert message_class(ch)().DESCRIPTOR.full_name == name
-    for topic, name in [("/features", "ftrnav.StepFeatures"), ("/refine/progress", "ftrnav.RefineProgress")]:
+    json_topics = [
+        ("/features", "ftrnav.StepFeatures"),
+        ("/refine/progress", "ftrnav.RefineProgress"),
+        ("/refine/curve", "ftrnav.RefineCurve"),
+    ]
+    for topic, name in json_topics:
         ch = chans[topic]
         assert (ch["encoding"], ch["schemaEncoding"], ch["schemaName"]) == ("json", "jsonschema", name)
         assert json.loads(ch["schema"])["title"] == name
@@ -227,7 +232,7 @@ def test_the_shipped_layout_names_what_the_view_serves(view):
     assert sorted(leaves(layout["layout"])) == sorted(panels)
     c = Client(view.url)
     try:
-        chans = c.advertised(EPISODE_TOPICS | {"/refine/progress"})
+        chans = c.advertised(EPISODE_TOPICS | {"/refine/progress", "/refine/curve"})
     finally:
         c.close()
     (three_d,) = [p for k, p in panels.items() if k.startswith("3D!")]
@@ -238,13 +243,17 @@ def test_the_shipped_layout_names_what_the_view_serves(view):
     plotted = [p["value"] for cfg in plots for p in cfg["paths"]]
     plotted += [cfg["xAxisPath"]["value"] for cfg in plots if "xAxisPath" in cfg]
     assert any(v.startswith("/features.features.") for v in plotted)
-    assert any(v.startswith("/refine/progress.") for v in plotted)
+    assert any(v.startswith("/refine/curve.") for v in plotted)
     for value in plotted:
         topic = next(t for t in chans if value.startswith(t + "."))
         node = json.loads(chans[topic]["schema"])
         for field in value[len(topic) + 1 :].split("."):
-            assert field in node.get("properties", {}), f"{value}: no field {field}"
-            node = node["properties"][field]
+            name, every = (field[:-3], True) if field.endswith("[:]") else (field, False)
+            assert name in node.get("properties", {}), f"{value}: no field {name}"
+            node = node["properties"][name]
+            if every:
+                assert node["type"] == "array", f"{value}: {name} is not an array"
+                node = node["items"]
         assert {"number", "integer"} & set(np.atleast_1d(node["type"])), value
 
 

@@ -243,6 +243,7 @@ impl Bars {
     fn stream(&self, report: &IterationReport<'_>) -> Result<()> {
         let Some(player) = &self.live else { return Ok(()) };
         progress(player, report.point)?;
+        curve(player, &report.state.curve)?;
         for (i, c) in report.chosen.iter().enumerate() {
             let map = &self.learning_maps[if c.pair.map == LearningMap::Dense { 0 } else { 1 }];
             if player.offer(map, i as u32, &c.record) {
@@ -276,24 +277,35 @@ impl Bars {
     }
 }
 
-/// One curve point on the live view's /refine/progress.
-fn progress(player: &ftrnav_data::LivePlayer, p: &CurvePoint) -> Result<()> {
-    let progress = ftrnav_data::RefineProgress {
+/// A curve point as the live view's message.
+fn point(p: &CurvePoint) -> ftrnav_data::RefineProgress {
+    ftrnav_data::RefineProgress {
         iteration: p.iteration,
         round: p.round,
         reached: p.success.reached,
         total: p.success.total,
         success_rate: 100.0 * p.success.rate(),
         mean_path_length: p.success.mean_path_length,
-    };
-    player.view().refine_progress(&progress).map_err(|e| anyhow::anyhow!("--live: {e}"))
+    }
+}
+
+/// One curve point on the live view's /refine/progress.
+fn progress(player: &ftrnav_data::LivePlayer, p: &CurvePoint) -> Result<()> {
+    player.view().refine_progress(&point(p)).map_err(|e| anyhow::anyhow!("--live: {e}"))
+}
+
+/// The whole curve so far on the live view's /refine/curve.
+fn curve(player: &ftrnav_data::LivePlayer, points: &[CurvePoint]) -> Result<()> {
+    let points: Vec<_> = points.iter().map(point).collect();
+    player.view().refine_curve(&ftrnav_data::RefineCurve::of(&points)).map_err(|e| anyhow::anyhow!("--live: {e}"))
 }
 
 impl Observer for Bars {
     fn started(&mut self, first: usize, last: usize, state: &RefineState) {
         // The curve so far (the starting model; a resumed run's history).
         if let Some(player) = &self.live
-            && let Err(e) = state.curve.iter().try_for_each(|p| progress(player, p))
+            && let Err(e) =
+                state.curve.iter().try_for_each(|p| progress(player, p)).and_then(|()| curve(player, &state.curve))
         {
             self.error.get_or_insert(e);
         }

@@ -287,13 +287,15 @@ fn refine_live_sends_the_learning_curve() {
     let subs: Vec<Value> = channels.keys().enumerate().map(|(i, id)| json!({"id": i, "channelId": id})).collect();
     let topic_of: Vec<String> = channels.values().map(|c| c["topic"].as_str().unwrap().to_string()).collect();
     ws.send(Message::Text(json!({"op": "subscribe", "subscriptions": subs}).to_string().into())).unwrap();
-    let mut points = Vec::new();
+    let (mut points, mut curve) = (Vec::new(), Value::Null);
     // Until the run ends and the server closes the connection.
     while let Ok(msg) = ws.read() {
         let Message::Binary(b) = msg else { continue };
         let sub = u32::from_le_bytes(b[1..5].try_into().unwrap()) as usize;
-        if topic_of[sub] == "/refine/progress" {
-            points.push(serde_json::from_slice::<Value>(&b[13..]).unwrap());
+        match topic_of[sub].as_str() {
+            "/refine/progress" => points.push(serde_json::from_slice::<Value>(&b[13..]).unwrap()),
+            "/refine/curve" => curve = serde_json::from_slice::<Value>(&b[13..]).unwrap(),
+            _ => {}
         }
     }
     assert!(child.wait_with_output().unwrap().status.success());
@@ -307,6 +309,47 @@ fn refine_live_sends_the_learning_curve() {
         assert!(total > 0.0 && reached <= total, "{p}");
         assert!((p["success_rate"].as_f64().unwrap() - 100.0 * reached / total).abs() < 1e-9, "{p}");
     }
+    // The last /refine/curve holds the whole curve, from iteration 0,
+    // agreeing with the points.
+    assert_eq!(curve["iteration"], json!([0, 1, 2, 3]), "{curve}");
+    for p in &points {
+        let i = p["iteration"].as_u64().unwrap() as usize;
+        assert_eq!(curve["success_rate"][i], p["success_rate"], "{curve}");
+    }
+}
+
+#[test]
+fn a_late_subscriber_gets_the_refinement_curve_at_once() {
+    let view = ftrnav_data::LiveView::start("127.0.0.1:0", 0.0).unwrap();
+    let point = |i: usize, reached: usize| ftrnav_data::RefineProgress {
+        iteration: i,
+        round: i / 2,
+        reached,
+        total: 8,
+        success_rate: 100.0 * reached as f64 / 8.0,
+        mean_path_length: (reached > 0).then_some(20.0 + i as f64),
+    };
+    let points = [point(0, 5), point(1, 6), point(2, 0)];
+    view.refine_curve(&ftrnav_data::RefineCurve::of(&points)).unwrap();
+    // Connected after the curve was sent, and only to it.
+    let mut ws = connect(&view.url());
+    let channels = advertised(&mut ws, &["/refine/curve"]);
+    let id = channels.iter().find(|(_, c)| c["topic"] == "/refine/curve").map(|(id, _)| *id).unwrap();
+    ws.send(Message::Text(
+        json!({"op": "subscribe", "subscriptions": [{"id": 7, "channelId": id}]}).to_string().into(),
+    ))
+    .unwrap();
+    let curve = loop {
+        if let Message::Binary(b) = ws.read().expect("the curve arrives") {
+            assert_eq!(u32::from_le_bytes(b[1..5].try_into().unwrap()), 7);
+            break serde_json::from_slice::<Value>(&b[13..]).unwrap();
+        }
+    };
+    assert_eq!(curve["iteration"], json!([0, 1, 2]));
+    assert_eq!(curve["success_rate"], json!([62.5, 75.0, 0.0]));
+    assert_eq!(curve["mean_path_length"], json!([20.0, 21.0, null]));
+    ws.close(None).unwrap();
+    view.close();
 }
 
 #[test]

@@ -41,7 +41,7 @@ pub use collect::{CollectConfig, CollectError, CollectProgress, DEFAULT_COLLECT_
 pub use dataset::{Dataset, DatasetInfo, FEATURES, Sequence, SequenceMeta, Split, SplitStats};
 pub use dataset_file::DATASET_FORMAT_VERSION;
 pub use error::DataError;
-pub use live::{LiveError, LivePlayer, LiveView, RefineProgress};
+pub use live::{LiveError, LivePlayer, LiveView, RefineCurve, RefineProgress};
 pub use log::{
     ChannelSummary, EpisodeSummary, LOG_FORMAT_VERSION, Log, LogSummary, LogWriter, LoggedEpisode, LoggedStep,
     log_summary, read_log,

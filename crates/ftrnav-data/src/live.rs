@@ -3,9 +3,13 @@
 //!
 //! A [`LiveView`] serves the same topics as a recording
 //! ([`crate::log`]: `/tf`, `/scan`, `/features`, `/scene`, `/goal`,
-//! `/path`) plus `/refine/progress` (`ftrnav.RefineProgress`, JSON: one
-//! message per refinement iteration, for a plot panel). Differences from
-//! a recording, all for a person watching:
+//! `/path`) plus two for a refinement's learning curve, both JSON:
+//! `/refine/progress` (`ftrnav.RefineProgress`, one message per
+//! iteration) and `/refine/curve` (`ftrnav.RefineCurve`, the whole curve
+//! so far in one message, sent with every iteration and to every client
+//! the moment it subscribes, so a client that connects late plots the
+//! curve from iteration 0). Differences from a recording, all for a
+//! person watching:
 //!
 //! - log times are wall-clock times (strictly increasing), not simulated
 //!   time;
@@ -90,6 +94,44 @@ pub enum LiveError {
     Encode(String),
 }
 
+/// Name of the `/refine/curve` schema.
+pub const REFINE_CURVE: &str = "ftrnav.RefineCurve";
+/// JSON Schema of one `/refine/curve` message ([`RefineCurve`]).
+pub const REFINE_CURVE_SCHEMA: &str = r#"{
+  "$schema": "https://json-schema.org/draft/2020-12/schema",
+  "title": "ftrnav.RefineCurve",
+  "description": "The refinement's learning curve so far, one entry per finished iteration (iteration 0: the starting model)",
+  "type": "object",
+  "required": ["iteration", "success_rate", "mean_path_length"],
+  "properties": {
+    "iteration": {"type": "array", "items": {"type": "integer", "minimum": 0}, "description": "Iterations"},
+    "success_rate": {"type": "array", "items": {"type": "number"}, "description": "Success rate of each iteration's model on the test and validation tasks (%)"},
+    "mean_path_length": {"type": "array", "items": {"type": ["number", "null"]}, "description": "Mean length of its successful paths (m)"}
+  }
+}"#;
+
+/// One `/refine/curve` message: the curve so far, column by column.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct RefineCurve {
+    /// Iterations.
+    pub iteration: Vec<usize>,
+    /// Success rates (%).
+    pub success_rate: Vec<f64>,
+    /// Mean lengths of the successful paths (m).
+    pub mean_path_length: Vec<Option<f64>>,
+}
+
+impl RefineCurve {
+    /// The curve of these points, in their order.
+    pub fn of(points: &[RefineProgress]) -> Self {
+        RefineCurve {
+            iteration: points.iter().map(|p| p.iteration).collect(),
+            success_rate: points.iter().map(|p| p.success_rate).collect(),
+            mean_path_length: points.iter().map(|p| p.mean_path_length).collect(),
+        }
+    }
+}
+
 /// One `/refine/progress` message.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct RefineProgress {
@@ -157,27 +199,43 @@ impl Shared {
     }
 }
 
-struct Listener(Arc<Shared>);
+/// `/refine/curve` and its last message, resent to each new subscriber.
+struct Curve {
+    channel: Arc<RawChannel>,
+    last: Mutex<Option<(u64, Vec<u8>)>>,
+}
+
+struct Listener {
+    shared: Arc<Shared>,
+    curve: Arc<Curve>,
+}
 
 impl ServerListener for Listener {
-    fn on_subscribe(&self, _client: Client, channel: ChannelView) {
+    fn on_subscribe(&self, client: Client, channel: ChannelView) {
         let scene = channel.topic() == "/scene";
-        self.0.update(|c| {
+        if channel.topic() == "/refine/curve"
+            && let Ok(last) = self.curve.last.lock()
+            && let Some((ns, json)) = last.as_ref()
+        {
+            // To this client only: the others have it already.
+            self.curve.channel.log_with_meta_to_sink(json, PartialMetadata::with_log_time(*ns), client.sink_id());
+        }
+        self.shared.update(|c| {
             c.subscriptions += 1;
             c.fresh |= scene;
         });
     }
 
     fn on_unsubscribe(&self, _client: Client, _channel: ChannelView) {
-        self.0.update(|c| c.subscriptions = c.subscriptions.saturating_sub(1));
+        self.shared.update(|c| c.subscriptions = c.subscriptions.saturating_sub(1));
     }
 
     fn on_client_connect(&self) {
-        self.0.update(|c| c.connected += 1);
+        self.shared.update(|c| c.connected += 1);
     }
 
     fn on_client_disconnect(&self) {
-        self.0.update(|c| c.connected = c.connected.saturating_sub(1));
+        self.shared.update(|c| c.connected = c.connected.saturating_sub(1));
     }
 }
 
@@ -186,6 +244,7 @@ impl ServerListener for Listener {
 pub struct LiveView {
     topics: EpisodeTopics,
     progress: Arc<RawChannel>,
+    curve: Arc<Curve>,
     server: Mutex<Option<WebSocketServerHandle>>,
     _context: Arc<Context>,
     shared: Arc<Shared>,
@@ -234,17 +293,27 @@ impl LiveView {
             .schema(Schema::new(REFINE_PROGRESS, "jsonschema", REFINE_PROGRESS_SCHEMA.as_bytes()))
             .build_raw()
             .map_err(|e| LiveError::Encode(e.to_string()))?;
+        let curve = Arc::new(Curve {
+            channel: context
+                .channel_builder("/refine/curve")
+                .message_encoding("json")
+                .schema(Schema::new(REFINE_CURVE, "jsonschema", REFINE_CURVE_SCHEMA.as_bytes()))
+                .build_raw()
+                .map_err(|e| LiveError::Encode(e.to_string()))?,
+            last: Mutex::new(None),
+        });
         let server = WebSocketServer::new()
             .name(concat!("ftrnav ", env!("CARGO_PKG_VERSION")))
             .bind(host.clone(), port)
             .context(&context)
-            .listener(Arc::new(Listener(shared.clone())))
+            .listener(Arc::new(Listener { shared: shared.clone(), curve: curve.clone() }))
             .message_backlog_size(BACKLOG)
             .start_blocking()
             .map_err(|e| LiveError::Server { addr: addr.to_string(), message: e.to_string() })?;
         Ok(LiveView {
             topics,
             progress,
+            curve,
             server: Mutex::new(Some(server)),
             _context: context,
             shared,
@@ -368,6 +437,20 @@ impl LiveView {
         }
         self.end(ep, stage, rec.final_pose);
         Ok(true)
+    }
+
+    /// Sends the curve so far on `/refine/curve` (and keeps it for clients
+    /// that subscribe later).
+    pub fn refine_curve(&self, curve: &RefineCurve) -> Result<(), LiveError> {
+        let json = serde_json::to_vec(curve).map_err(|e| LiveError::Encode(e.to_string()))?;
+        let ns = self.now();
+        // Under the lock, so that a client subscribing meanwhile never gets
+        // an older curve after this one (at worst this one twice).
+        let mut last =
+            self.curve.last.lock().map_err(|_| LiveError::Encode("/refine/curve: a poisoned lock".into()))?;
+        self.curve.channel.log_with_meta(&json, PartialMetadata::with_log_time(ns));
+        *last = Some((ns, json));
+        Ok(())
     }
 
     /// Sends one `/refine/progress` message.
