@@ -3,7 +3,7 @@
 //! | item | value |
 //! |---|---|
 //! | header profile | `ftrnav` |
-//! | metadata record `ftrnav.dataset` | `format_version` (= [`DATASET_FORMAT_VERSION`]), `info` (the [`DatasetInfo`](crate::DatasetInfo) as JSON), `train_sequences`, `test_sequences` |
+//! | metadata record `ftrnav.dataset` | `format_version` (= [`DATASET_FORMAT_VERSION`]), `info` (the [`DatasetInfo`] as JSON), `train_sequences`, `test_sequences` |
 //! | channel `/dataset/train`, `/dataset/test` | schema `ftrnav.Sequence` (JSON Schema below), message encoding `json` |
 //! | message | one [`Sequence`]: `meta` (episode, map, controller, seed, start {x, y, theta}, goal, mirrored, split, outcome), `inputs` (rows of the 7 Table 3 inputs), `omega` |
 //! | log time | the sequence's index in the file, in seconds (so tools show one per second) |

@@ -35,9 +35,9 @@ pub enum SuiteKind {
     /// that `pretrain` and `refine` select on.
     Fig10,
     /// Procedural worlds of the validation split
-    /// ([`ftrnav_map::generate`], `mixed`, [`GENERATED_VAL_WORLDS`] worlds).
+    /// ([`ftrnav_map::generate`], `mixed`, `GENERATED_VAL_WORLDS` worlds).
     GenVal,
-    /// Procedural worlds of the test split ([`GENERATED_TEST_WORLDS`]).
+    /// Procedural worlds of the test split (`GENERATED_TEST_WORLDS`).
     GenTest,
     /// Procedural `grid` and `warehouse` worlds (alternating) of the
     /// validation split: the structure of MovingAI grids and building maps.
@@ -761,7 +761,7 @@ impl Suite {
     /// `warehouse` in turn (`grid-*`) or `clutter` and `rooms` in turn with
     /// [`DYNAMIC_MOVERS`] movers, each world once per [`DYNAMIC_FACTORS`]
     /// speed as in `dynamic` (`dyn-*`),
-    /// [`GENERATED_PAIRS`] sampled pairs each plus a trap world's escape
+    /// `GENERATED_PAIRS` sampled pairs each plus a trap world's escape
     /// tasks, only pairs joined by an A* path. `worlds` caps the number of
     /// worlds.
     pub fn generated(kind: SuiteKind, worlds: Option<usize>, seed: u64) -> Result<Suite, EvalError> {

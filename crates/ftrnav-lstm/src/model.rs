@@ -269,7 +269,7 @@ impl Weights {
         w
     }
 
-    /// SHA-256 over the tensors in [`Weights::named`] order: for each, the
+    /// SHA-256 over the tensors in `Weights::named` order: for each, the
     /// name's UTF-8 bytes, a 0 byte, each dimension as a little-endian
     /// u64, then the values as little-endian f32. Lowercase hex.
     pub fn digest(&self) -> String {

@@ -256,7 +256,7 @@ impl Refiner {
     /// `mix_seed(&[seed, i, p, a])`, and a pair's paths are the first
     /// successes in attempt order, so the result does not depend on how
     /// the attempts are spread over waves or threads. Waves run in parallel
-    /// through [`run_batch`].
+    /// through [`run_batch`](ftrnav_world::run_batch).
     pub fn rollouts(
         &self,
         model: &Model,

@@ -121,7 +121,7 @@ impl CostField {
     }
 
     /// [`CostField::from_grid`] for one robot at `start`: Dijkstra stops
-    /// once every cell up to [`TOWARD_SLACK`] costlier than the cells
+    /// once every cell up to `TOWARD_SLACK` costlier than the cells
     /// within 0.6 m of `start` is settled, and the rest read unreachable.
     /// Every cell on the path from `start` (and from wherever the robot
     /// drifts up to that slack) has its exact cost, so [`CostField::carrot`]
@@ -134,7 +134,7 @@ impl CostField {
     /// [`CostField::from_grid_toward`] searched as A* from the goal toward
     /// `start` (the octile distance to `start` as the heuristic, consistent
     /// because no step costs less than its length): it settles only the
-    /// cells with `cost + distance to start` up to [`TOWARD_SLACK`] above
+    /// cells with `cost + distance to start` up to `TOWARD_SLACK` above
     /// the start's, an ellipse around the best path instead of a disc
     /// round the goal, each with the same exact cost. Every cell on the
     /// descent from a settled cell is settled too, so carrots and paths

@@ -1,6 +1,6 @@
 //! The simulated world of ftrnav and the episode runner.
 //!
-//! - [`World`]: a [`Map`](ftrnav_map::Map) brought to life. Static
+//! - [`World`]: a [`Map`] brought to life. Static
 //!   obstacles and moving obstacles live in a `rapier2d` collision world
 //!   (movers are kinematic bodies moved along their paths every step); the
 //!   lidar casts against a `parry2d` BVH of the static obstacles plus the

@@ -1,7 +1,7 @@
 //! Episode logs: MCAP files that Foxglove opens as they are, and that
 //! [`read_log`] turns back into the recorded steps.
 //!
-//! [`LogWriter`] writes one or more [`EpisodeRecord`]s through the
+//! [`LogWriter`] writes one or more [`EpisodeRecord`](ftrnav_world::EpisodeRecord)s through the
 //! Foxglove SDK (its MCAP sink on a private context); it only reads them,
 //! so recording never changes a result. What Foxglove's 3D panel draws is
 //! in the SDK's typed messages and its default encoding (message encoding
@@ -16,7 +16,7 @@
 //! | `/tf` | `foxglove.FrameTransform` | every step, and once more at the end | `world` → `robot`: translation (x, y, 0), rotation θ about z; the last one is the pose after the last step |
 //! | `/scan` | `foxglove.LaserScan` | every step | frame `robot`, identity pose, `start_angle` = −fov/2 (beam 0, rightmost) … `end_angle` = +fov/2, the raw ranges, no intensities |
 //! | `/features` | `ftrnav.StepFeatures` | every step | episode and step index, the pose (exact), the seven inputs by name (`d_L` … `r_GR`), the executed action (v, ω) and the decision time (ns) |
-//! | `/scene` | `foxglove.SceneUpdate` | episode start; then every step and at the end if the map has movers | at the start: delete everything, then the static obstacles (`obstacle/<i>`: boxes and walls as cubes, discs as cylinders, polygons as triangle-list prisms), the boundary walls (`bounds/<i>`), the robot body (`robot`, a cylinder and heading arrow locked to frame `robot`) and the movers; afterwards only the movers (`mover/<i>`) where [`Mover::position_at`] puts them at that step. Ids are stable, so each update replaces the last |
+//! | `/scene` | `foxglove.SceneUpdate` | episode start; then every step and at the end if the map has movers | at the start: delete everything, then the static obstacles (`obstacle/<i>`: boxes and walls as cubes, discs as cylinders, polygons as triangle-list prisms), the boundary walls (`bounds/<i>`), the robot body (`robot`, a cylinder and heading arrow locked to frame `robot`) and the movers; afterwards only the movers (`mover/<i>`) where [`Mover::position_at`](ftrnav_map::Mover::position_at) puts them at that step. Ids are stable, so each update replaces the last |
 //! | `/goal` | `foxglove.PoseInFrame` | episode start | the goal point in frame `world`, identity orientation |
 //! | `/path` | `foxglove.PosesInFrame` | episode end, once | the whole path in frame `world`: the pose of every step, then the final pose (written once rather than growing every step, which would cost O(steps²)) |
 //!
@@ -34,7 +34,7 @@
 //! episode, since Foxglove's message types have no field for it: `index`,
 //! `map`, `controller`, `seed`, `outcome`, `steps`, `path_length`,
 //! `turn_max`, `decision_us_mean`, `start` (JSON pose), `goal` (JSON
-//! `[x, y]`), `final_pose`, `record_digest` ([`EpisodeRecord::digest`]),
+//! `[x, y]`), `final_pose`, `record_digest` ([`EpisodeRecord::digest`](ftrnav_world::EpisodeRecord::digest)),
 //! `first_log_time` and `last_log_time` (ns), plus the caller's `extra`
 //! entries (model digest, program version …); on a clash the recorded
 //! values win.

@@ -31,7 +31,7 @@ pub struct Log {
 pub struct LoggedEpisode {
     /// Its index in the log.
     pub index: u32,
-    /// Its `ftrnav.episode` record (see the [module docs](self)).
+    /// Its `ftrnav.episode` record (see the [module docs](crate::log)).
     pub meta: BTreeMap<String, String>,
     /// Every step, in order.
     pub steps: Vec<LoggedStep>,
@@ -108,7 +108,7 @@ fn tf_xy(m: &McapMessage) -> Result<(f32, f32), String> {
 }
 
 /// Reads a log written by [`LogWriter`], of this format or of format 1
-/// (JSON messages, ftrnav 0.1 before the SDK; see the [module docs](self)). A
+/// (JSON messages, ftrnav 0.1 before the SDK; see the [module docs](crate::log)). A
 /// truncated or corrupt file, an MCAP that is not an ftrnav log (a
 /// dataset, say), a format version newer than this build's, or channels
 /// that disagree with each other or with the metadata are errors naming

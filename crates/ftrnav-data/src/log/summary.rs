@@ -53,7 +53,7 @@ pub struct ChannelSummary {
     pub messages: usize,
 }
 
-/// The summary of a log read by [`read_log`].
+/// The summary of a log read by [`read_log`](crate::read_log).
 pub fn log_summary(log: &Log) -> LogSummary {
     let text = |m: &BTreeMap<String, String>, k: &str| m.get(k).cloned().unwrap_or_default();
     let episodes: Vec<EpisodeSummary> = log

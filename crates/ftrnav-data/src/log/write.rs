@@ -15,7 +15,7 @@ use crate::DataError;
 use crate::mcap_io::PROFILE;
 use crate::topics::{EpisodeTopics, Stage};
 
-/// Writes episode logs (see the [module docs](self) for the layout).
+/// Writes episode logs (see the [module docs](crate::log) for the layout).
 ///
 /// Each writer has its own Foxglove [`Context`] with one MCAP sink, so
 /// writers never see each other's messages and nothing reaches a live

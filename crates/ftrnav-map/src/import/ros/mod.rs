@@ -11,9 +11,9 @@
 //! ```
 //!
 //! Every key but `mode` is required, as in `map_server`; other keys are
-//! ignored. The YAML is read with `saphyr-parser` ([`yaml`]), which must
+//! ignored. The YAML is read with `saphyr-parser` (`yaml.rs`), which must
 //! find one flat mapping of scalars and lists of scalars, as `map_server`
-//! files are; the image with the `image` crate's PNM decoder ([`pgm`]).
+//! files are; the image with the `image` crate's PNM decoder (`pgm.rs`).
 //!
 //! **Pixels → cells** (ROS 2 Nav2 `map_io` semantics, which ROS 1
 //! `map_server` shares except where noted). A sample `v` of a PGM with
