@@ -49,8 +49,9 @@ fn wait(py: Python<'_>, timeout: Option<f64>, mut poll: impl FnMut(Duration) -> 
 impl Drop for PyLiveView {
     fn drop(&mut self) {
         if let Some(view) = self.view.take() {
-            // Collected with the GIL held: stop the server without it.
-            Python::attach(|py| py.detach(move || view.close()));
+            // Collected with the GIL held: let go of the view without it (a
+            // Simulator may still hold it; the last holder stops the server).
+            Python::attach(|py| py.detach(move || drop(view)));
         }
     }
 }

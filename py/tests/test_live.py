@@ -55,10 +55,14 @@ class Client:
                     self.channels[c["id"]] = c
         return {c["topic"]: c for c in self.channels.values()}
 
-    def subscribe_all(self, view):
-        """Subscribes to every advertised channel; returns once `view` has them all."""
+    def subscribe_all(self, view=None):
+        """Subscribes to every advertised channel; returns once `view` (if
+        given) has them all."""
         subs = [{"id": i, "channelId": cid} for i, cid in enumerate(self.channels)]
         self.subs = {i: self.channels[cid] for i, cid in enumerate(self.channels)}
+        if view is None:
+            self.ws.send(json.dumps({"op": "subscribe", "subscriptions": subs}))
+            return
         before = view.subscriptions
         self.ws.send(json.dumps({"op": "subscribe", "subscriptions": subs}))
         deadline = time.monotonic() + 10
@@ -287,3 +291,24 @@ def test_close_frees_the_port_while_a_simulator_holds_the_view(empty, seeker):
     again.close()
     # The simulator goes on; its steps go nowhere.
     assert sim.step(*seeker(obs["features"], obs["scan"]))["outcome"] is None
+
+
+def test_a_simulator_keeps_the_view_serving_after_its_object_is_gone(empty):
+    """Collecting the LiveView object does not stop a server a Simulator still streams to."""
+    import gc
+
+    v = ftrnav.LiveView("127.0.0.1:0")
+    url = v.url
+    sim = ftrnav.Simulator(empty, live=v)
+    del v
+    gc.collect()
+    c = Client(url)
+    try:
+        c.advertised(EPISODE_TOPICS)
+        c.subscribe_all()
+        time.sleep(0.5)
+        sim.reset(seed=0, pair=0)
+        got = c.messages(lambda t, _: t == "/goal", timeout=10)
+        assert "/scene" in {t for t, _, _ in got}
+    finally:
+        c.close()

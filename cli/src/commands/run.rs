@@ -151,9 +151,9 @@ fn stream(
         .map_err(|e| anyhow::anyhow!("--live: {e}"))?;
     if whole {
         say(&format!("live: streamed {} steps; serving until the client disconnects", rec.steps.len()));
-        view.wait_until_no_clients(None);
     } else {
-        say("live: the client left before the end of the episode");
+        say("live: the stream stopped early (no topic subscribed); serving until the client disconnects");
     }
+    view.wait_until_no_clients(None);
     Ok(())
 }

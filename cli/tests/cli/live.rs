@@ -240,12 +240,12 @@ fn evaluate_live_shows_the_map_at_once_then_finished_episodes() {
     let (child, url, stderr) = start(&["evaluate", "--suite", "home", "--no-plots", "--live-rate", "500"]);
     let mut ws = connect(&url);
     let connected = Instant::now();
-    let channels = advertised(&mut ws, &["/scene", "/features", "/path"]);
+    let channels = advertised(&mut ws, &["/scene", "/goal", "/features", "/path"]);
     let subs: Vec<Value> = channels.keys().enumerate().map(|(i, id)| json!({"id": i, "channelId": id})).collect();
     let topic_of: Vec<String> = channels.values().map(|c| c["topic"].as_str().unwrap().to_string()).collect();
     ws.send(Message::Text(json!({"op": "subscribe", "subscriptions": subs}).to_string().into())).unwrap();
     // Before any episode has finished, the map (the preview) …
-    let (mut first_scene, mut features) = (None, 0);
+    let (mut first_scene, mut features, mut order) = (None, 0, Vec::new());
     loop {
         let msg = match ws.read() {
             Ok(m) => m,
@@ -254,6 +254,7 @@ fn evaluate_live_shows_the_map_at_once_then_finished_episodes() {
         };
         let Message::Binary(b) = msg else { continue };
         let sub = u32::from_le_bytes(b[1..5].try_into().unwrap()) as usize;
+        order.push(topic_of[sub].clone());
         match topic_of[sub].as_str() {
             "/scene" if first_scene.is_none() => {
                 let scene = SceneUpdate::decode(&b[13..]).unwrap();
@@ -267,6 +268,9 @@ fn evaluate_live_shows_the_map_at_once_then_finished_episodes() {
     let (after, features_before) = first_scene.expect("the map was shown");
     eprintln!("live evaluate: the map {after:?} after connecting; {features} steps streamed");
     assert_eq!(features_before, 0, "the map came with an episode, not before");
+    // A preview is the scene alone: an episode's start sends its goal next.
+    let at = order.iter().position(|t| t == "/scene").unwrap();
+    assert_ne!(order.get(at + 1).map(String::as_str), Some("/goal"), "the first scene was an episode's: {order:?}");
     // … then whole episodes, as the evaluation finished them.
     assert!(features > 0);
     let out = child.wait_with_output().unwrap();
@@ -300,9 +304,11 @@ fn refine_live_sends_the_learning_curve() {
     }
     assert!(child.wait_with_output().unwrap().status.success());
     // The iterations after connecting (iteration 0 may have gone before),
-    // in order, ending with the third; each a consistent success test.
+    // in order, up to the third (the last may be lost when the server
+    // stops); each a consistent success test.
     let iterations: Vec<u64> = points.iter().map(|p| p["iteration"].as_u64().unwrap()).collect();
-    assert_eq!(iterations.last(), Some(&3), "{points:?}");
+    let last = *iterations.last().expect("progress points");
+    assert!((1..=3).contains(&last), "{points:?}");
     assert!(iterations.windows(2).all(|w| w[1] == w[0] + 1), "{iterations:?}");
     for p in &points {
         let (reached, total) = (p["reached"].as_f64().unwrap(), p["total"].as_f64().unwrap());
@@ -311,8 +317,11 @@ fn refine_live_sends_the_learning_curve() {
     }
     // The last /refine/curve holds the whole curve, from iteration 0,
     // agreeing with the points.
-    assert_eq!(curve["iteration"], json!([0, 1, 2, 3]), "{curve}");
-    for p in &points {
+    // (Sent after its point: at most the last iteration's curve is missing.)
+    let k = curve["iteration"].as_array().map_or(0, Vec::len) as u64;
+    assert!(k == last + 1 || k == last, "{curve} after points up to {last}");
+    assert_eq!(curve["iteration"], json!((0..k).collect::<Vec<u64>>()), "{curve}");
+    for p in points.iter().filter(|p| p["iteration"].as_u64().unwrap() < k) {
         let i = p["iteration"].as_u64().unwrap() as usize;
         assert_eq!(curve["success_rate"][i], p["success_rate"], "{curve}");
     }

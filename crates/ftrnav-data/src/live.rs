@@ -50,7 +50,7 @@ pub const DEFAULT_RATE: f32 = 5.0;
 /// queue is lossy so that a slow client never slows the sender).
 pub const BACKLOG: usize = 16_384;
 /// How long [`LiveView::close`] lets connected clients' queues drain.
-const DRAIN: Duration = Duration::from_millis(250);
+const DRAIN: Duration = Duration::from_millis(500);
 /// The longest a paced sleep goes without looking at its stop flag.
 const SLICE: Duration = Duration::from_millis(50);
 /// Name of the `/refine/progress` schema.
