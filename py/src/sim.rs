@@ -60,12 +60,6 @@ fn wants_global(global_planner: Option<&str>) -> PyResult<bool> {
     }
 }
 
-/// What [`Simulator::stream`] sends.
-enum Stream {
-    Start,
-    Step,
-}
-
 impl Simulator {
     fn episode(&self) -> PyResult<&Episode> {
         self.episode.as_ref().ok_or_else(|| bad("no episode yet: call reset() first"))
@@ -80,26 +74,25 @@ impl Simulator {
         Ok(())
     }
 
-    /// `live=`: the episode's start, its last step, or its end.
-    fn stream(&mut self, what: Stream) -> PyResult<()> {
-        let Some((view, live_ep)) = self.live.as_mut() else { return Ok(()) };
-        let Some(ep) = self.episode.as_ref() else { return Ok(()) };
+    /// `live=`: the start of the episode just reset.
+    fn stream_start(&mut self) {
+        let (Some((view, live_ep)), Some(ep)) = (self.live.as_mut(), self.episode.as_ref()) else { return };
         let stage = Stage { map: &self.map, profile: self.world.profile(), episode: self.episodes.saturating_sub(1) };
-        match what {
-            Stream::Start => {
-                let g = ep.setup().goal;
-                *live_ep = Some(view.begin(stage, [g.x, g.y]));
-            }
-            Stream::Step => {
-                if let (Some(le), Some(s)) = (live_ep.as_mut(), ep.steps().last()) {
-                    view.step(le, stage, s).map_err(to_py)?;
-                }
-                if ep.outcome().is_some()
-                    && let Some(le) = live_ep.take()
-                {
-                    view.end(le, stage, ep.pose());
-                }
-            }
+        let g = ep.setup().goal;
+        *live_ep = Some(view.begin(stage, [g.x, g.y]));
+    }
+
+    /// `live=`: the step just taken, and the end once the episode is over.
+    fn stream_step(&mut self) -> PyResult<()> {
+        let (Some((view, live_ep)), Some(ep)) = (self.live.as_mut(), self.episode.as_ref()) else { return Ok(()) };
+        let stage = Stage { map: &self.map, profile: self.world.profile(), episode: self.episodes.saturating_sub(1) };
+        if let (Some(le), Some(s)) = (live_ep.as_mut(), ep.steps().last()) {
+            view.step(le, stage, s).map_err(to_py)?;
+        }
+        if ep.outcome().is_some()
+            && let Some(le) = live_ep.take()
+        {
+            view.end(le, stage, ep.pose());
         }
         Ok(())
     }
@@ -166,7 +159,7 @@ impl Simulator {
         }
         self.episode = Some(ep);
         self.episodes += 1;
-        self.stream(Stream::Start)?;
+        self.stream_start();
         self.plan()?;
         self.observed(py)
     }
@@ -185,7 +178,7 @@ impl Simulator {
         let r = ep.apply(&mut self.world, Action { v, omega }, 0).map_err(to_py)?;
         let done = ep.steps().last().map(|s| s.action).unwrap_or_default();
         let outcome = ep.outcome().map(|o| o.as_str());
-        self.stream(Stream::Step)?;
+        self.stream_step()?;
         self.plan()?;
         let d = PyDict::new(py);
         d.set_item("action", (done.v, done.omega))?;

@@ -35,12 +35,12 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use foxglove::websocket::{ChannelView, Client, ServerListener};
-use foxglove::{Context, PartialMetadata, RawChannel, Schema, WebSocketServer, WebSocketServerHandle};
+use foxglove::{Context, PartialMetadata, RawChannel, WebSocketServer, WebSocketServerHandle};
 use ftrnav_map::{Map, RobotProfile};
 use ftrnav_world::{EpisodeRecord, Pose, StepRecord};
 use serde::Serialize;
 
-use crate::topics::{EpisodeTopics, Stage};
+use crate::topics::{EpisodeTopics, Stage, json_channel};
 
 /// The default address of `--live`.
 pub const DEFAULT_ADDR: &str = "127.0.0.1:8765";
@@ -172,8 +172,8 @@ impl Shared {
         self.changed.notify_all();
     }
 
-    /// Whether a client subscribed since the scene was last sent (and
-    /// clears it).
+    /// Whether a client subscribed to `/scene` since the scene was last
+    /// sent (and clears it).
     fn take_fresh(&self) -> bool {
         self.clients.lock().map(|mut c| std::mem::take(&mut c.fresh)).unwrap_or(false)
     }
@@ -287,19 +287,11 @@ impl LiveView {
         let context = Context::new();
         let shared = Arc::new(Shared::default());
         let topics = EpisodeTopics::new(&context).map_err(|e| LiveError::Encode(e.to_string()))?;
-        let progress = context
-            .channel_builder("/refine/progress")
-            .message_encoding("json")
-            .schema(Schema::new(REFINE_PROGRESS, "jsonschema", REFINE_PROGRESS_SCHEMA.as_bytes()))
-            .build_raw()
-            .map_err(|e| LiveError::Encode(e.to_string()))?;
+        let encode = |e: foxglove::FoxgloveError| LiveError::Encode(e.to_string());
+        let progress =
+            json_channel(&context, "/refine/progress", REFINE_PROGRESS, REFINE_PROGRESS_SCHEMA).map_err(encode)?;
         let curve = Arc::new(Curve {
-            channel: context
-                .channel_builder("/refine/curve")
-                .message_encoding("json")
-                .schema(Schema::new(REFINE_CURVE, "jsonschema", REFINE_CURVE_SCHEMA.as_bytes()))
-                .build_raw()
-                .map_err(|e| LiveError::Encode(e.to_string()))?,
+            channel: json_channel(&context, "/refine/curve", REFINE_CURVE, REFINE_CURVE_SCHEMA).map_err(encode)?,
             last: Mutex::new(None),
         });
         let server = WebSocketServer::new()
@@ -402,12 +394,7 @@ impl LiveView {
 
     /// Ends the episode: the final pose, the movers then, the whole path.
     pub fn end(&self, ep: LiveEpisode, stage: Stage<'_>, final_pose: Pose) {
-        let ns = self.now();
-        self.topics.pose(ns, final_pose);
-        if !ep.poses.is_empty() {
-            self.topics.movers(ns, stage, ep.poses.len() as f32);
-        }
-        self.topics.path(ns, ep.poses.into_iter().chain(std::iter::once(final_pose)));
+        self.topics.end(self.now(), stage, ep.poses.into_iter(), final_pose);
     }
 
     /// Streams a finished episode at the view's pace. Returns early, the

@@ -71,12 +71,7 @@ fn sdk_error(e: foxglove::FoxgloveError) -> DataError {
 impl EpisodeTopics {
     /// The topics, advertised on `ctx`.
     pub fn new(ctx: &Arc<Context>) -> Result<Self, DataError> {
-        let features = ctx
-            .channel_builder("/features")
-            .message_encoding("json")
-            .schema(Schema::new(STEP_FEATURES, "jsonschema", STEP_FEATURES_SCHEMA.as_bytes()))
-            .build_raw()
-            .map_err(sdk_error)?;
+        let features = json_channel(ctx, "/features", STEP_FEATURES, STEP_FEATURES_SCHEMA).map_err(sdk_error)?;
         Ok(EpisodeTopics {
             tf: ctx.channel_builder("/tf").build(),
             scan: ctx.channel_builder("/scan").build(),
@@ -163,9 +158,21 @@ impl EpisodeTopics {
         }
     }
 
-    /// The robot's pose alone on `/tf` (the pose after the last step).
-    pub fn pose(&self, ns: u64, pose: RobotPose) {
-        self.tf.log_with_time(&transform(timestamp(ns), pose), ns);
+    /// The end of an episode at log time `ns`, after one step at each of
+    /// `poses`: the final pose on `/tf`, the movers then (where there were
+    /// steps), and the whole path (`poses`, then the final pose).
+    pub fn end(
+        &self,
+        ns: u64,
+        stage: Stage<'_>,
+        poses: impl ExactSizeIterator<Item = RobotPose>,
+        final_pose: RobotPose,
+    ) {
+        self.tf.log_with_time(&transform(timestamp(ns), final_pose), ns);
+        if poses.len() > 0 {
+            self.movers(ns, stage, poses.len() as f32);
+        }
+        self.path(ns, poses.chain(std::iter::once(final_pose)));
     }
 
     /// The path `poses` on `/path`, in frame `world`.
@@ -174,6 +181,20 @@ impl EpisodeTopics {
         let msg = PosesInFrame { timestamp: Some(timestamp(ns)), frame_id: WORLD.into(), poses };
         self.path.log_with_time(&msg, ns);
     }
+}
+
+/// A JSON channel with its JSON Schema, on `ctx`: how ftrnav's own
+/// messages (`/features`, the refinement's curve) are advertised.
+pub(crate) fn json_channel(
+    ctx: &Arc<Context>,
+    topic: &str,
+    schema_name: &str,
+    schema: &'static str,
+) -> Result<Arc<RawChannel>, foxglove::FoxgloveError> {
+    ctx.channel_builder(topic)
+        .message_encoding("json")
+        .schema(Schema::new(schema_name, "jsonschema", schema.as_bytes()))
+        .build_raw()
 }
 
 /// A log time (ns) as a Foxglove timestamp.

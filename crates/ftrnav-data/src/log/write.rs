@@ -111,11 +111,7 @@ impl LogWriter {
         for (k, s) in rec.steps.iter().enumerate() {
             self.topics.step(at(k as u64), stage, k, s)?;
         }
-        self.topics.pose(t_end, rec.final_pose);
-        if n > 0 {
-            self.topics.movers(t_end, stage, n as f32);
-        }
-        self.topics.path(t_end, rec.steps.iter().map(|s| s.pose).chain(std::iter::once(rec.final_pose)));
+        self.topics.end(t_end, stage, rec.steps.iter().map(|s| s.pose), rec.final_pose);
 
         let mut meta = extra.clone();
         let s = &rec.summary;
