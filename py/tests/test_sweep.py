@@ -118,6 +118,29 @@ def test_a_stale_task_folder_is_removed_and_an_interrupted_task_reruns(tmp_path)
     assert artefacts(tmp_path / "out") == before
 
 
+def test_what_a_killed_attempt_left_during_the_sweep_is_gone_when_it_ends(tmp_path, monkeypatch):
+    """On Ray, a worker killed mid-task leaves its private folder (a model
+    already in it) and the task is retried elsewhere; the finished sweep
+    holds only the finished tasks, as the serial one does."""
+    from ftrnav.sweep import _cells
+
+    spec = write(tmp_path, PIPELINE)
+    (tmp_path / "ref").mkdir()
+    sweep.run(write(tmp_path / "ref", PIPELINE), "serial", progress=False)
+    pretrain = _cells.RUNNERS["pretrain"]
+
+    def killed_once_then_retried(settings, inputs, out, threads):
+        dead = out.parent / f"{_cells.TMP_PREFIX}{out.name[len(_cells.TMP_PREFIX):]}-killed"
+        dead.mkdir()
+        (dead / "model").write_bytes(b"half of a model")
+        return pretrain(settings, inputs, out, threads)
+
+    monkeypatch.setitem(_cells.RUNNERS, "pretrain", killed_once_then_retried)
+    sweep.run(spec, "serial", progress=False)
+    assert not list((tmp_path / "out" / "cells").glob(".tmp-*"))
+    assert artefacts(tmp_path / "out") == artefacts(tmp_path / "ref" / "out")
+
+
 def test_a_failing_task_is_reported_and_the_others_are_kept(tmp_path):
     bad = PIPELINE.replace('"pretrain.seed" = [0, 1]', '"pretrain.hidden" = ["L8", "Q8"]')
     spec = write(tmp_path, bad)

@@ -195,5 +195,6 @@ def test_killing_the_second_nodes_workers_mid_sweep_changes_nothing(headless_clu
     assert not errors, errors
     assert len(killed) == 2, f"expected two tasks of the second node killed mid-run, killed {killed}"
     assert len(got) == 6 and got.attrs["ran"] == 7
+    assert not list((tmp_path / "out" / "cells").glob(".tmp-*")), "the killed attempts' folders should be gone"
     assert artefacts(tmp_path / "out") == artefacts(out)
     same_table(got, table)

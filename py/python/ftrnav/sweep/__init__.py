@@ -116,6 +116,9 @@ def run(
         backend = "none (every task was done)"
         if todo:
             backend, failures = _execute(todo, address, progress, retries)
+            # Every task has ended: what an attempt killed mid-task left
+            # (a worker or node that died, then a retry elsewhere) goes now.
+            _remove_stale(spec.out)
             if failures:
                 lines = [f"  {t.stage} {t.key} ({t.folder.name}): {why}" for t, why in failures]
                 raise SweepError(
@@ -149,9 +152,11 @@ def _driver_lock(out: Path) -> Iterator[None]:
 
 
 def _remove_stale(out: Path) -> None:
-    """Removes the private folders of tasks a killed driver left. Each is
-    renamed first, so a worker of that driver still running cannot publish
-    it half emptied: its own rename then fails."""
+    """Removes the private folders that killed attempts left: those of a
+    killed driver (on start) and those of workers killed mid-task whose
+    task was retried (once every task has ended). Each is renamed first,
+    so a worker still running cannot publish it half emptied: its own
+    rename then fails."""
     cells = out / "cells"
     if cells.is_dir():
         for p in cells.iterdir():
