@@ -139,7 +139,14 @@ pub fn read_mcap(path: &Path) -> Result<McapIn, DataError> {
     let mut reader = LinearReader::new_with_options(options);
     let mut rest: &[u8] = &bytes;
     while let Some(event) = reader.next_event() {
-        let (opcode, body) = match event.map_err(|e| corrupt(format!("corrupt MCAP: {e}")))? {
+        let (opcode, body) = match event.map_err(|e| match e {
+            // ftrnav writes zstd (or uncompressed) chunks and reads nothing else.
+            mcap::McapError::UnsupportedCompression(kind) => corrupt(format!(
+                "its chunks are compressed with `{kind}`, which ftrnav does not read (it writes zstd): \
+                 recompress it (e.g. `mcap compress --compression zstd` of the mcap CLI)"
+            )),
+            e => corrupt(format!("corrupt MCAP: {e}")),
+        })? {
             LinearReadEvent::ReadRequest(n) => {
                 let k = n.min(rest.len());
                 reader.insert(k).copy_from_slice(&rest[..k]);

@@ -346,6 +346,20 @@ fn truncated_logs_are_refused_naming_the_file() {
     }
 }
 
+/// ftrnav reads zstd and uncompressed chunks only (it builds no lz4):
+/// `tests/data/lz4-chunks.mcap`, ten messages in an lz4 chunk written by
+/// the Python `mcap` package, is refused with the compression named and
+/// what to do, not as corrupt.
+#[test]
+fn lz4_chunks_are_refused_naming_the_compression() {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/lz4-chunks.mcap");
+    let e = read_log(&p).unwrap_err();
+    assert!(matches!(e, DataError::Corrupt { .. }), "{e}");
+    let m = e.to_string();
+    assert!(m.contains("lz4-chunks.mcap") && m.contains("compressed with `lz4`") && m.contains("zstd"), "{m}");
+    assert!(!m.contains("corrupt"), "{m}");
+}
+
 #[test]
 fn a_dataset_is_not_a_log() {
     let dir = tempfile::tempdir().unwrap();
