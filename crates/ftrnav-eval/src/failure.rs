@@ -12,6 +12,16 @@
 //! | `loop` | timeout; moving, but the closest approach to the goal did not improve by [`PROGRESS`] in the last [`WINDOW`] steps: a limit cycle, wall following round and round, a trap it cannot leave |
 //! | `progressing` | timeout while still getting closer: the closest approach improved by at least [`PROGRESS`] in the last [`WINDOW`] steps (the step budget, not the controller, ended it) |
 //!
+//! A `collision_mover` is also told apart by how it came about
+//! ([`MoverContact`], from the movers' known tracks at the moment of
+//! contact):
+//!
+//! | how | rule |
+//! |---|---|
+//! | `behind` | the contact point lay outside the lidar's field of view (more than half of it, 90°, off the heading): the robot could not see the mover there |
+//! | `rammed` | in view, and the mover closed the gap faster than the robot did (its velocity toward the robot above the robot's toward it): the mover drove into the robot |
+//! | `drove_into` | in view, and the robot closed the gap at least as fast as the mover |
+//!
 //! ```
 //! use ftrnav_eval::failure::{FailureKind, classify};
 //! use ftrnav_map::Map;
@@ -40,6 +50,7 @@
 
 use std::fmt;
 
+use ftrnav_geom::{Pose2, Vec2, wrap_angle};
 use ftrnav_map::Map;
 use ftrnav_world::{EpisodeRecord, Outcome};
 use serde::{Deserialize, Serialize};
@@ -108,6 +119,85 @@ impl fmt::Display for FailureKind {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.as_str())
     }
+}
+
+/// How a collision with a mover came about (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MoverContact {
+    /// The contact point was outside the lidar's field of view.
+    Behind,
+    /// In view; the mover closed the gap faster than the robot.
+    Rammed,
+    /// In view; the robot closed the gap at least as fast as the mover.
+    DroveInto,
+}
+
+impl MoverContact {
+    /// Every kind, in report order.
+    pub const ALL: [MoverContact; 3] = [MoverContact::Behind, MoverContact::Rammed, MoverContact::DroveInto];
+
+    /// The name in reports (`behind` …).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            MoverContact::Behind => "behind",
+            MoverContact::Rammed => "rammed",
+            MoverContact::DroveInto => "drove_into",
+        }
+    }
+}
+
+/// Sub-steps of the last step searched for the moment of contact.
+const CONTACT_SAMPLES: usize = 200;
+
+/// How `rec`'s collision with a mover came about; `None` unless
+/// [`classify`] gives [`FailureKind::CollisionMover`] (or no mover comes
+/// within reach of the robot in its last step).
+///
+/// The robot moved in a straight line from its last recorded pose toward
+/// where it stopped, at the commanded `v`; the movers follow their known
+/// tracks. The moment of contact is the first of [`CONTACT_SAMPLES`]
+/// instants of the last step at which a mover's shape comes within the
+/// robot's radius (+ 2 cm); the contact point is that shape's point
+/// nearest the robot's centre.
+pub fn mover_contact(rec: &EpisodeRecord, map: &Map) -> Option<MoverContact> {
+    if classify(rec, map) != Some(FailureKind::CollisionMover) {
+        return None;
+    }
+    let last = rec.steps.last()?;
+    let profile = map.robot_profile();
+    let start = Vec2::new(last.pose.x, last.pose.y);
+    let end = rec.final_pose.position();
+    let heading = Vec2::new(last.pose.theta.cos(), last.pose.theta.sin());
+    let v = last.action.v.max(0.0);
+    let travelled = (end - start).length();
+    let shapes: Vec<_> = map.movers.iter().map(|m| m.shape.to_placed().ok()).collect();
+    let t0 = last.step as f32;
+    let robot_at = |s: f32| if v > 1e-6 { start + heading * (v * s).min(travelled) } else { start };
+    let (s, m, point) = (0..=CONTACT_SAMPLES).find_map(|k| {
+        let s = k as f32 / CONTACT_SAMPLES as f32;
+        let r = robot_at(s);
+        map.movers.iter().zip(&shapes).enumerate().find_map(|(i, (mover, local))| {
+            let placed = local.as_ref()?.moved(&Pose2::from_translation(mover.position_at(t0 + s)));
+            let near = placed.shape.project_point(&placed.pose, r, true).point;
+            ((near - r).length() <= profile.radius + 0.02).then_some((s, i, near))
+        })
+    })?;
+    let r = robot_at(s);
+    let mover = &map.movers[m];
+    // Toward the contact: from the centre to the nearest point, or to the
+    // mover's reference point when the centre is already inside it.
+    let toward = if (point - r).length() > 1e-4 { point - r } else { mover.position_at(t0 + s) - r };
+    let n = toward.normalize_or_zero();
+    let bearing = wrap_angle(n.y.atan2(n.x) - last.pose.theta);
+    if bearing.abs().to_degrees() > profile.lidar.fov_deg / 2.0 {
+        return Some(MoverContact::Behind);
+    }
+    let dt = 0.01;
+    let mover_velocity = (mover.position_at(t0 + s + dt) - mover.position_at(t0 + s - dt)) / (2.0 * dt);
+    let robot_closing = if v > 1e-6 && s * v < travelled + 1e-4 { (heading * v).dot(n) } else { 0.0 };
+    let mover_closing = -mover_velocity.dot(n);
+    Some(if mover_closing > robot_closing { MoverContact::Rammed } else { MoverContact::DroveInto })
 }
 
 /// The class of `rec`'s failure on `map`; `None` when it reached the goal.
@@ -199,6 +289,15 @@ pub struct FailureCounts {
     pub loops: usize,
     /// Timed out still approaching.
     pub progressing: usize,
+    /// Of `collision_mover`: contacts outside the lidar's field of view.
+    #[serde(default)]
+    pub mover_behind: usize,
+    /// Of `collision_mover`: the mover, in view, drove into the robot.
+    #[serde(default)]
+    pub mover_rammed: usize,
+    /// Of `collision_mover`: the robot drove into a mover in view.
+    #[serde(default)]
+    pub mover_drove_into: usize,
 }
 
 impl FailureCounts {
@@ -221,7 +320,26 @@ impl FailureCounts {
         }
     }
 
-    /// Every failure counted.
+    /// Counts how one mover collision came about.
+    pub fn add_contact(&mut self, how: MoverContact) {
+        *match how {
+            MoverContact::Behind => &mut self.mover_behind,
+            MoverContact::Rammed => &mut self.mover_rammed,
+            MoverContact::DroveInto => &mut self.mover_drove_into,
+        } += 1;
+    }
+
+    /// How many mover collisions came about so.
+    pub fn contact(&self, how: MoverContact) -> usize {
+        match how {
+            MoverContact::Behind => self.mover_behind,
+            MoverContact::Rammed => self.mover_rammed,
+            MoverContact::DroveInto => self.mover_drove_into,
+        }
+    }
+
+    /// Every failure counted (the mover sub-counts are part of
+    /// `collision_mover`).
     pub fn total(&self) -> usize {
         FailureKind::ALL.iter().map(|k| self.get(*k)).sum()
     }
@@ -330,6 +448,64 @@ mod tests {
         rec.final_pose = Pose::new(4.25, 5.0, 0.0);
         assert_eq!(classify(&rec, &map), Some(FailureKind::CollisionFront));
         assert_eq!(FailureKind::CollisionUnmapped.as_str(), "collision_unmapped");
+    }
+
+    /// A record of one step from `(x, 0)` heading +x at speed `v` that
+    /// ended in a collision at `(x_end, 0)`, on an empty map with one 1 m
+    /// box moving along `waypoints` at `speed`, `phase` m along at step 0.
+    fn hit_by_mover(
+        x: f32,
+        v: f32,
+        x_end: f32,
+        waypoints: Vec<[f32; 2]>,
+        speed: f32,
+        phase: f32,
+    ) -> (EpisodeRecord, Map) {
+        let mut map = Map::new("m", [-200.0, -200.0], [200.0, 200.0]);
+        map.movers.push(ftrnav_map::Mover {
+            name: "box".into(),
+            shape: ftrnav_map::Shape::Box { center: [0.0, 0.0], size: [1.0, 1.0], angle_deg: 0.0 },
+            waypoints,
+            speed,
+            mode: ftrnav_map::MoveMode::PingPong,
+            phase,
+        });
+        let mut rec = timed_out(&[[x, 0.0], [x_end, 0.0]]);
+        rec.outcome = Outcome::Collision;
+        rec.steps[0].action.v = v;
+        (rec, map)
+    }
+
+    #[test]
+    fn mover_collisions_split_by_where_and_who_closed_the_gap() {
+        let r = Map::new("m", [0.0, 0.0], [1.0, 1.0]).robot_profile().radius;
+        // Standing; a box comes from behind at 2 m/step (its centre at
+        // x = −1 at step 0): outside the 180° field of view.
+        let (rec, map) = hit_by_mover(0.0, 0.0, 0.0, vec![[-3.0, 0.0], [3.0, 0.0]], 2.0, 2.0);
+        assert_eq!(classify(&rec, &map), Some(FailureKind::CollisionMover));
+        assert_eq!(mover_contact(&rec, &map), Some(MoverContact::Behind));
+        // Standing; the same box comes at it from the front: rammed.
+        let (rec, map) = hit_by_mover(0.0, 0.0, 0.0, vec![[3.0, 0.0], [-3.0, 0.0]], 2.0, 2.0);
+        assert_eq!(mover_contact(&rec, &map), Some(MoverContact::Rammed));
+        // Driving at 0.5 m/step into a box standing 1 m ahead: it stopped
+        // with its disc touching the box's face at x = 0.5.
+        let (rec, map) = hit_by_mover(0.0, 0.5, 0.5 - r, vec![[1.0, 0.0], [1.0, 5.0]], 0.0, 0.0);
+        assert_eq!(classify(&rec, &map), Some(FailureKind::CollisionMover));
+        assert_eq!(mover_contact(&rec, &map), Some(MoverContact::DroveInto));
+        // Driving at 0.5 into a box that comes at it at 1 m/step (its
+        // face at x = 1.3 at step 0): rammed.
+        let meet = (1.3 - r) / 1.5;
+        let (rec, map) = hit_by_mover(0.0, 0.5, 0.5 * meet, vec![[3.0, 0.0], [-3.0, 0.0]], 1.0, 1.2);
+        assert_eq!(mover_contact(&rec, &map), Some(MoverContact::Rammed));
+        // A static collision has no mover contact.
+        let (mut rec, map) = hit_by_mover(0.0, 0.0, 0.0, vec![[-3.0, 0.0], [3.0, 0.0]], 2.0, 2.0);
+        rec.outcome = Outcome::Timeout;
+        assert_eq!(mover_contact(&rec, &map), None);
+        // Counted apart from the classes.
+        let mut c = FailureCounts::default();
+        c.add(FailureKind::CollisionMover);
+        c.add_contact(MoverContact::Behind);
+        assert_eq!((c.total(), c.contact(MoverContact::Behind), c.contact(MoverContact::Rammed)), (1, 1, 0));
     }
 
     #[test]

@@ -3,7 +3,7 @@
 use ftrnav_world::{EpisodeRecord, Outcome};
 use serde::{Deserialize, Serialize};
 
-use crate::failure::{FailureCounts, FailureKind};
+use crate::failure::{FailureCounts, FailureKind, MoverContact};
 use crate::suite::{BarnSettings, SuiteTask};
 
 /// One episode as the JSON report lists it.
@@ -57,6 +57,9 @@ pub struct EpisodeRow {
     /// Why it failed ([`crate::failure`]); absent for a success.
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub failure: Option<FailureKind>,
+    /// How a collision with a mover came about ([`crate::failure::mover_contact`]).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub mover_contact: Option<MoverContact>,
 }
 
 impl EpisodeRow {
@@ -99,6 +102,7 @@ impl EpisodeRow {
             speed_factor,
             barn_score,
             failure: crate::failure::classify(rec, map),
+            mover_contact: crate::failure::mover_contact(rec, map),
         }
     }
 
@@ -317,6 +321,9 @@ impl Aggregator {
         let mut failures = FailureCounts::default();
         for k in self.rows.iter().filter_map(|r| r.failure) {
             failures.add(k);
+        }
+        for how in self.rows.iter().filter_map(|r| r.mover_contact) {
+            failures.add_contact(how);
         }
         let n = rates.episodes;
         let count = |rate: f64| (rate * n as f64).round() as usize;

@@ -10,7 +10,7 @@ use serde_json::Value;
 use ftrnav_controllers::{ControllerSpec, Missing};
 
 use crate::EvalError;
-use crate::failure::FailureKind;
+use crate::failure::{FailureKind, MoverContact};
 use crate::metrics::ControllerMetrics;
 use crate::stats::{PairedTest, mean_sd};
 use crate::suite::{Suite, SuiteKind};
@@ -304,6 +304,25 @@ impl Report {
                 vec![r.suite.clone(), display_name(&r.controller), format!("{} / {}", r.failures.total(), r.episodes)];
             cells.extend(FailureKind::ALL.iter().map(|k| r.failures.get(*k).to_string()));
             row(&mut out, &cells);
+        }
+        // Mover collisions by how they came about, where there were any.
+        let movers: Vec<_> = self.results.iter().filter(|r| r.failures.collision_mover > 0).collect();
+        if !movers.is_empty() {
+            let _ = writeln!(
+                out,
+                "\nMover collisions by how they came about (`ftrnav_eval::failure::MoverContact`): behind (the \
+                 contact outside the lidar's field of view), rammed (in view, the mover closed the gap faster \
+                 than the robot), drove into (in view, the robot closed it at least as fast).\n"
+            );
+            let mut cols = vec!["suite".to_string(), "controller".to_string(), "collision mover".to_string()];
+            cols.extend(MoverContact::ALL.iter().map(|k| k.as_str().replace('_', " ")));
+            header(&mut out, &cols);
+            for r in movers {
+                let mut cells =
+                    vec![r.suite.clone(), display_name(&r.controller), r.failures.collision_mover.to_string()];
+                cells.extend(MoverContact::ALL.iter().map(|k| r.failures.contact(*k).to_string()));
+                row(&mut out, &cells);
+            }
         }
         // Tasks most controllers fail: where the difficulty lies in the map.
         for s in &self.suites {
