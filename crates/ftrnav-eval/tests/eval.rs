@@ -41,6 +41,7 @@ fn row(outcome: Outcome, path: f32, shortest: Option<f32>, steps: usize, decisio
             Outcome::Collision => Some(ftrnav_eval::failure::FailureKind::CollisionFront),
             Outcome::Timeout => Some(ftrnav_eval::failure::FailureKind::Loop),
         },
+        mover_contact: None,
     }
 }
 
