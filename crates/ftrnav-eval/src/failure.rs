@@ -148,7 +148,7 @@ impl MoverContact {
 }
 
 /// Sub-steps of the last step searched for the moment of contact.
-const CONTACT_SAMPLES: usize = 200;
+pub const CONTACT_SAMPLES: usize = 200;
 
 /// How `rec`'s collision with a mover came about; `None` unless
 /// [`classify`] gives [`FailureKind::CollisionMover`] (or no mover comes
