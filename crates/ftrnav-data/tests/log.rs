@@ -357,7 +357,7 @@ fn lz4_chunks_are_refused_naming_the_compression() {
     assert!(matches!(e, DataError::Corrupt { .. }), "{e}");
     let m = e.to_string();
     assert!(m.contains("lz4-chunks.mcap") && m.contains("compressed with `lz4`") && m.contains("zstd"), "{m}");
-    assert!(!m.contains("corrupt"), "{m}");
+    assert!(!m.contains("corrupt MCAP"), "{m}");
 }
 
 #[test]

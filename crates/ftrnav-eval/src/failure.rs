@@ -18,7 +18,7 @@
 //!
 //! | how | rule |
 //! |---|---|
-//! | `behind` | the contact point lay outside the lidar's field of view (more than half of it, 90°, off the heading): the robot could not see the mover there |
+//! | `behind` | the contact point lay outside the lidar's field of view (more than half of it, 90°, off the heading): the scan did not cover where the mover touched the robot |
 //! | `rammed` | in view, and the mover closed the gap faster than the robot did (its velocity toward the robot above the robot's toward it): the mover drove into the robot |
 //! | `drove_into` | in view, and the robot closed the gap at least as fast as the mover |
 //!
@@ -147,7 +147,7 @@ impl MoverContact {
     }
 }
 
-/// Sub-steps of the last step searched for the moment of contact.
+/// Intervals into which the last step is cut to find the moment of contact.
 pub const CONTACT_SAMPLES: usize = 200;
 
 /// How `rec`'s collision with a mover came about; `None` unless
@@ -156,10 +156,13 @@ pub const CONTACT_SAMPLES: usize = 200;
 ///
 /// The robot moved in a straight line from its last recorded pose toward
 /// where it stopped, at the commanded `v`; the movers follow their known
-/// tracks. The moment of contact is the first of [`CONTACT_SAMPLES`]
-/// instants of the last step at which a mover's shape comes within the
-/// robot's radius (+ 2 cm); the contact point is that shape's point
-/// nearest the robot's centre.
+/// tracks. The moment of contact is the first of [`CONTACT_SAMPLES`] + 1
+/// evenly spaced instants of the last step (both ends included) at which
+/// a mover's shape comes within the robot's radius (+ 2 cm); the contact
+/// point is that shape's point nearest the robot's centre. Where no mover
+/// comes that close (not seen in the suites), the collision has no
+/// contact kind, so the three counts may sum to less than
+/// `collision_mover`.
 pub fn mover_contact(rec: &EpisodeRecord, map: &Map) -> Option<MoverContact> {
     if classify(rec, map) != Some(FailureKind::CollisionMover) {
         return None;
@@ -497,8 +500,19 @@ mod tests {
         let meet = (1.3 - r) / 1.5;
         let (rec, map) = hit_by_mover(0.0, 0.5, 0.5 * meet, vec![[3.0, 0.0], [-3.0, 0.0]], 1.0, 1.2);
         assert_eq!(mover_contact(&rec, &map), Some(MoverContact::Rammed));
-        // A static collision has no mover contact.
-        let (mut rec, map) = hit_by_mover(0.0, 0.0, 0.0, vec![[-3.0, 0.0], [3.0, 0.0]], 2.0, 2.0);
+        // Driving at 0.5 m/step toward a box that comes at it at only 0.2
+        // (its face 0.5 m beyond the disc at step 0): the robot closed the
+        // gap faster.
+        let meet = 0.5 / 0.7;
+        let (rec, map) = hit_by_mover(0.0, 0.5, 0.5 * meet, vec![[3.0, 0.0], [-3.0, 0.0]], 0.2, 2.0 - r);
+        assert_eq!(mover_contact(&rec, &map), Some(MoverContact::DroveInto));
+        // A collision with a static wall, the box far away, and a timeout
+        // have no mover contact.
+        let (mut rec, mut map) = hit_by_mover(0.0, 0.5, 0.5 - r, vec![[-9.0, 9.0], [9.0, 9.0]], 1.0, 0.0);
+        map.obstacles.push(ftrnav_map::Shape::Box { center: [1.0, 0.0], size: [1.0, 1.0], angle_deg: 0.0 });
+        rec.steps[0].scan[18] = 0.5; // the wall straight ahead
+        assert_eq!(classify(&rec, &map), Some(FailureKind::CollisionFront));
+        assert_eq!(mover_contact(&rec, &map), None);
         rec.outcome = Outcome::Timeout;
         assert_eq!(mover_contact(&rec, &map), None);
         // Counted apart from the classes.

@@ -18,7 +18,8 @@ RESULT_FILE = "result.json"
 #: Its format name and version.
 RESULT_FORMAT = "ftrnav-sweep-task"
 RESULT_VERSION = 1
-#: Prefix of the folders of tasks in progress (removed before a sweep runs).
+#: Prefix of the folders of tasks in progress (what killed attempts leave is
+#: removed when a sweep starts and once all its tasks have ended).
 TMP_PREFIX = ".tmp-"
 
 #: The refine settings that are keyword arguments (the maps); the others
