@@ -164,9 +164,19 @@ pub const CONTACT_SAMPLES: usize = 200;
 /// contact kind, so the three counts may sum to less than
 /// `collision_mover`.
 pub fn mover_contact(rec: &EpisodeRecord, map: &Map) -> Option<MoverContact> {
-    if classify(rec, map) != Some(FailureKind::CollisionMover) {
-        return None;
-    }
+    classify_with_contact(rec, map).1
+}
+
+/// [`classify`] and [`mover_contact`] at once, classifying only once (each
+/// classification of a collision builds the map's static scene).
+pub fn classify_with_contact(rec: &EpisodeRecord, map: &Map) -> (Option<FailureKind>, Option<MoverContact>) {
+    let kind = classify(rec, map);
+    let contact = if kind == Some(FailureKind::CollisionMover) { contact_of(rec, map) } else { None };
+    (kind, contact)
+}
+
+/// How a collision already classified as a mover's came about.
+fn contact_of(rec: &EpisodeRecord, map: &Map) -> Option<MoverContact> {
     let last = rec.steps.last()?;
     let profile = map.robot_profile();
     let start = Vec2::new(last.pose.x, last.pose.y);

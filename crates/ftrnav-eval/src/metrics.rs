@@ -75,6 +75,7 @@ impl EpisodeRow {
     ) -> Self {
         let success = rec.outcome == Outcome::Reached;
         let s = &rec.summary;
+        let (failure, mover_contact) = crate::failure::classify_with_contact(rec, map);
         let spl = task.shortest_length.map(|l| ftrnav_baselines::metrics::spl(success, l, s.path_length));
         let barn_score = barn.map(|b| {
             let reference = task.reference_length.or(task.shortest_length);
@@ -101,8 +102,8 @@ impl EpisodeRow {
             plans: s.plans,
             speed_factor,
             barn_score,
-            failure: crate::failure::classify(rec, map),
-            mover_contact: crate::failure::mover_contact(rec, map),
+            failure,
+            mover_contact,
         }
     }
 
