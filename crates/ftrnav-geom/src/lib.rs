@@ -6,7 +6,9 @@
 //!   convex polygon, wall segment with thickness), turned into `parry2d`
 //!   shapes by [`Shape::to_placed`];
 //! - [`StaticScene`]: every static obstacle of a world in one `parry2d`
-//!   bounding-volume hierarchy, for fast ray casts;
+//!   bounding-volume hierarchy, for fast ray casts (boxes, walls and
+//!   discs are cast by parry2d's arithmetic written out: the same bits,
+//!   2.5× faster for a whole scan);
 //! - [`Lidar`]: a planar range scanner with the paper's defaults (37 beams
 //!   from −90° to +90°, 5 m range), optional seeded Gaussian noise, and the
 //!   grouping of beams into the five sectors L, LM, M, RM, R.

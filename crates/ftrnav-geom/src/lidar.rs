@@ -91,6 +91,9 @@ pub struct Lidar {
     dirs: Vec<(f32, f32)>,
     angles: Vec<f32>,
     sector_of: Vec<Sector>,
+    /// The beams of L, LM, M, RM and R as index ranges (the angles rise
+    /// with the index, so each sector's beams are contiguous).
+    spans: [std::ops::Range<usize>; 5],
     noise: Option<Normal<f32>>,
 }
 
@@ -113,7 +116,7 @@ impl Lidar {
         let half = config.fov_deg.to_radians() / 2.0;
         let angles: Vec<f32> = (0..n).map(|i| -half + 2.0 * half * i as f32 / (n - 1) as f32).collect();
         let dirs = angles.iter().map(|a| (a.cos(), a.sin())).collect();
-        let sector_of = angles
+        let sector_of: Vec<Sector> = angles
             .iter()
             .map(|&a| {
                 // Compare in units of the half-view so any fov splits alike.
@@ -136,7 +139,13 @@ impl Lidar {
         } else {
             None
         };
-        Ok(Self { config, dirs, angles, sector_of, noise })
+        let spans = [Sector::L, Sector::LM, Sector::M, Sector::RM, Sector::R].map(|k| {
+            let first = sector_of.iter().position(|s| *s == k).unwrap_or(0);
+            let end = sector_of.iter().rposition(|s| *s == k).map_or(0, |i| i + 1);
+            debug_assert!(sector_of[first..end].iter().all(|s| *s == k), "sector {k:?} is contiguous");
+            first..end.max(first)
+        });
+        Ok(Self { config, dirs, angles, sector_of, spans, noise })
     }
 
     /// The configuration this scanner was built from.
@@ -231,21 +240,16 @@ impl Lidar {
         }
     }
 
-    /// The minimum reading of each sector.
+    /// The minimum reading of each sector; `scan` holds one reading per
+    /// beam, rightmost first (as [`Lidar::scan`] writes it).
     pub fn sectors(&self, scan: &[f32]) -> Sectors {
-        let inf = f32::INFINITY;
-        let mut s = Sectors { l: inf, lm: inf, m: inf, rm: inf, r: inf };
-        for (&d, sec) in scan.iter().zip(&self.sector_of) {
-            let slot = match sec {
-                Sector::L => &mut s.l,
-                Sector::LM => &mut s.lm,
-                Sector::M => &mut s.m,
-                Sector::RM => &mut s.rm,
-                Sector::R => &mut s.r,
-            };
-            *slot = slot.min(d);
-        }
-        s
+        // The same `min`s in the same (beam) order as a pass over the
+        // beams that picks each one's sector.
+        let [l, lm, m, rm, r] = self
+            .spans
+            .clone()
+            .map(|span: std::ops::Range<usize>| scan[span].iter().fold(f32::INFINITY, |a, &d| a.min(d)));
+        Sectors { l, lm, m, rm, r }
     }
 }
 

@@ -5,7 +5,128 @@ use parry2d::bounding_volume::Aabb;
 use parry2d::partitioning::{Bvh, BvhBuildStrategy};
 use parry2d::query::Ray;
 
-use crate::{PlacedShape, Vec2};
+use crate::{PlacedShape, Pose2, Vec2};
+
+/// A shape's ray cast written out for the two kinds maps are made of
+/// (boxes and walls are cuboids, discs are balls): parry2d's own arithmetic
+/// operation for operation, so every distance has the same bits as
+/// [`PlacedShape::cast_ray`], without the dynamic dispatch and with the
+/// ray origin moved into the shape's frame once per fan instead of once per
+/// beam. Other shapes (polygons) go through parry2d.
+#[derive(Debug, Clone, Copy)]
+enum Caster {
+    /// Half extents in the shape's frame.
+    Cuboid { pose: Pose2, half: Vec2 },
+    /// Radius about the frame's origin.
+    Ball { pose: Pose2, radius: f32 },
+    /// Cast through parry2d.
+    Parry,
+}
+
+impl Caster {
+    fn of(shape: &PlacedShape) -> Caster {
+        if let Some(c) = shape.shape.as_cuboid() {
+            Caster::Cuboid { pose: shape.pose, half: c.half_extents }
+        } else if let Some(b) = shape.shape.as_ball() {
+            Caster::Ball { pose: shape.pose, radius: b.radius }
+        } else {
+            Caster::Parry
+        }
+    }
+
+    /// `origin` in the shape's frame (`Pose2::inverse_transform_point`).
+    #[inline(always)]
+    fn local_origin(pose: &Pose2, origin: Vec2) -> Vec2 {
+        let p = origin - pose.translation;
+        let r = pose.rotation;
+        Vec2::new(r.re * p.x + r.im * p.y, -r.im * p.x + r.re * p.y)
+    }
+
+    /// `dir` in the shape's frame (`rotation.inverse() * dir`).
+    #[inline(always)]
+    fn local_dir(pose: &Pose2, dir: Vec2) -> Vec2 {
+        let r = pose.rotation;
+        Vec2::new(r.re * dir.x - (-r.im) * dir.y, (-r.im) * dir.x + r.re * dir.y)
+    }
+
+    /// parry2d's solid `Aabb::cast_local_ray` on `[-half, half]`.
+    #[inline(always)]
+    fn slab(o: Vec2, d: Vec2, half: Vec2, max: f32) -> Option<f32> {
+        let (mut tmin, mut tmax) = (0.0f32, max);
+        for (o, d, h) in [(o.x, d.x, half.x), (o.y, d.y, half.y)] {
+            if d == 0.0 {
+                if o < -h || o > h {
+                    return None;
+                }
+            } else {
+                let denom = 1.0 / d;
+                let mut near = (-h - o) * denom;
+                let mut far = (h - o) * denom;
+                if near > far {
+                    std::mem::swap(&mut near, &mut far);
+                }
+                tmin = tmin.max(near);
+                tmax = tmax.min(far);
+                if tmin > tmax {
+                    return None;
+                }
+            }
+        }
+        Some(tmin)
+    }
+
+    /// [`Caster::slab`] for a run of beams from one origin `o` (in the
+    /// cuboid's frame), lowering `out[b]` where beam `b` hits. Written
+    /// without branches so that the compiler runs several beams per
+    /// instruction; the same distances as the branching form (a zero
+    /// direction component is handled by a select, so no NaN from `0 · ∞`
+    /// reaches a `max`), down to the sign of a zero distance.
+    #[inline(always)]
+    fn slab_beams(pose: &Pose2, o: Vec2, half: Vec2, dirs: &[Vec2], out: &mut [f32]) {
+        let axis = |o: f32, d: f32, h: f32| {
+            let denom = 1.0 / d;
+            let (a, b) = ((-h - o) * denom, (h - o) * denom);
+            let (near, far) = if a > b { (b, a) } else { (a, b) };
+            if d == 0.0 {
+                (if o < -h || o > h { f32::INFINITY } else { f32::NEG_INFINITY }, f32::INFINITY)
+            } else {
+                (near, far)
+            }
+        };
+        for (dir, out) in dirs.iter().zip(out.iter_mut()) {
+            let d = Caster::local_dir(pose, *dir);
+            let (nx, fx) = axis(o.x, d.x, half.x);
+            let (ny, fy) = axis(o.y, d.y, half.y);
+            let tmin = 0.0f32.max(nx).max(ny);
+            let tmax = out.min(fx).min(fy);
+            *out = if tmin > tmax { *out } else { out.min(tmin) };
+        }
+    }
+
+    /// parry2d's solid `Ball::cast_local_ray` (`ray_toi_with_ball`).
+    #[inline(always)]
+    fn ball(o: Vec2, d: Vec2, radius: f32, max: f32) -> Option<f32> {
+        let a = d.dot(d);
+        let b = o.dot(d);
+        let c = o.length_squared() - radius * radius;
+        let t = if a == 0.0 {
+            if c > 0.0 {
+                return None;
+            }
+            0.0
+        } else if c > 0.0 && b > 0.0 {
+            return None;
+        } else {
+            let delta = b * b - a * c;
+            if delta < 0.0 {
+                return None;
+            }
+            let t = (-b - delta.sqrt()) / a;
+            if t <= 0.0 { 0.0 } else { t }
+        };
+        (t <= max).then_some(t)
+    }
+}
 
 /// Every static obstacle of a world in one bounding-volume hierarchy.
 ///
@@ -15,6 +136,8 @@ use crate::{PlacedShape, Vec2};
 /// range, and each is ray-cast only by the beams that can reach it.
 pub struct StaticScene {
     shapes: Vec<PlacedShape>,
+    /// How each shape is ray-cast.
+    casters: Vec<Caster>,
     /// Bounding circle (centre, radius) of every shape, from its AABB.
     circles: Vec<(Vec2, f32)>,
     bvh: Bvh,
@@ -48,7 +171,8 @@ impl StaticScene {
         let aabbs: Vec<Aabb> = shapes.iter().map(PlacedShape::aabb).collect();
         let bvh = Bvh::from_iter(BvhBuildStrategy::Binned, aabbs.iter().copied().enumerate());
         let circles = aabbs.iter().map(|a| (a.center(), a.half_extents().length())).collect();
-        Self { shapes: shapes.to_vec(), circles, bvh }
+        let casters = shapes.iter().map(Caster::of).collect();
+        Self { shapes: shapes.to_vec(), casters, circles, bvh }
     }
 
     /// The shapes, in the order given to [`StaticScene::new`].
@@ -64,7 +188,21 @@ impl StaticScene {
             return None;
         }
         let ray = Ray::new(origin, dir);
-        self.bvh.cast_ray(&ray, max, |i, best| self.shapes[i as usize].cast_ray(&ray, best)).map(|(_, t)| t)
+        self.bvh.cast_ray(&ray, max, |i, best| self.cast_shape(i as usize, origin, dir, best)).map(|(_, t)| t)
+    }
+
+    /// The ray cast of shape `i`: [`PlacedShape::cast_ray`], bit for bit.
+    #[inline]
+    fn cast_shape(&self, i: usize, origin: Vec2, dir: Vec2, max: f32) -> Option<f32> {
+        match &self.casters[i] {
+            Caster::Cuboid { pose, half } => {
+                Caster::slab(Caster::local_origin(pose, origin), Caster::local_dir(pose, dir), *half, max)
+            }
+            Caster::Ball { pose, radius } => {
+                Caster::ball(Caster::local_origin(pose, origin), Caster::local_dir(pose, dir), *radius, max)
+            }
+            Caster::Parry => self.shapes[i].cast_ray(&Ray::new(origin, dir), max),
+        }
     }
 
     /// Casts every beam of `fan`, lowering `out[i]` to the distance of the
@@ -83,27 +221,40 @@ impl StaticScene {
             if d - rho >= fan.range {
                 continue;
             }
-            let shape = &self.shapes[i];
-            let mut cast = |b: usize| {
-                if let Some(t) = shape.cast_ray(&Ray::new(fan.origin, dirs[b]), out[b]) {
-                    out[b] = out[b].min(t);
-                }
-            };
-            if d <= rho {
+            // The beams that can reach the shape, as up to two inclusive
+            // ranges (empty when the start exceeds the end).
+            let beams = if d <= rho {
                 // The origin is inside the bounding circle: every beam.
-                (0..fan.count).for_each(&mut cast);
-                continue;
-            }
-            // Beams whose direction lies within the circle's angular
-            // half-width. The near edge's offset from beam 0 is wrapped into
-            // [0, 2π); the same interval one turn earlier catches a circle
-            // that straddles beam 0.
-            let half = (rho / d).asin();
-            let a0 = (to_c.y.atan2(to_c.x) - half - fan.first).rem_euclid(std::f32::consts::TAU);
-            for a in [a0, a0 - std::f32::consts::TAU] {
-                let lo = (a / fan.step).ceil().max(0.0) as i64;
-                let hi = (((a + 2.0 * half) / fan.step).floor() as i64).min(n - 1);
-                (lo..=hi).for_each(|k| cast(k as usize));
+                [(0, n - 1), (1, 0)]
+            } else {
+                // Beams whose direction lies within the circle's angular
+                // half-width. The near edge's offset from beam 0 is wrapped
+                // into [0, 2π); the same interval one turn earlier catches a
+                // circle that straddles beam 0.
+                let half = (rho / d).asin();
+                let a0 = (to_c.y.atan2(to_c.x) - half - fan.first).rem_euclid(std::f32::consts::TAU);
+                [a0, a0 - std::f32::consts::TAU].map(|a| {
+                    ((a / fan.step).ceil().max(0.0) as i64, (((a + 2.0 * half) / fan.step).floor() as i64).min(n - 1))
+                })
+            };
+            match &self.casters[i] {
+                Caster::Cuboid { pose, half } => {
+                    let o = Caster::local_origin(pose, fan.origin);
+                    for &(lo, hi) in &beams {
+                        if lo <= hi {
+                            let r = lo as usize..=hi as usize;
+                            Caster::slab_beams(pose, o, *half, &dirs[r.clone()], &mut out[r]);
+                        }
+                    }
+                }
+                Caster::Ball { pose, radius } => {
+                    let o = Caster::local_origin(pose, fan.origin);
+                    lower(&beams, out, |b, max| Caster::ball(o, Caster::local_dir(pose, dirs[b]), *radius, max));
+                }
+                Caster::Parry => {
+                    let shape = &self.shapes[i];
+                    lower(&beams, out, |b, max| shape.cast_ray(&Ray::new(fan.origin, dirs[b]), max));
+                }
             }
         }
     }
@@ -116,12 +267,88 @@ impl StaticScene {
     }
 }
 
+/// Lowers `out[b]` to `cast(b, out[b])` for every beam `b` of the inclusive
+/// ranges `beams`.
+#[inline(always)]
+fn lower(beams: &[(i64, i64); 2], out: &mut [f32], mut cast: impl FnMut(usize, f32) -> Option<f32>) {
+    for &(lo, hi) in beams {
+        for b in lo..=hi {
+            let b = b as usize;
+            if let Some(t) = cast(b, out[b]) {
+                out[b] = out[b].min(t);
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::{Lidar, LidarConfig, Pose, Shape};
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
+
+    /// The written-out casts give parry2d's distances bit for bit, for
+    /// rays from outside, from inside, grazing, axis-parallel (a zero
+    /// direction component) and out of reach.
+    #[test]
+    fn written_out_casts_have_parrys_bits() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let shapes: Vec<PlacedShape> = [
+            Shape::Box { center: [2.0, 1.0], size: [1.5, 0.4], angle_deg: 0.0 },
+            Shape::Box { center: [-1.0, 3.0], size: [0.7, 2.2], angle_deg: 33.0 },
+            Shape::Box { center: [0.5, -2.0], size: [3.0, 0.1], angle_deg: 90.0 },
+            Shape::Disc { center: [1.0, 1.0], radius: 0.6 },
+            Shape::Disc { center: [-2.0, -1.0], radius: 1.4 },
+            Shape::Wall { from: [-3.0, 0.0], to: [3.0, 2.5], thickness: 0.1 },
+        ]
+        .iter()
+        .map(|s| s.to_placed().unwrap())
+        .collect();
+        let scene = StaticScene::new(&shapes);
+        assert!(scene.casters.iter().all(|c| !matches!(c, Caster::Parry)));
+        let (mut hits, mut inside) = (0, 0);
+        for k in 0..200_000 {
+            let mut origin = Vec2::new(rng.random_range(-4.0..4.0), rng.random_range(-4.0..4.0));
+            if k % 7 == 0 {
+                // Exactly on a face line of the axis-aligned box (x 1.25 |
+                // 2.75, y 0.8 | 1.2), where a zero direction component
+                // meets `0 · ∞`.
+                match rng.random_range(0..4) {
+                    0 => origin.x = 1.25,
+                    1 => origin.x = 2.75,
+                    2 => origin.y = 0.8,
+                    _ => origin.y = 1.2,
+                }
+            }
+            let dir = match k % 5 {
+                0 | 3 => [Vec2::X, Vec2::Y, -Vec2::X, -Vec2::Y, Vec2::new(0.0, -1.0), Vec2::new(-0.0, 1.0)]
+                    [rng.random_range(0..6)],
+                _ => {
+                    let th: f32 = rng.random_range(-std::f32::consts::PI..std::f32::consts::PI);
+                    Vec2::new(th.cos(), th.sin())
+                }
+            };
+            let max = rng.random_range(0.1..6.0);
+            for (i, shape) in shapes.iter().enumerate() {
+                let want = shape.cast_ray(&Ray::new(origin, dir), max);
+                let got = scene.cast_shape(i, origin, dir, max);
+                assert_eq!(
+                    got.map(f32::to_bits),
+                    want.map(f32::to_bits),
+                    "shape {i}, ray {origin:?} {dir:?} max {max}"
+                );
+                if let Caster::Cuboid { pose, half } = &scene.casters[i] {
+                    let mut out = [max];
+                    Caster::slab_beams(pose, Caster::local_origin(pose, origin), *half, &[dir], &mut out);
+                    assert_eq!(out[0].to_bits(), want.map_or(max, |t| max.min(t)).to_bits(), "beams: shape {i}");
+                }
+                hits += usize::from(want.is_some_and(|t| t > 0.0));
+                inside += usize::from(want == Some(0.0));
+            }
+        }
+        assert!(hits > 50_000 && inside > 5_000, "{hits} hits, {inside} from inside");
+    }
 
     /// The fan cast must equal casting every beam on its own through the
     /// BVH, for any heading (fans straddling ±π included) and view.
@@ -157,6 +384,29 @@ mod tests {
                     rng.random_range(-std::f32::consts::PI..std::f32::consts::PI),
                 );
                 lidar.scan(&scene, &[], pose, None, &mut out);
+                // The fan itself, bit for bit against parry2d's casts of
+                // every shape on its own.
+                let step = fov.to_radians() / (beams - 1).max(1) as f32;
+                let fan = Fan {
+                    origin: pose.position(),
+                    first: pose.theta - fov.to_radians() / 2.0,
+                    step,
+                    count: beams,
+                    range: 5.0,
+                };
+                let dirs: Vec<Vec2> = (0..beams)
+                    .map(|b| {
+                        let th = fan.first + b as f32 * step;
+                        Vec2::new(th.cos(), th.sin())
+                    })
+                    .collect();
+                let mut fanned = vec![5.0; beams];
+                scene.cast_fan(&fan, &dirs, &mut fanned);
+                for (b, dir) in dirs.iter().enumerate() {
+                    let ray = Ray::new(fan.origin, *dir);
+                    let want = shapes.iter().filter_map(|s| s.cast_ray(&ray, 5.0)).fold(5.0, f32::min);
+                    assert_eq!(fanned[b].to_bits(), want.to_bits(), "fan beam {b} at {pose:?}");
+                }
                 for (i, a) in lidar.beam_angles().iter().enumerate() {
                     let th = pose.theta + a;
                     let want = scene.cast_ray(pose.position(), Vec2::new(th.cos(), th.sin()), 5.0).unwrap_or(5.0);

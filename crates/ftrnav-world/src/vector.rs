@@ -4,7 +4,8 @@
 //!
 //! [`VectorEnv`] holds `N` sub-environments over a pool of maps. One
 //! [`VectorEnv::step`] takes one action per sub-environment and advances
-//! all of them in parallel (rayon), writing observations, rewards and the
+//! all of them in parallel (the calling thread and a pool of helper threads
+//! take turns at groups of four, see `share`), writing observations, rewards and the
 //! episode ends into flat arrays. A sub-environment whose episode ended
 //! is reset on the *next* step (Gymnasium's `NEXT_STEP` autoreset): that
 //! step ignores its action and returns the new episode's first
@@ -32,7 +33,8 @@ use ftrnav_geom::wrap_angle;
 use ftrnav_map::{Map, Sampler, StartGoal, mix_seed};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rayon::prelude::*;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::{Action, EngineError, Episode, Outcome, World};
 
@@ -161,6 +163,9 @@ pub struct VectorEnv {
     settings: VectorSettings,
     slots: Vec<Slot>,
     beams: usize,
+    /// The threads that step sub-environments beside the caller's: one
+    /// fewer than the rayon pool's at construction (none on one thread).
+    helpers: Option<rayon::ThreadPool>,
 }
 
 impl VectorEnv {
@@ -193,7 +198,17 @@ impl VectorEnv {
         let slots = (0..envs)
             .map(|_| Slot { map: 0, world: pool[0].world.clone(), episode: None, rng: ChaCha8Rng::seed_from_u64(0) })
             .collect();
-        Ok(VectorEnv { pool, settings, slots, beams })
+        let helpers = match rayon::current_num_threads() {
+            1 => None,
+            n => Some(
+                rayon::ThreadPoolBuilder::new()
+                    .num_threads(n - 1)
+                    .thread_name(|i| format!("ftrnav-vector-{i}"))
+                    .build()
+                    .map_err(|e| bad(format!("cannot start the stepping threads: {e}")))?,
+            ),
+        };
+        Ok(VectorEnv { pool, settings, slots, beams, helpers })
     }
 
     /// Sub-environments.
@@ -231,14 +246,18 @@ impl VectorEnv {
         let d = self.observation_len();
         assert_eq!(observations.len(), self.len() * d, "observations buffer");
         let (pool, settings) = (&self.pool, self.settings);
-        self.slots.par_iter_mut().zip(observations.par_chunks_mut(d)).enumerate().with_min_len(8).try_for_each(
-            |(i, (slot, row))| {
+        let items: Vec<_> = self.slots.chunks_mut(SHARE).zip(observations.chunks_mut(SHARE * d)).enumerate().collect();
+        share(self.helpers.as_ref(), items, |(c, (slots, rows))| {
+            for (j, (slot, row)) in slots.iter_mut().zip(rows.chunks_mut(d)).enumerate() {
+                let i = c * SHARE + j;
                 slot.rng = ChaCha8Rng::seed_from_u64(mix_seed(&[seed, i as u64]));
                 slot.restart(pool)?;
                 slot.observe(settings.observation, row);
-                Ok(())
-            },
-        )
+            }
+            Ok(())
+        })
+        .into_iter()
+        .collect()
     }
 
     /// One step of every sub-environment: `actions` holds `N ×
@@ -261,14 +280,24 @@ impl VectorEnv {
             )));
         }
         let (pool, settings) = (&self.pool, self.settings);
-        let steps: Vec<SlotStep> = self
+        let items: Vec<_> = self
             .slots
-            .par_iter_mut()
-            .zip(out.observations.par_chunks_mut(d))
-            .zip(actions.par_chunks(a))
-            .with_min_len(8)
-            .map(|((slot, row), action)| slot.step(pool, settings, action, row))
-            .collect::<Result<_, _>>()?;
+            .chunks_mut(SHARE)
+            .zip(out.observations.chunks_mut(SHARE * d))
+            .zip(actions.chunks(SHARE * a))
+            .collect();
+        let chunks = share(self.helpers.as_ref(), items, |((slots, rows), actions)| {
+            slots
+                .iter_mut()
+                .zip(rows.chunks_mut(d))
+                .zip(actions.chunks(a))
+                .map(|((slot, row), action)| slot.step(pool, settings, action, row))
+                .collect::<Result<Vec<SlotStep>, _>>()
+        });
+        let mut steps = Vec::with_capacity(self.slots.len());
+        for chunk in chunks {
+            steps.extend(chunk?);
+        }
         for (i, s) in steps.into_iter().enumerate() {
             out.rewards[i] = s.reward;
             out.reset[i] = s.reset;
@@ -284,6 +313,47 @@ impl VectorEnv {
     pub fn tasks(&self) -> Vec<(usize, Option<StartGoal>)> {
         self.slots.iter().map(|s| (s.map, s.episode.as_ref().map(|e| e.task().clone()))).collect()
     }
+}
+
+/// Sub-environments per item of [`share`].
+const SHARE: usize = 4;
+
+/// Up to this many sub-environments the caller steps alone: all of them
+/// take less time than waking a helper thread.
+const ALONE: usize = 8;
+
+/// `f` of every item, in order, the items shared between the calling
+/// thread and the `helpers`: each takes the next item until none is left.
+/// A rayon call from a thread outside the pool (Python's, in the vector
+/// environment) would hand all the work to the pool and sleep until it is
+/// done, and a pool thread asleep since the last step takes microseconds
+/// to wake; here the caller works from the first instant, a helper that
+/// wakes late takes fewer items, and the helpers are one thread fewer than
+/// the pool's, so that no thread waits for a core. Which thread runs an
+/// item does not change its result.
+fn share<T: Send, R: Send>(helpers: Option<&rayon::ThreadPool>, items: Vec<T>, f: impl Fn(T) -> R + Sync) -> Vec<R> {
+    let cells: Vec<Mutex<Option<T>>> = items.into_iter().map(|t| Mutex::new(Some(t))).collect();
+    let results: Vec<Mutex<Option<R>>> = cells.iter().map(|_| Mutex::new(None)).collect();
+    let next = AtomicUsize::new(0);
+    let work = || {
+        loop {
+            let k = next.fetch_add(1, Ordering::Relaxed);
+            let Some(cell) = cells.get(k) else { break };
+            let item = cell.lock().expect("an item is taken once").take().expect("an item is taken once");
+            let r = f(item);
+            *results[k].lock().expect("a result is written once") = Some(r);
+        }
+    };
+    match helpers {
+        Some(pool) if cells.len() * SHARE > ALONE => pool.in_place_scope(|s| {
+            for _ in 0..pool.current_num_threads().min(cells.len() - 1) {
+                s.spawn(|_| work());
+            }
+            work();
+        }),
+        _ => work(),
+    }
+    results.into_iter().map(|r| r.into_inner().expect("a result is written once").expect("every item ran")).collect()
 }
 
 impl Slot {
@@ -399,8 +469,11 @@ mod tests {
 
     #[test]
     fn results_do_not_depend_on_the_thread_count_and_episodes_restart() {
-        let (one, two) = (run(1), run(2));
+        // One thread steps alone; two and three share the steps between
+        // the caller and one or two helpers.
+        let (one, two, three) = (run(1), run(2), run(3));
         assert_eq!(one, two);
+        assert_eq!(one, three);
         assert!(one.2 > 20, "300 steps of 24 envs should restart many episodes, got {}", one.2);
     }
 

@@ -387,8 +387,8 @@ class NavVectorEnv(VectorEnv):
             # Checked before any episode moves: the envs are as they were.
             raise ValueError(f"actions must be finite: {e}") from None
         infos: dict = {}
-        ended = outcome > 0
-        if ended.any():
+        if outcome.any():
+            ended = outcome > 0
             infos["outcome"], infos["_outcome"] = self.OUTCOMES[outcome], ended
         if tasks is not None:
             infos["task"], infos["_task"] = tasks, reset
