@@ -40,7 +40,11 @@ class Client:
     """A Foxglove WebSocket client: the advertised channels, then messages."""
 
     def __init__(self, url):
-        self._connection = ws_client.connect(url, subprotocols=["foxglove.sdk.v1"], open_timeout=5)
+        # An unbounded queue: with the default (16 messages), a test that
+        # does not read the stream stops the client's reader, which then
+        # never sees the server's close frame, so closing waits out its
+        # 10 s timeout.
+        self._connection = ws_client.connect(url, subprotocols=["foxglove.sdk.v1"], open_timeout=5, max_queue=None)
         self.ws = self._connection.__enter__()
         assert self.ws.subprotocol == "foxglove.sdk.v1"
         self.channels = {}
