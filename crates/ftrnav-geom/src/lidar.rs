@@ -243,6 +243,7 @@ impl Lidar {
     /// The minimum reading of each sector; `scan` holds one reading per
     /// beam, rightmost first (as [`Lidar::scan`] writes it).
     pub fn sectors(&self, scan: &[f32]) -> Sectors {
+        debug_assert_eq!(scan.len(), self.sector_of.len(), "one reading per beam");
         // The same `min`s in the same (beam) order as a pass over the
         // beams that picks each one's sector.
         let [l, lm, m, rm, r] = self

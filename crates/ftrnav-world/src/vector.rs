@@ -318,8 +318,9 @@ impl VectorEnv {
 /// Sub-environments per item of [`share`].
 const SHARE: usize = 4;
 
-/// Up to this many sub-environments the caller steps alone: all of them
-/// take less time than waking a helper thread.
+/// Up to this many sub-environments (counted as items × [`SHARE`]) the
+/// caller steps alone: all of them take less time than waking a helper
+/// thread.
 const ALONE: usize = 8;
 
 /// `f` of every item, in order, the items shared between the calling
