@@ -49,40 +49,14 @@ impl Caster {
         Vec2::new(r.re * dir.x - (-r.im) * dir.y, (-r.im) * dir.x + r.re * dir.y)
     }
 
-    /// parry2d's solid `Aabb::cast_local_ray` on `[-half, half]`.
+    /// parry2d's solid `Aabb::cast_local_ray` on `[-half, half]`, written
+    /// without branches so that the compiler runs several beams per
+    /// instruction ([`Caster::slab_beams`]): the same distances (parry's
+    /// early exit after the first axis cannot change the answer, as `tmin`
+    /// only rises and `tmax` only falls), a zero direction component
+    /// handled by a select so that no NaN from `0 · ∞` reaches a `max`.
     #[inline(always)]
     fn slab(o: Vec2, d: Vec2, half: Vec2, max: f32) -> Option<f32> {
-        let (mut tmin, mut tmax) = (0.0f32, max);
-        for (o, d, h) in [(o.x, d.x, half.x), (o.y, d.y, half.y)] {
-            if d == 0.0 {
-                if o < -h || o > h {
-                    return None;
-                }
-            } else {
-                let denom = 1.0 / d;
-                let mut near = (-h - o) * denom;
-                let mut far = (h - o) * denom;
-                if near > far {
-                    std::mem::swap(&mut near, &mut far);
-                }
-                tmin = tmin.max(near);
-                tmax = tmax.min(far);
-                if tmin > tmax {
-                    return None;
-                }
-            }
-        }
-        Some(tmin)
-    }
-
-    /// [`Caster::slab`] for a run of beams from one origin `o` (in the
-    /// cuboid's frame), lowering `out[b]` where beam `b` hits. Written
-    /// without branches so that the compiler runs several beams per
-    /// instruction; the same distances as the branching form (a zero
-    /// direction component is handled by a select, so no NaN from `0 · ∞`
-    /// reaches a `max`), down to the sign of a zero distance.
-    #[inline(always)]
-    fn slab_beams(pose: &Pose2, o: Vec2, half: Vec2, dirs: &[Vec2], out: &mut [f32]) {
         let axis = |o: f32, d: f32, h: f32| {
             let denom = 1.0 / d;
             let (a, b) = ((-h - o) * denom, (h - o) * denom);
@@ -93,13 +67,21 @@ impl Caster {
                 (near, far)
             }
         };
+        let (nx, fx) = axis(o.x, d.x, half.x);
+        let (ny, fy) = axis(o.y, d.y, half.y);
+        let tmin = 0.0f32.max(nx).max(ny);
+        let tmax = max.min(fx).min(fy);
+        if tmin > tmax { None } else { Some(tmin) }
+    }
+
+    /// [`Caster::slab`] for a run of beams from one origin `o` (in the
+    /// cuboid's frame), lowering `out[b]` where beam `b` hits.
+    #[inline(always)]
+    fn slab_beams(pose: &Pose2, o: Vec2, half: Vec2, dirs: &[Vec2], out: &mut [f32]) {
         for (dir, out) in dirs.iter().zip(out.iter_mut()) {
-            let d = Caster::local_dir(pose, *dir);
-            let (nx, fx) = axis(o.x, d.x, half.x);
-            let (ny, fy) = axis(o.y, d.y, half.y);
-            let tmin = 0.0f32.max(nx).max(ny);
-            let tmax = out.min(fx).min(fy);
-            *out = if tmin > tmax { *out } else { out.min(tmin) };
+            if let Some(t) = Caster::slab(o, Caster::local_dir(pose, *dir), half, *out) {
+                *out = out.min(t);
+            }
         }
     }
 
