@@ -126,6 +126,12 @@ fn episodes(c: &mut Criterion) {
     c.bench_function("episode/seek/home pair 0", |b| {
         b.iter(|| run_episode(&mut world, &task, &mut Seek::default(), 0).expect("episode").summary.steps)
     });
+    // lstm-nav behind the seen-map planner: its replans dominate.
+    let nav = ftrnav_lstm::Model::load(&ftrnav_benches::repo_root().join("models/lstm-nav")).expect("shipped model");
+    let mut seen = ftrnav_baselines::Carrot::seen(Box::new(ftrnav_lstm::FastPlanner::new(&nav, "lstm-nav")));
+    c.bench_function("episode/lstm-nav+seen/home pair 0", |b| {
+        b.iter(|| run_episode(&mut world, &task, &mut seen, 0).expect("episode").summary.steps)
+    });
 }
 
 /// One step of 64 sub-environments of the vector environment (the engine
@@ -186,6 +192,34 @@ fn plans(c: &mut Criterion) {
             let seen = ftrnav_world::SeenMap::of_scene(&scene, s, g, 0.1, 0.1, true);
             ftrnav_world::CostField::from_grid_focused(&seen, g, s, &config).cost_at(s)
         })
+    });
+    // The seen-map planner (`+seen`) on home after the scans of an FL
+    // episode: planned anew, and replanned from the field of the scans
+    // before the last (what a replan during an episode does).
+    let home = shipped_map("home");
+    let r = Recorded::new(&home);
+    let bounds = (ftrnav_geom::Vec2::from(home.bounds.min), ftrnav_geom::Vec2::from(home.bounds.max));
+    let mut grid = ftrnav_world::SeenMap::new(bounds.0, bounds.1, 0.1);
+    let range = r.lidar.config().range;
+    let last = r.len() - 1;
+    for i in 0..last {
+        let o = r.observation(i);
+        grid.mark_scan(o.pose, o.scan, r.lidar.beam_dirs(), range);
+    }
+    let here = r.observation(last).pose.position();
+    let before = ftrnav_world::CostField::from_grid_toward(&grid, r.goal, here, &config);
+    let o = r.observation(last);
+    grid.mark_scan(o.pose, o.scan, r.lidar.beam_dirs(), range);
+    let start = r.task.start.position();
+    c.bench_function("plan/seen map/home, planned anew", |b| {
+        b.iter(|| ftrnav_world::CostField::from_grid_toward(&grid, r.goal, black_box(start), &config).cost_at(start))
+    });
+    c.bench_function("plan/seen map/home, replanned", |b| {
+        b.iter_batched(
+            || before.clone(),
+            |f| f.replan_toward(&grid, r.goal, black_box(start), &config).cost_at(start),
+            criterion::BatchSize::LargeInput,
+        )
     });
 }
 

@@ -14,8 +14,8 @@
 
 use ftrnav_geom::{Vec2, wrap_angle};
 use ftrnav_world::{
-    Action, CLEARANCE_MARGIN, Controller, ControllerError, CostField, EpisodeSetup, FieldConfig, Observation, Pose,
-    SeenMap, SpeedLaw,
+    Action, CLEARANCE_MARGIN, Controller, ControllerError, CostField, EpisodeSetup, FieldConfig, Observation, PathMemo,
+    Pose, SeenMap, SpeedLaw,
 };
 use serde::{Deserialize, Serialize};
 
@@ -110,6 +110,8 @@ pub struct AStarTeacher {
     /// since it last fell by [`STALL_PROGRESS`] ([`Knowledge::Global`]).
     best: f32,
     stalled: usize,
+    /// The path last tested against new hits ([`CostField::path_passes_near_memo`]).
+    memo: PathMemo,
 }
 
 impl Default for AStarTeacher {
@@ -133,6 +135,7 @@ impl AStarTeacher {
             replans: 0,
             best: f32::INFINITY,
             stalled: 0,
+            memo: PathMemo::default(),
         }
     }
 
@@ -148,16 +151,16 @@ impl AStarTeacher {
         let fresh = seen.take_fresh();
         // Replan only when a new hit lies on (or next to) the current
         // path: most scans re-hit known cells or reveal walls off the path.
-        let blocked = |field: &CostField| {
-            let near = self.clearance + 2.0 * self.config.resolution;
-            field.path(obs.pose.position()).iter().any(|p| fresh.iter().any(|q| (*p - *q).length() < near))
-        };
+        let near = self.clearance + 2.0 * self.config.resolution;
         let here = obs.pose.position();
+        let memo = &mut self.memo;
         let mut replan = match &self.field {
             None => true,
             // Drifted out of a partial field's settled cells.
             Some(f) if !f.is_complete() && f.carrot(here, 0.0).is_none() => true,
-            Some(f) => !fresh.is_empty() && (f.cost_at(here).is_none() || blocked(f)),
+            Some(f) => {
+                !fresh.is_empty() && (f.cost_at(here).is_none() || f.path_passes_near_memo(here, &fresh, near, memo))
+            }
         };
         if self.params.knowledge == Knowledge::Global
             && let Some(f) = &self.field
@@ -171,10 +174,14 @@ impl AStarTeacher {
         if replan {
             // The global planner's floors are large: A* toward the robot
             // settles a fraction of what Dijkstra does, with equal costs.
-            self.field = Some(if self.params.knowledge == Knowledge::Global {
-                CostField::from_grid_focused(seen, self.goal, here, &self.config)
-            } else {
-                CostField::from_grid_toward(seen, self.goal, here, &self.config)
+            // A replan updates the last field's clearances around the new
+            // marks (the same field as planning anew).
+            let (goal, config) = (self.goal, &self.config);
+            self.field = Some(match (self.field.take(), self.params.knowledge == Knowledge::Global) {
+                (Some(f), true) => f.replan_focused(seen, goal, here, config),
+                (Some(f), false) => f.replan_toward(seen, goal, here, config),
+                (None, true) => CostField::from_grid_focused(seen, goal, here, config),
+                (None, false) => CostField::from_grid_toward(seen, goal, here, config),
             });
             self.replans += 1;
             self.best = self.field.as_ref().and_then(|f| f.cost_at(here)).unwrap_or(f32::INFINITY);

@@ -41,7 +41,7 @@ mod world;
 
 pub use batch::{Job, LANES, SuccessStats, lockstep_lanes, run_alike, run_batch, run_groups, run_kinds, success_rate};
 pub use controller::{Action, Controller, ControllerError, EpisodeSetup, Lockstep, MakeController, Observation, Seek};
-pub use costfield::{CostField, FieldConfig, SeenMap};
+pub use costfield::{CostField, FieldConfig, PathMemo, SeenMap};
 pub use episode::{Episode, EpisodeRecord, Outcome, StepRecord, Summary, run_episode};
 pub use error::EngineError;
 pub use features::{FEATURE_NAMES, Features, GOAL_DISTANCE_CLIP, InputKind};
