@@ -213,7 +213,10 @@ impl StaticScene {
                 // half-width. The near edge's offset from beam 0 is wrapped
                 // into [0, 2π); the same interval one turn earlier catches a
                 // circle that straddles beam 0.
-                let half = (rho / d).asin();
+                // Widened by `CULL_MARGIN`, far more than the rounding of
+                // these few operations: a beam tangent to the circle (one
+                // grazing a box's corner) is kept, not lost to rounding.
+                let half = (rho / d).asin() + CULL_MARGIN;
                 let a0 = (to_c.y.atan2(to_c.x) - half - fan.first).rem_euclid(std::f32::consts::TAU);
                 [a0, a0 - std::f32::consts::TAU].map(|a| {
                     ((a / fan.step).ceil().max(0.0) as i64, (((a + 2.0 * half) / fan.step).floor() as i64).min(n - 1))
@@ -248,6 +251,14 @@ impl StaticScene {
         self.shapes.iter().map(|s| s.shape.distance_to_point(&s.pose, p, true)).fold(f32::INFINITY, f32::min)
     }
 }
+
+/// How far [`StaticScene::cast_fan`] widens each obstacle's angular
+/// interval (rad): a beam tangent to an obstacle's bounding circle may
+/// hit it (a corner of a box lies on the circle), and the interval's exact
+/// ends must not lose it to rounding (test
+/// `a_beam_grazing_a_corner_tangent_to_the_bounding_circle_hits`). At
+/// most a beam more per obstacle, now and then.
+const CULL_MARGIN: f32 = 1e-4;
 
 /// Lowers `out[b]` to `cast(b, out[b])` for every beam `b` of the inclusive
 /// ranges `beams`.
@@ -330,6 +341,27 @@ mod tests {
             }
         }
         assert!(hits > 50_000 && inside > 5_000, "{hits} hits, {inside} from inside");
+    }
+
+    /// A beam from a cell centre at 45° touches the corners of unit boxes
+    /// on a grid map (MovingAI at 1 m per cell), and there it is tangent to
+    /// the box's bounding circle: the edge of the culling interval. The
+    /// interval without `CULL_MARGIN` left that beam out (5.0 instead of
+    /// 4.9497), so the fan missed a hit the beam's own cast finds.
+    #[test]
+    fn a_beam_grazing_a_corner_tangent_to_the_bounding_circle_hits() {
+        let boxed = Shape::Box { center: [14.5, 9.5], size: [1.0, 1.0], angle_deg: 0.0 }.to_placed().unwrap();
+        let scene = StaticScene::new(std::slice::from_ref(&boxed));
+        // The start of a MovingAI task (random-32-32-10, scenario 1, task
+        // 14), facing its goal at 45°: beam 18 points straight ahead.
+        let pose = Pose::new(11.5, 5.5, std::f32::consts::FRAC_PI_4);
+        let lidar = Lidar::new(LidarConfig::default()).unwrap();
+        let mut out = vec![0.0; lidar.beam_count()];
+        lidar.scan(&scene, &[], pose, None, &mut out);
+        let (sin, cos) = pose.theta.sin_cos();
+        let want = boxed.cast_ray(&Ray::new(Vec2::new(pose.x, pose.y), Vec2::new(cos, sin)), 5.0);
+        assert!(want.is_some_and(|t| (t - 3.5 * std::f32::consts::SQRT_2).abs() < 1e-4), "{want:?}");
+        assert_eq!(Some(out[18]), want);
     }
 
     /// The fan cast must equal casting every beam on its own through the

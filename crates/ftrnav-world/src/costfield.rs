@@ -26,15 +26,18 @@
 //!   of sweeping the whole grid, and [`CostField::replan_toward`] /
 //!   [`CostField::replan_focused`] lower the last plan's clearances around
 //!   the cells marked since;
-//! - [`CostField::path_passes_near`] tests new hits against the path
-//!   without storing it.
+//! - [`CostField::path_passes_near_memo`] tests new hits against the path
+//!   from the robot, walking it only until it joins the last step's path
+//!   (kept in a [`PathMemo`]).
 //!
 //! Each gives the very bits of the plain algorithm (tests
 //! `the_bucket_queue_gives_the_binary_heaps_costs`,
 //! `a_replan_gives_the_field_planned_anew`,
-//! `path_passes_near_is_the_path_tested_point_by_point`), so every
-//! reported episode is unchanged; a `+seen` episode on home takes a
-//! quarter of the time it did.
+//! `path_passes_near_is_the_path_tested_point_by_point`,
+//! `path_passes_near_memo_is_path_passes_near`); where settings far from
+//! the defaults break the bucket queue's premises, the binary heap runs
+//! instead. So every reported episode is unchanged, and a `+seen` episode
+//! on home takes a fifth of the time it did.
 //!
 //! ```
 //! use ftrnav_world::{CostField, FieldConfig, Map};
@@ -94,22 +97,31 @@ pub struct CostField {
     complete: bool,
     /// The settings the clearances and weights were made with.
     config: FieldConfig,
-    /// This plan's number, unique in the process (a [`PathMemo`] belongs to
-    /// one plan).
+    /// This plan's number, shared only with its clones (a [`PathMemo`]
+    /// belongs to one plan).
     id: u64,
     /// Every cell centre lies in its own cell by [`CostField::cell`]'s
     /// rounding (checked once per grid; true unless the grid lies where
     /// `f32` spacing nears the cell size).
     round_trips: bool,
-    /// How many entries of the grid's [`SeenMap`] mark log and how many
-    /// of its clearings the clearances include (what a replan of the same
-    /// grid may update instead of recomputing).
-    seen: (usize, usize),
+    /// The [`SeenMap`] the clearances were made from (its id), how many
+    /// entries of its mark log and how many of its clearings they include
+    /// (what a replan of the same grid may update instead of recomputing).
+    seen: (u64, usize, usize),
 }
 
 /// How far uphill of the start a field planned toward it is settled
 /// ([`CostField::from_grid_toward`]; weighted metres).
 pub const TOWARD_SLACK: f32 = 5.0;
+
+/// The largest `clearance_weight` [`CostField::dijkstra`]'s bucket queue
+/// runs with (its ring grows with it; 100 is 25 times the default).
+pub const BUCKET_WEIGHT_LIMIT: f32 = 100.0;
+
+/// The bucket number (key ÷ bucket width) up to which an `f32` key's bucket
+/// is exact: far below 2²⁴, where consecutive floats are a bucket apart
+/// (a 1 km path at the heaviest default weight is ~10⁵).
+const BUCKET_KEY_LIMIT: f32 = 4_194_304.0;
 
 /// Below one marked cell in this many, a grid's clearances are spread
 /// from its marks rather than by the distance transform's passes (a mark
@@ -123,8 +135,11 @@ const SPARSE: usize = 64;
 /// distance`. The margin (a hair above `distance`) covers the rounding of
 /// `length`, so the answer is that of measuring every pair.
 fn near_points(points: &[Vec2], distance: f32) -> Option<impl Fn(Vec2) -> bool + '_> {
+    // A non-finite point is near nothing (`length() < distance` is false),
+    // so it stays out of the box.
     let (lo, hi) = points
         .iter()
+        .filter(|q| q.is_finite())
         .fold(None, |b: Option<(Vec2, Vec2)>, &q| Some(b.map_or((q, q), |(lo, hi)| (lo.min(q), hi.max(q)))))?;
     let reach = Vec2::splat(distance * (1.0 + 1e-4) + 1e-6);
     let (lo, hi) = (lo - reach, hi + reach);
@@ -138,7 +153,7 @@ fn near_points(points: &[Vec2], distance: f32) -> Option<impl Fn(Vec2) -> bool +
     })
 }
 
-/// A number no other plan of this process has.
+/// A number no other plan or grid of this process has.
 fn next_plan_id() -> u64 {
     static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
     NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
@@ -341,7 +356,7 @@ impl CostField {
             config: *config,
             round_trips: false,
             id: next_plan_id(),
-            seen: (grid.log.len(), grid.clears),
+            seen: (grid.id, grid.log.len(), grid.clears),
         };
         field.round_trips = field.centres_round_trip();
         let cap = CostField::clearance_cap(config);
@@ -365,9 +380,9 @@ impl CostField {
     /// as the distance transform: see [`CostField::brushfire`]) when the
     /// grid has only gained marks, recomputed otherwise.
     fn update_from(&mut self, grid: &SeenMap, config: &FieldConfig) {
-        let (marks, clears) = self.seen;
+        let (id, marks, clears) = self.seen;
         let same = (self.nx, self.ny, self.origin, self.res) == (grid.nx, grid.ny, grid.origin, grid.res);
-        if !same || self.config != *config || clears != grid.clears || marks > grid.log.len() {
+        if id != grid.id || !same || self.config != *config || clears != grid.clears || marks > grid.log.len() {
             *self = CostField::clearance_of(grid, config);
             return;
         }
@@ -376,7 +391,7 @@ impl CostField {
         for i in changed {
             self.weight[i] = self.cell_weight(self.clearance[i]);
         }
-        self.seen = (grid.log.len(), grid.clears);
+        self.seen = (grid.id, grid.log.len(), grid.clears);
         self.id = next_plan_id();
         self.cost.fill(f32::INFINITY);
         self.complete = true;
@@ -533,8 +548,8 @@ impl CostField {
 
     /// [`CostField::dijkstra`] on a binary heap, weights computed at each
     /// step from the clearances: the reference the bucket queue is tested
-    /// against.
-    #[cfg(test)]
+    /// against, and what runs where the bucket queue's premises fail
+    /// (settings far from the defaults, see [`CostField::dijkstra`]).
     fn dijkstra_binary_heap(&mut self, goal: Vec2, config: &FieldConfig, toward: Option<Vec2>) {
         let lethal = config.radius + 0.5 * self.res;
         let Some(g) = self.cell(goal) else { return };
@@ -610,14 +625,30 @@ impl CostField {
     /// neighbours, whatever order they were settled in); the two places
     /// where the order shows, the first cell settled near `toward` and
     /// the first key beyond the slack, take the bucket's least key
-    /// (`the_bucket_queue_gives_the_binary_heaps_costs`).
+    /// (`the_bucket_queue_gives_the_binary_heaps_costs`). That rests on
+    /// every step costing at least half its length and on a key's bucket
+    /// being exact in `f32`: with a `clearance_weight` below −0.5 or above
+    /// [`BUCKET_WEIGHT_LIMIT`], or a key beyond [`BUCKET_KEY_LIMIT`]
+    /// buckets, the binary heap runs instead (from scratch).
     fn dijkstra(&mut self, goal: Vec2, config: &FieldConfig, toward: Option<Vec2>) {
+        let w = config.clearance_weight;
+        if (-0.5..=BUCKET_WEIGHT_LIMIT).contains(&w) && self.dijkstra_buckets(goal, config, toward) {
+            return;
+        }
+        self.cost.fill(f32::INFINITY);
+        self.complete = true;
+        self.dijkstra_binary_heap(goal, config, toward);
+    }
+
+    /// [`CostField::dijkstra`]'s bucket queue; false (costs left half
+    /// done) when a key's bucket would pass [`BUCKET_KEY_LIMIT`].
+    fn dijkstra_buckets(&mut self, goal: Vec2, config: &FieldConfig, toward: Option<Vec2>) -> bool {
         debug_assert!(self.config == *config, "the weights were made with other settings");
-        let Some(g) = self.cell(goal) else { return };
+        let Some(g) = self.cell(goal) else { return true };
         self.cost[g] = 0.0;
         let steps = NEIGHBOURS.map(|(dx, dy, len)| (dx, dy, len * self.res));
         // A step costs its length times a weight in [1 + min(w, 0), 1 + max(w, 0)].
-        let lightest = (1.0 + config.clearance_weight.min(0.0)).max(0.01);
+        let lightest = 1.0 + config.clearance_weight.min(0.0);
         let width = 0.5 * self.res * lightest;
         let inv = 1.0 / width;
         let heaviest = std::f32::consts::SQRT_2 * self.res * (1.0 + config.clearance_weight.max(0.0));
@@ -653,37 +684,43 @@ impl CostField {
                         // Settle what is within the slack, then stop:
                         // everything still tentative is beyond it.
                         bucket.retain(|&(d, _)| d <= limit);
-                        self.settle(&bucket, &steps, &mut buckets, inv);
+                        if self.settle(&bucket, &steps, &mut buckets, inv).is_none() {
+                            return false;
+                        }
                         self.cost.iter_mut().filter(|c| **c > d).for_each(|c| *c = f32::INFINITY);
                         self.complete = false;
-                        return;
+                        return true;
                     }
                 }
             }
-            queued += self.settle(&bucket, &steps, &mut buckets, inv);
+            let Some(more) = self.settle(&bucket, &steps, &mut buckets, inv) else { return false };
+            queued += more;
             bucket.clear();
         }
+        true
     }
 
     /// Relaxes the neighbours of the settled `cells` into the ring of
     /// [`CostField::dijkstra`]'s buckets; returns how many entries it
-    /// queued.
+    /// queued, or `None` when a key's bucket passed [`BUCKET_KEY_LIMIT`].
     fn settle(
         &mut self,
         cells: &[(f32, usize)],
         steps: &[(i64, i64, f32); 8],
         buckets: &mut [Vec<(f32, usize)>],
         inv: f32,
-    ) -> usize {
+    ) -> Option<usize> {
         let mask = buckets.len() - 1;
-        let mut queued = 0;
+        let (mut queued, mut exact) = (0, true);
         let (nx, ny) = (self.nx, self.ny);
         // Inside the border every neighbour exists: index offsets.
         let offsets = steps.map(|(dx, dy, step)| (dy as isize * nx as isize + dx as isize, step));
         let mut relax = |cost: &mut [f32], j: usize, nd: f32| {
             if nd < cost[j] {
                 cost[j] = nd;
-                buckets[(nd * inv) as usize & mask].push((nd, j));
+                let b = nd * inv;
+                exact &= b < BUCKET_KEY_LIMIT;
+                buckets[b as usize & mask].push((nd, j));
                 queued += 1;
             }
         };
@@ -708,7 +745,7 @@ impl CostField {
                 }
             }
         }
-        queued
+        exact.then_some(queued)
     }
 
     /// A* from the goal toward the cell of `start` (see
@@ -975,7 +1012,7 @@ impl CostField {
 ///   map's cells are permanent, and a cell marked by a hit is cleared
 ///   again when a later beam passes through it (a costmap's ray clearing:
 ///   a mover's trail fades, an obstacle still standing stays marked).
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct SeenMap {
     origin: Vec2,
     res: f32,
@@ -993,6 +1030,27 @@ pub struct SeenMap {
     log: Vec<usize>,
     /// How many marks beams have cleared.
     clears: usize,
+    /// This grid's number, unique in the process (a clone gets its own):
+    /// a field replans incrementally only on the grid it was made from.
+    id: u64,
+}
+
+impl Clone for SeenMap {
+    fn clone(&self) -> SeenMap {
+        SeenMap {
+            origin: self.origin,
+            res: self.res,
+            nx: self.nx,
+            ny: self.ny,
+            occupied: self.occupied.clone(),
+            permanent: self.permanent.clone(),
+            clearing: self.clearing,
+            fresh: self.fresh.clone(),
+            log: self.log.clone(),
+            clears: self.clears,
+            id: next_plan_id(),
+        }
+    }
 }
 
 impl SeenMap {
@@ -1012,6 +1070,7 @@ impl SeenMap {
             fresh: Vec::new(),
             log: Vec::new(),
             clears: 0,
+            id: next_plan_id(),
         }
     }
 
@@ -1199,7 +1258,7 @@ mod tests {
                 config,
                 round_trips: false,
                 id: 0,
-                seen: (0, 0),
+                seen: (0, 0, 0),
             };
             let (mut dt, mut dijkstra, mut spread) = (field(blank.clone()), field(blank.clone()), field(blank));
             dt.brushfire(cap);
@@ -1536,5 +1595,41 @@ mod tests {
             }
         }
         assert!(hits > 50 && hits + 50 < calls && joined > 200, "{hits} hits, {joined} joined of {calls}");
+    }
+
+    /// Settings where the bucket queue's premises fail (steps cheaper than
+    /// half their length, a huge ring, keys past exact buckets) run the
+    /// binary heap: the same costs as the reference.
+    #[test]
+    fn extreme_weights_give_the_binary_heaps_costs() {
+        for w in [-0.999, -0.6, -0.4, 150.0, 1e6] {
+            let config = FieldConfig { clearance_weight: w, ..FieldConfig::default() };
+            for (map, start, goal) in planning_cases().into_iter().take(3) {
+                let scene = map.static_scene().unwrap();
+                let grid = SeenMap::of_scene(&scene, start, goal, 0.1, 0.05, false);
+                for toward in [None, Some(start)] {
+                    let mut field = CostField::clearance_of(&grid, &config);
+                    let mut heap = field.clone();
+                    field.dijkstra(goal, &config, toward);
+                    heap.dijkstra_binary_heap(goal, &config, toward);
+                    assert_eq!(field.complete, heap.complete, "{} w {w}", map.name);
+                    let differ = (0..field.cost.len()).filter(|&i| field.cost[i].to_bits() != heap.cost[i].to_bits());
+                    assert_eq!(differ.count(), 0, "{} w {w} toward {toward:?}", map.name);
+                }
+            }
+        }
+    }
+
+    /// A non-finite hit is near nothing, as in measuring every pair.
+    #[test]
+    fn non_finite_points_are_near_nothing() {
+        let (map, start, goal) = planning_cases().remove(0);
+        let field = CostField::new(&map.static_scene().unwrap(), goal, &FieldConfig::default());
+        let on = field.path(start)[5];
+        for points in [vec![Vec2::NAN, on], vec![on, Vec2::NAN], vec![Vec2::INFINITY, on], vec![Vec2::NAN]] {
+            let want = points.iter().any(|q| (on - *q).length() < 0.3);
+            assert_eq!(field.path_passes_near(start, &points, 0.3), want, "{points:?}");
+            assert_eq!(field.path_passes_near_memo(start, &points, 0.3, &mut PathMemo::default()), want, "{points:?}");
+        }
     }
 }
