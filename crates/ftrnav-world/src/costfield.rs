@@ -211,8 +211,9 @@ impl Ord for Open {
 /// highest bit where its key differs from the last key popped. Pushing a
 /// key below the last one popped is a logic error (Dijkstra never does:
 /// every step costs more than nothing). Items of equal keys come out in
-/// no particular order; the searches below give the same costs whatever
-/// that order (module tests compare them with the binary heap's).
+/// no particular order; the clearance spread that uses it
+/// ([`CostField::lower_around`]) reaches the same fixpoint whatever that
+/// order (`the_distance_transform_equals_dijkstra_from_the_obstacles`).
 struct RadixHeap {
     last: u32,
     buckets: [Vec<(u32, usize)>; 33],
