@@ -1425,23 +1425,33 @@ mod tests {
         out
     }
 
-    #[test]
-    fn the_bucket_queue_gives_the_binary_heaps_costs() {
-        let config = FieldConfig::default();
-        for (map, start, goal) in planning_cases() {
+    /// [`CostField::dijkstra`] against the binary-heap reference, bit for
+    /// bit, on each case's grid, with and without the stop toward the
+    /// start; returns the fewest finite costs of any run.
+    fn assert_dijkstra_is_the_heaps(config: &FieldConfig, cases: &[(Map, Vec2, Vec2)]) -> usize {
+        let mut fewest = usize::MAX;
+        for (map, start, goal) in cases {
             let scene = map.static_scene().unwrap();
-            let grid = SeenMap::of_scene(&scene, start, goal, 0.1, 0.05, false);
-            for toward in [None, Some(start)] {
-                let mut bucket = CostField::clearance_of(&grid, &config);
-                let mut heap = bucket.clone();
-                bucket.dijkstra(goal, &config, toward);
-                heap.dijkstra_binary_heap(goal, &config, toward);
-                assert_eq!(bucket.complete, heap.complete, "{}", map.name);
-                let differ = (0..bucket.cost.len()).filter(|&i| bucket.cost[i].to_bits() != heap.cost[i].to_bits());
-                assert_eq!(differ.count(), 0, "{} toward {toward:?}", map.name);
-                assert!(bucket.cost.iter().filter(|c| c.is_finite()).count() > 1000, "{}", map.name);
+            let grid = SeenMap::of_scene(&scene, *start, *goal, 0.1, 0.05, false);
+            for toward in [None, Some(*start)] {
+                let mut field = CostField::clearance_of(&grid, config);
+                let mut heap = field.clone();
+                field.dijkstra(*goal, config, toward);
+                heap.dijkstra_binary_heap(*goal, config, toward);
+                let w = config.clearance_weight;
+                assert_eq!(field.complete, heap.complete, "{} w {w}", map.name);
+                let differ = (0..field.cost.len()).filter(|&i| field.cost[i].to_bits() != heap.cost[i].to_bits());
+                assert_eq!(differ.count(), 0, "{} w {w} toward {toward:?}", map.name);
+                fewest = fewest.min(field.cost.iter().filter(|c| c.is_finite()).count());
             }
         }
+        fewest
+    }
+
+    #[test]
+    fn the_bucket_queue_gives_the_binary_heaps_costs() {
+        let fewest = assert_dijkstra_is_the_heaps(&FieldConfig::default(), &planning_cases());
+        assert!(fewest > 1000, "a run settled only {fewest} cells");
     }
 
     #[test]
@@ -1603,21 +1613,9 @@ mod tests {
     /// binary heap: the same costs as the reference.
     #[test]
     fn extreme_weights_give_the_binary_heaps_costs() {
+        let cases: Vec<_> = planning_cases().into_iter().take(3).collect();
         for w in [-0.999, -0.6, -0.4, 150.0, 1e6] {
-            let config = FieldConfig { clearance_weight: w, ..FieldConfig::default() };
-            for (map, start, goal) in planning_cases().into_iter().take(3) {
-                let scene = map.static_scene().unwrap();
-                let grid = SeenMap::of_scene(&scene, start, goal, 0.1, 0.05, false);
-                for toward in [None, Some(start)] {
-                    let mut field = CostField::clearance_of(&grid, &config);
-                    let mut heap = field.clone();
-                    field.dijkstra(goal, &config, toward);
-                    heap.dijkstra_binary_heap(goal, &config, toward);
-                    assert_eq!(field.complete, heap.complete, "{} w {w}", map.name);
-                    let differ = (0..field.cost.len()).filter(|&i| field.cost[i].to_bits() != heap.cost[i].to_bits());
-                    assert_eq!(differ.count(), 0, "{} w {w} toward {toward:?}", map.name);
-                }
-            }
+            assert_dijkstra_is_the_heaps(&FieldConfig { clearance_weight: w, ..FieldConfig::default() }, &cases);
         }
     }
 
