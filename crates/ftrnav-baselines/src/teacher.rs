@@ -112,6 +112,8 @@ pub struct AStarTeacher {
     stalled: usize,
     /// The path last tested against new hits ([`CostField::path_passes_near_memo`]).
     memo: PathMemo,
+    /// The centres the last scan marked ([`SeenMap::swap_fresh`]).
+    fresh: Vec<Vec2>,
 }
 
 impl Default for AStarTeacher {
@@ -136,6 +138,7 @@ impl AStarTeacher {
             best: f32::INFINITY,
             stalled: 0,
             memo: PathMemo::default(),
+            fresh: Vec::new(),
         }
     }
 
@@ -148,7 +151,8 @@ impl AStarTeacher {
     pub fn observe(&mut self, obs: &Observation<'_>) {
         let Some(seen) = &mut self.seen else { return };
         seen.mark_scan(obs.pose, obs.scan, obs.lidar.beam_dirs(), obs.lidar.config().range);
-        let fresh = seen.take_fresh();
+        seen.swap_fresh(&mut self.fresh);
+        let fresh = &self.fresh;
         // Replan only when a new hit lies on (or next to) the current
         // path: most scans re-hit known cells or reveal walls off the path.
         let near = self.clearance + 2.0 * self.config.resolution;
@@ -159,7 +163,7 @@ impl AStarTeacher {
             // Drifted out of a partial field's settled cells.
             Some(f) if !f.is_complete() && f.carrot(here, 0.0).is_none() => true,
             Some(f) => {
-                !fresh.is_empty() && (f.cost_at(here).is_none() || f.path_passes_near_memo(here, &fresh, near, memo))
+                !fresh.is_empty() && (f.cost_at(here).is_none() || f.path_passes_near_memo(here, fresh, near, memo))
             }
         };
         if self.params.knowledge == Knowledge::Global
@@ -184,6 +188,11 @@ impl AStarTeacher {
                 (None, false) => CostField::from_grid_toward(seen, goal, here, config),
             });
             self.replans += 1;
+            // The path walked once here, with the plan, rather than at the
+            // next step.
+            if let Some(f) = &self.field {
+                f.remember_path(here, &mut self.memo);
+            }
             self.best = self.field.as_ref().and_then(|f| f.cost_at(here)).unwrap_or(f32::INFINITY);
             self.stalled = 0;
         }

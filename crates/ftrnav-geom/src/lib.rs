@@ -11,7 +11,10 @@
 //!   2.5× faster for a whole scan);
 //! - [`Lidar`]: a planar range scanner with the paper's defaults (37 beams
 //!   from −90° to +90°, 5 m range), optional seeded Gaussian noise, and the
-//!   grouping of beams into the five sectors L, LM, M, RM, R.
+//!   grouping of beams into the five sectors L, LM, M, RM, R;
+//! - [`round_i64`], [`floor_i64`], [`ceil_i64`]: `f32` to grid index
+//!   without the C library call that `f32::round` is on the baseline
+//!   x86-64 target (the same integers).
 //!
 //! Angles follow the usual mathematical convention: counter-clockwise is
 //! positive, so a beam at +90° looks to the robot's left.
@@ -34,12 +37,14 @@
 mod error;
 mod lidar;
 mod pose;
+mod rounding;
 mod scene;
 mod shape;
 
 pub use error::GeomError;
 pub use lidar::{Lidar, LidarConfig, Sector, Sectors};
 pub use pose::{Pose, wrap_angle};
+pub use rounding::{ceil_i64, floor_i64, round_i64};
 pub use scene::{Fan, StaticScene};
 pub use shape::{PlacedShape, Shape};
 

@@ -1,11 +1,11 @@
 //! The static obstacles of a world in one bounding-volume hierarchy, for ray
 //! casts, lidar fans and distance queries.
 
-use parry2d::bounding_volume::Aabb;
+use parry2d::bounding_volume::{Aabb, BoundingVolume};
 use parry2d::partitioning::{Bvh, BvhBuildStrategy};
 use parry2d::query::Ray;
 
-use crate::{PlacedShape, Pose2, Vec2};
+use crate::{PlacedShape, Pose2, Vec2, ceil_i64, floor_i64};
 
 /// A shape's ray cast written out for the two kinds maps are made of
 /// (boxes and walls are cuboids, discs are balls): parry2d's own arithmetic
@@ -122,8 +122,16 @@ pub struct StaticScene {
     casters: Vec<Caster>,
     /// Bounding circle (centre, radius) of every shape, from its AABB.
     circles: Vec<(Vec2, f32)>,
+    /// Every shape's AABB.
+    aabbs: Vec<Aabb>,
     bvh: Bvh,
 }
+
+/// Up to this many shapes, [`StaticScene::cast_fan`] and
+/// [`StaticScene::boxes_clear_of`] test every shape's bounding box in turn
+/// instead of walking the BVH, whose traversal costs more than a few
+/// dozen box tests (the shipped maps and BARN's worlds have 30–40 shapes).
+const LINEAR_SHAPES: usize = 64;
 
 impl std::fmt::Debug for StaticScene {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -154,7 +162,7 @@ impl StaticScene {
         let bvh = Bvh::from_iter(BvhBuildStrategy::Binned, aabbs.iter().copied().enumerate());
         let circles = aabbs.iter().map(|a| (a.center(), a.half_extents().length())).collect();
         let casters = shapes.iter().map(Caster::of).collect();
-        Self { shapes: shapes.to_vec(), casters, circles, bvh }
+        Self { shapes: shapes.to_vec(), casters, circles, aabbs, bvh }
     }
 
     /// The shapes, in the order given to [`StaticScene::new`].
@@ -195,8 +203,7 @@ impl StaticScene {
         debug_assert!(dirs.len() == fan.count && out.len() == fan.count);
         let reach = Aabb::new(fan.origin - Vec2::splat(fan.range), fan.origin + Vec2::splat(fan.range));
         let n = fan.count as i64;
-        for leaf in self.bvh.intersect_aabb(&reach) {
-            let i = leaf as usize;
+        for i in self.meeting(&reach) {
             let (c, rho) = self.circles[i];
             let to_c = c - fan.origin;
             let d = to_c.length();
@@ -218,9 +225,8 @@ impl StaticScene {
                 // grazing a box's corner) is kept, not lost to rounding.
                 let half = (rho / d).asin() + CULL_MARGIN;
                 let a0 = (to_c.y.atan2(to_c.x) - half - fan.first).rem_euclid(std::f32::consts::TAU);
-                [a0, a0 - std::f32::consts::TAU].map(|a| {
-                    ((a / fan.step).ceil().max(0.0) as i64, (((a + 2.0 * half) / fan.step).floor() as i64).min(n - 1))
-                })
+                [a0, a0 - std::f32::consts::TAU]
+                    .map(|a| (ceil_i64(a / fan.step).max(0), floor_i64((a + 2.0 * half) / fan.step).min(n - 1)))
             };
             match &self.casters[i] {
                 Caster::Cuboid { pose, half } => {
@@ -242,6 +248,21 @@ impl StaticScene {
                 }
             }
         }
+    }
+
+    /// Whether no obstacle's bounding box meets the box `lo`–`hi`: then
+    /// nothing inside that box touches an obstacle (the robot's step
+    /// skips its swept-disc cast there).
+    pub fn boxes_clear_of(&self, lo: Vec2, hi: Vec2) -> bool {
+        self.meeting(&Aabb::new(lo, hi)).next().is_none()
+    }
+
+    /// The shapes whose bounding boxes meet `reach` (in no set order).
+    fn meeting<'a>(&'a self, reach: &'a Aabb) -> impl Iterator<Item = usize> + 'a {
+        let linear = self.shapes.len() <= LINEAR_SHAPES;
+        let all = linear.then(|| (0..self.aabbs.len()).filter(move |&i| self.aabbs[i].intersects(reach)));
+        let bvh = (!linear).then(|| self.bvh.intersect_aabb(reach).map(|leaf| leaf as usize));
+        all.into_iter().flatten().chain(bvh.into_iter().flatten())
     }
 
     /// Distance from `p` to the nearest static obstacle surface (0 inside
@@ -368,9 +389,16 @@ mod tests {
     /// BVH, for any heading (fans straddling ±π included) and view.
     #[test]
     fn fan_cast_equals_beam_by_beam_casts() {
+        // Below and above `LINEAR_SHAPES`: every box tested, or the BVH's.
+        for count in [60, 150] {
+            fan_cast_equals_beam_by_beam_casts_with(count);
+        }
+    }
+
+    fn fan_cast_equals_beam_by_beam_casts_with(count: usize) {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let mut shapes = Vec::new();
-        for _ in 0..60 {
+        for _ in 0..count {
             let c = [rng.random_range(0.0..30.0), rng.random_range(0.0..30.0)];
             let s = match rng.random_range(0..3) {
                 0 => Shape::Box {
@@ -388,6 +416,16 @@ mod tests {
             shapes.push(s.to_placed().unwrap());
         }
         let scene = StaticScene::new(&shapes);
+        // The step's shortcut: no bounding box meets the box, tested one by one.
+        let mut clear = 0;
+        for _ in 0..300 {
+            let lo = Vec2::new(rng.random_range(0.0..30.0), rng.random_range(0.0..30.0));
+            let hi = lo + Vec2::new(rng.random_range(0.0..2.0), rng.random_range(0.0..2.0));
+            let want = !shapes.iter().any(|s| s.aabb().intersects(&Aabb::new(lo, hi)));
+            assert_eq!(scene.boxes_clear_of(lo, hi), want, "{lo}–{hi}");
+            clear += usize::from(want);
+        }
+        assert!(clear > 20 && clear < 280, "{clear} of 300 clear");
         for (beams, fov) in [(37, 180.0), (90, 270.0), (61, 360.0), (5, 20.0)] {
             let lidar = Lidar::new(LidarConfig { beams, fov_deg: fov, ..Default::default() }).unwrap();
             let mut out = vec![0.0; beams];

@@ -54,7 +54,7 @@
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
-use ftrnav_geom::{StaticScene, Vec2};
+use ftrnav_geom::{StaticScene, Vec2, round_i64};
 use serde::{Deserialize, Serialize};
 
 /// Grid and cost settings of a [`CostField`].
@@ -434,8 +434,7 @@ impl CostField {
     /// Whether [`CostField::cell`] of every cell's [`CostField::centre`]
     /// is that cell (x and y round independently, so the axes suffice).
     fn centres_round_trip(&self) -> bool {
-        let axis =
-            |n: usize, o: f32| (0..n).all(|k| (((o + k as f32 * self.res) - o) / self.res).round() as i64 == k as i64);
+        let axis = |n: usize, o: f32| (0..n).all(|k| round_i64(((o + k as f32 * self.res) - o) / self.res) == k as i64);
         axis(self.nx, self.origin.x) && axis(self.ny, self.origin.y)
     }
 
@@ -466,7 +465,7 @@ impl CostField {
     /// The cell containing `p`, if on the grid.
     fn cell(&self, p: Vec2) -> Option<usize> {
         let q = (p - self.origin) / self.res;
-        self.index(q.x.round() as i64, q.y.round() as i64)
+        self.index(round_i64(q.x), round_i64(q.y))
     }
 
     /// The clearance beyond which no cost or query depends on it: the
@@ -923,10 +922,33 @@ impl CostField {
     /// the memo becomes the path from `p`. The seen-map planner's per-step
     /// test (`path_passes_near_memo_is_path_passes_near`).
     pub fn path_passes_near_memo(&self, p: Vec2, points: &[Vec2], distance: f32, memo: &mut PathMemo) -> bool {
-        if !self.round_trips || u32::try_from(self.cost.len()).is_err() {
+        if !self.memo_fits() {
             return self.path_passes_near(p, points, distance);
         }
         let Some(near) = near_points(points, distance) else { return false };
+        self.walk_memo(p, near, memo)
+    }
+
+    /// Makes `memo` the path from `p` on this plan, testing nothing: a
+    /// planner calls it right after planning, so that the next step's
+    /// [`CostField::path_passes_near_memo`] walks only until it joins that
+    /// path instead of the whole path (the same answers either way).
+    pub fn remember_path(&self, p: Vec2, memo: &mut PathMemo) {
+        if self.memo_fits() {
+            self.walk_memo(p, |_| false, memo);
+        }
+    }
+
+    /// Whether [`PathMemo`] serves this field: cells map to their centres
+    /// and back, and number fewer than `u32::MAX`.
+    fn memo_fits(&self) -> bool {
+        self.round_trips && u32::try_from(self.cost.len()).is_ok()
+    }
+
+    /// [`CostField::path_passes_near_memo`] behind its checks: whether a
+    /// point of the path from `p` is `near`, walking until the path joins
+    /// the memo's.
+    fn walk_memo(&self, p: Vec2, near: impl Fn(Vec2) -> bool, memo: &mut PathMemo) -> bool {
         if memo.plan != self.id || memo.at.len() != self.cost.len() {
             // `at` may keep its stale entries: `index_of` checks them
             // against `rev`.
@@ -1024,7 +1046,8 @@ pub struct SeenMap {
     permanent: Vec<bool>,
     /// Beams clear the marks they pass through.
     clearing: bool,
-    /// Centres of the cells marked since the last [`SeenMap::take_fresh`].
+    /// Centres of the cells marked since the last [`SeenMap::take_fresh`]
+    /// or [`SeenMap::swap_fresh`].
     fresh: Vec<Vec2>,
     /// Every cell [`SeenMap::mark_scan`] has marked, in order (what a
     /// replan updates its clearances from).
@@ -1132,7 +1155,7 @@ impl SeenMap {
             }
             let d = world(d);
             let q = (Vec2::new(pose.x + r * d.x, pose.y + r * d.y) - self.origin) / self.res;
-            let (x, y) = (q.x.round() as i64, q.y.round() as i64);
+            let (x, y) = (round_i64(q.x), round_i64(q.y));
             if x >= 0 && y >= 0 && (x as usize) < self.nx && (y as usize) < self.ny {
                 let i = y as usize * self.nx + x as usize;
                 if !self.occupied[i] {
@@ -1151,7 +1174,7 @@ impl SeenMap {
         let n = (length / step).floor().max(0.0) as usize;
         for k in 0..=n {
             let q = (p + dir * (k as f32 * step) - self.origin) / self.res;
-            let (x, y) = (q.x.round() as i64, q.y.round() as i64);
+            let (x, y) = (round_i64(q.x), round_i64(q.y));
             if x >= 0 && y >= 0 && (x as usize) < self.nx && (y as usize) < self.ny {
                 let i = y as usize * self.nx + x as usize;
                 if self.occupied[i] && !self.permanent[i] {
@@ -1165,6 +1188,13 @@ impl SeenMap {
     /// The centres of the cells marked since the last call.
     pub fn take_fresh(&mut self) -> Vec<Vec2> {
         std::mem::take(&mut self.fresh)
+    }
+
+    /// [`SeenMap::take_fresh`] into `out` (cleared first): the two buffers
+    /// swap, so neither allocates again once grown (the per-step call).
+    pub fn swap_fresh(&mut self, out: &mut Vec<Vec2>) {
+        out.clear();
+        std::mem::swap(&mut self.fresh, out);
     }
 
     /// Number of marked cells.
@@ -1596,6 +1626,15 @@ mod tests {
                 let points: Vec<Vec2> =
                     (0..(rand() * 5.0) as usize).map(|_| at + Vec2::new(rand() - 0.5, rand() - 0.5) * 3.0).collect();
                 let distance = 0.05 + rand() * 0.5;
+                // Now and then the planner's call after a plan: the memo
+                // becomes the path from here.
+                if rand() < 0.15 {
+                    field.remember_path(here, &mut memo);
+                    let path = field.path(here);
+                    if !path.is_empty() {
+                        assert!(memo.centres.iter().rev().eq(path.iter()), "{} step {k}", map.name);
+                    }
+                }
                 // A memo of this plan from the last call is reused.
                 let reused = !memo.rev.is_empty() && memo.plan == field.id;
                 let got = field.path_passes_near_memo(here, &points, distance, &mut memo);

@@ -25,6 +25,11 @@ pub struct StepResult {
     pub reached: bool,
 }
 
+/// How far beyond the robot's disc [`World::static_toi`] looks for
+/// obstacles' bounding boxes before it skips the swept cast (m): far more
+/// than the cast's own tolerance.
+const STATIC_TOI_MARGIN: f32 = 0.01;
+
 /// rapier's collision pipeline holds only scratch buffers and is not
 /// `Clone`; a cloned world starts with fresh ones.
 #[derive(Default)]
@@ -281,6 +286,20 @@ impl World {
     /// Fraction of `motion` until the disc at `start` touches a static
     /// obstacle, or 1.0 when it does not within the step (≤ 1.0 always).
     fn static_toi(&self, start: Vec2, motion: Vec2, ball: &Ball) -> f32 {
+        // A disc whose whole step stays clear of every obstacle's bounding
+        // box cannot touch one, and the swept cast (a best-first search of
+        // the collision world's BVH) would find nothing: most steps skip
+        // it (`static_toi_is_the_swept_cast`).
+        let end = start + motion;
+        let reach = Vec2::splat(ball.radius + STATIC_TOI_MARGIN);
+        if self.scene.boxes_clear_of(start.min(end) - reach, start.max(end) + reach) {
+            return 1.0;
+        }
+        self.swept_cast(start, motion, ball)
+    }
+
+    /// [`World::static_toi`] by the collision world alone.
+    fn swept_cast(&self, start: Vec2, motion: Vec2, ball: &Ball) -> f32 {
         let qp = self.broad_phase.as_query_pipeline(
             self.narrow_phase.query_dispatcher(),
             &self.bodies,
@@ -342,6 +361,44 @@ mod tests {
         let mut m = Map::new("t", [0.0, 0.0], [20.0, 20.0]);
         m.obstacles = obstacles;
         m
+    }
+
+    /// The bounding-box shortcut gives the swept cast's time of impact to
+    /// the bit, for steps everywhere on maps of walls, boxes, discs and
+    /// rotated shapes, at and beyond contact: both branches taken.
+    #[test]
+    fn static_toi_is_the_swept_cast() {
+        let mut state = 11u64;
+        let mut rand = move || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((state >> 40) as f32) / (1u64 << 24) as f32
+        };
+        let ball = Ball::new(0.25);
+        let (mut skipped, mut cast, mut hits) = (0, 0, 0);
+        let shipped =
+            ["home", "fig19f-complex", "fig15a-discrete-dense"].map(|m| ftrnav_map::load_named(m, None).unwrap());
+        let generated = [ftrnav_map::WorldKind::Clutter, ftrnav_map::WorldKind::Cave, ftrnav_map::WorldKind::Rooms]
+            .map(|kind| ftrnav_map::generate(kind, 3, 0, ftrnav_map::Split::Train));
+        for map in shipped.into_iter().chain(generated) {
+            let (name, w) = (&map.name, World::new(&map).unwrap());
+            let (lo, hi) = (map.bounds.min, map.bounds.max);
+            for _ in 0..4000 {
+                let start = Vec2::new(lo[0] + rand() * (hi[0] - lo[0]), lo[1] + rand() * (hi[1] - lo[1]));
+                let a = rand() * std::f32::consts::TAU;
+                let motion = Vec2::new(a.cos(), a.sin()) * (rand() * 0.9);
+                let want = w.swept_cast(start, motion, &ball);
+                assert_eq!(w.static_toi(start, motion, &ball).to_bits(), want.to_bits(), "{name}: {start} + {motion}");
+                let end = start + motion;
+                let reach = Vec2::splat(0.25 + STATIC_TOI_MARGIN);
+                if w.scene.boxes_clear_of(start.min(end) - reach, start.max(end) + reach) {
+                    skipped += 1;
+                } else {
+                    cast += 1;
+                }
+                hits += usize::from(want < 1.0);
+            }
+        }
+        assert!(skipped > 4000 && cast > 4000 && hits > 2000, "{skipped} skipped, {cast} cast, {hits} hits");
     }
 
     #[test]
