@@ -180,8 +180,7 @@ impl Lidar {
     pub fn beam_nearest(&self, angle: f32) -> usize {
         let n = self.dirs.len();
         let half = self.config.fov_deg.to_radians() / 2.0;
-        let u = ((angle + half) / (2.0 * half) * (n - 1) as f32).round();
-        u.clamp(0.0, (n - 1) as f32) as usize
+        crate::round_i64((angle + half) / (2.0 * half) * (n - 1) as f32).clamp(0, n as i64 - 1) as usize
     }
 
     /// Casts every beam from `pose` against the static scene and the moving
@@ -391,6 +390,14 @@ mod tests {
         assert_eq!(lidar.beam_nearest(6f32.to_radians()), 19);
         assert_eq!(lidar.beam_nearest(-3.0), 0);
         assert_eq!(lidar.beam_nearest(3.0), 36);
+        // The index of `f32::round`, clamped, at every angle (halfway
+        // between two beams included) and for NaN.
+        let half = std::f32::consts::FRAC_PI_2;
+        let angles = (-40_000..=40_000).map(|k| k as f32 * 1e-4).chain([f32::NAN, 5.0 * half / 36.0 - half]);
+        for a in angles {
+            let want = ((a + half) / (2.0 * half) * 36.0).round().clamp(0.0, 36.0) as usize;
+            assert_eq!(lidar.beam_nearest(a), want, "{a}");
+        }
     }
 
     #[test]

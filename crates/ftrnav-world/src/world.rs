@@ -290,12 +290,18 @@ impl World {
         // box cannot touch one, and the swept cast (a best-first search of
         // the collision world's BVH) would find nothing: most steps skip
         // it (`static_toi_is_the_swept_cast`).
-        let end = start + motion;
-        let reach = Vec2::splat(ball.radius + STATIC_TOI_MARGIN);
-        if self.scene.boxes_clear_of(start.min(end) - reach, start.max(end) + reach) {
+        if self.step_clear_of_boxes(start, motion, ball) {
             return 1.0;
         }
         self.swept_cast(start, motion, ball)
+    }
+
+    /// Whether the box of the disc's whole step, widened by
+    /// [`STATIC_TOI_MARGIN`], meets no obstacle's bounding box.
+    fn step_clear_of_boxes(&self, start: Vec2, motion: Vec2, ball: &Ball) -> bool {
+        let end = start + motion;
+        let reach = Vec2::splat(ball.radius + STATIC_TOI_MARGIN);
+        self.scene.boxes_clear_of(start.min(end) - reach, start.max(end) + reach)
     }
 
     /// [`World::static_toi`] by the collision world alone.
@@ -388,9 +394,7 @@ mod tests {
                 let motion = Vec2::new(a.cos(), a.sin()) * (rand() * 0.9);
                 let want = w.swept_cast(start, motion, &ball);
                 assert_eq!(w.static_toi(start, motion, &ball).to_bits(), want.to_bits(), "{name}: {start} + {motion}");
-                let end = start + motion;
-                let reach = Vec2::splat(0.25 + STATIC_TOI_MARGIN);
-                if w.scene.boxes_clear_of(start.min(end) - reach, start.max(end) + reach) {
+                if w.step_clear_of_boxes(start, motion, &ball) {
                     skipped += 1;
                 } else {
                     cast += 1;
