@@ -130,7 +130,7 @@ impl VecNav {
         Bound<'py, PyArray1<bool>>,
         Bound<'py, PyArray1<bool>>,
         Bound<'py, PyArray1<bool>>,
-        Bound<'py, PyArray1<u8>>,
+        Option<Bound<'py, PyArray1<u8>>>,
         Option<Bound<'py, PyArray2<f32>>>,
     )> {
         let (n, d, a) = (self.env.len(), self.env.observation_len(), self.env.action_len());
@@ -156,7 +156,10 @@ impl VecNav {
             PyArray1::from_slice(py, &out.terminated),
             PyArray1::from_slice(py, &out.truncated),
             PyArray1::from_slice(py, &out.reset),
-            PyArray1::from_vec(py, out.outcome.iter().map(|o| code(*o)).collect()),
+            out.outcome
+                .iter()
+                .any(Option::is_some)
+                .then(|| PyArray1::from_vec(py, out.outcome.iter().map(|o| code(*o)).collect())),
             tasks,
         ))
     }

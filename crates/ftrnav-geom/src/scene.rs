@@ -202,31 +202,49 @@ impl StaticScene {
     pub fn cast_fan(&self, fan: &Fan, dirs: &[Vec2], out: &mut [f32]) {
         debug_assert!(dirs.len() == fan.count && out.len() == fan.count);
         let reach = Aabb::new(fan.origin - Vec2::splat(fan.range), fan.origin + Vec2::splat(fan.range));
+        self.each_meeting(&reach, |i| self.cast_fan_shape(i, fan, dirs, out));
+    }
+
+    /// [`StaticScene::cast_fan`] for shape `i` alone.
+    #[inline(always)]
+    fn cast_fan_shape(&self, i: usize, fan: &Fan, dirs: &[Vec2], out: &mut [f32]) {
         let n = fan.count as i64;
-        for i in self.meeting(&reach) {
+        {
             let (c, rho) = self.circles[i];
             let to_c = c - fan.origin;
             let d = to_c.length();
             if d - rho >= fan.range {
-                continue;
+                return;
             }
             // The beams that can reach the shape, as up to two inclusive
-            // ranges (empty when the start exceeds the end).
-            let beams = if d <= rho {
-                // The origin is inside the bounding circle: every beam.
+            // ranges (empty when the start exceeds the end). Any superset
+            // of them gives the same distances (a beam that misses the
+            // shape lowers nothing), so the angles below may be
+            // approximate as long as the interval is widened by more than
+            // their error.
+            let s = rho / d;
+            let beams = if s > WIDE_CIRCLE {
+                // The origin is inside the bounding circle, or nearly (its
+                // half-width is then above 81°): every beam.
                 [(0, n - 1), (1, 0)]
             } else {
                 // Beams whose direction lies within the circle's angular
                 // half-width. The near edge's offset from beam 0 is wrapped
                 // into [0, 2π); the same interval one turn earlier catches a
                 // circle that straddles beam 0.
-                // Widened by `CULL_MARGIN`, far more than the rounding of
-                // these few operations: a beam tangent to the circle (one
-                // grazing a box's corner) is kept, not lost to rounding.
-                let half = (rho / d).asin() + CULL_MARGIN;
-                let a0 = (to_c.y.atan2(to_c.x) - half - fan.first).rem_euclid(std::f32::consts::TAU);
-                [a0, a0 - std::f32::consts::TAU]
-                    .map(|a| (ceil_i64(a / fan.step).max(0), floor_i64((a + 2.0 * half) / fan.step).min(n - 1)))
+                // Widened by `CULL_MARGIN`, far more than the error of these
+                // few operations: a beam tangent to the circle (one grazing
+                // a box's corner) is kept, not lost.
+                let half = atan2_near(s, ((1.0 - s) * (1.0 + s)).sqrt()) + CULL_MARGIN; // asin(ρ/d)
+                let mut a0 = atan2_near(to_c.y, to_c.x) - half - fan.first;
+                while a0 < 0.0 {
+                    a0 += std::f32::consts::TAU;
+                }
+                while a0 >= std::f32::consts::TAU {
+                    a0 -= std::f32::consts::TAU;
+                }
+                let range = |a: f32| (ceil_i64(a / fan.step).max(0), floor_i64((a + 2.0 * half) / fan.step).min(n - 1));
+                [range(a0), range(a0 - std::f32::consts::TAU)]
             };
             match &self.casters[i] {
                 Caster::Cuboid { pose, half } => {
@@ -254,15 +272,30 @@ impl StaticScene {
     /// nothing inside that box touches an obstacle (the robot's step
     /// skips its swept-disc cast there).
     pub fn boxes_clear_of(&self, lo: Vec2, hi: Vec2) -> bool {
-        self.meeting(&Aabb::new(lo, hi)).next().is_none()
+        let reach = Aabb::new(lo, hi);
+        if self.shapes.len() <= LINEAR_SHAPES {
+            !self.aabbs.iter().any(|a| a.intersects(&reach))
+        } else {
+            self.bvh.intersect_aabb(&reach).next().is_none()
+        }
     }
 
-    /// The shapes whose bounding boxes meet `reach` (in no set order).
-    fn meeting<'a>(&'a self, reach: &'a Aabb) -> impl Iterator<Item = usize> + 'a {
-        let linear = self.shapes.len() <= LINEAR_SHAPES;
-        let all = linear.then(|| (0..self.aabbs.len()).filter(move |&i| self.aabbs[i].intersects(reach)));
-        let bvh = (!linear).then(|| self.bvh.intersect_aabb(reach).map(|leaf| leaf as usize));
-        all.into_iter().flatten().chain(bvh.into_iter().flatten())
+    /// `f(i)` for every shape `i` whose bounding box meets `reach` (in no
+    /// set order): each box in turn in a small scene, else through the
+    /// BVH.
+    #[inline(always)]
+    fn each_meeting(&self, reach: &Aabb, mut f: impl FnMut(usize)) {
+        if self.shapes.len() <= LINEAR_SHAPES {
+            for (i, a) in self.aabbs.iter().enumerate() {
+                if a.intersects(reach) {
+                    f(i);
+                }
+            }
+        } else {
+            for leaf in self.bvh.intersect_aabb(reach) {
+                f(leaf as usize);
+            }
+        }
     }
 
     /// Distance from `p` to the nearest static obstacle surface (0 inside
@@ -279,7 +312,43 @@ impl StaticScene {
 /// ends must not lose it to rounding (test
 /// `a_beam_grazing_a_corner_tangent_to_the_bounding_circle_hits`). At
 /// most a beam more per obstacle, now and then.
-const CULL_MARGIN: f32 = 1e-4;
+const CULL_MARGIN: f32 = 1e-3;
+
+/// Above this ratio of a bounding circle's radius to its distance, a fan
+/// tests the shape with every beam: the circle spans more than 162°, and
+/// [`atan2_near`]'s `asin` loses accuracy as the ratio nears 1.
+const WIDE_CIRCLE: f32 = 0.99;
+
+/// The most [`atan2_near`] may differ from `atan2` (rad), rounding
+/// included; test `atan2_near_is_within_its_bound`.
+const ATAN2_NEAR_ERROR: f32 = 1e-5;
+
+// The margin covers the two approximate angles (atan2 and asin) many
+// times over.
+const _: () = assert!(CULL_MARGIN > 20.0 * ATAN2_NEAR_ERROR);
+
+/// `atan2(y, x)` within [`ATAN2_NEAR_ERROR`] (for `(y, x) ≠ (0, 0)`):
+/// a degree-11 odd polynomial for `atan` on [0, 1] and the octant's
+/// symmetries, in plain float arithmetic (the C library's `atan2f` is a
+/// call, and most of a fan's culling cost). Only for the culling, where an
+/// angle that is off by less than the margin changes no result.
+#[inline(always)]
+fn atan2_near(y: f32, x: f32) -> f32 {
+    let (ax, ay) = (x.abs(), y.abs());
+    let (lo, hi) = if ax < ay { (ax, ay) } else { (ay, ax) };
+    let z = lo / hi;
+    let z2 = z * z;
+    let p = ((((-0.011_721_2 * z2 + 0.052_653_32) * z2 - 0.116_432_87) * z2 + 0.193_543_46) * z2 - 0.332_623_47) * z2
+        + 0.999_977_26;
+    let mut a = p * z;
+    if ay > ax {
+        a = std::f32::consts::FRAC_PI_2 - a;
+    }
+    if x < 0.0 {
+        a = std::f32::consts::PI - a;
+    }
+    if y < 0.0 { -a } else { a }
+}
 
 /// Lowers `out[b]` to `cast(b, out[b])` for every beam `b` of the inclusive
 /// ranges `beams`.
@@ -383,6 +452,40 @@ mod tests {
         let want = boxed.cast_ray(&Ray::new(Vec2::new(pose.x, pose.y), Vec2::new(cos, sin)), 5.0);
         assert!(want.is_some_and(|t| (t - 3.5 * std::f32::consts::SQRT_2).abs() < 1e-4), "{want:?}");
         assert_eq!(Some(out[18]), want);
+    }
+
+    /// The culling's `atan2` stays within its stated error of the f64
+    /// `atan2` in every direction (the axes and diagonals included, at
+    /// any scale), and so does the `asin` built on it up to
+    /// `WIDE_CIRCLE`; the margin covers both with room to spare.
+    #[test]
+    fn atan2_near_is_within_its_bound() {
+        let mut worst = 0.0f64;
+        for scale in [1e-3f32, 0.37, 1.0, 5.0, 91.0] {
+            for k in 0..=400_000 {
+                let th = -std::f64::consts::PI + k as f64 * (std::f64::consts::TAU / 400_000.0);
+                let (y, x) = ((scale as f64 * th.sin()) as f32, (scale as f64 * th.cos()) as f32);
+                if x == 0.0 && y == 0.0 {
+                    continue;
+                }
+                let e = (f64::from(atan2_near(y, x)) - f64::from(y).atan2(f64::from(x))).abs();
+                let e = e.min((e - std::f64::consts::TAU).abs()); // ±π are one direction
+                worst = worst.max(e);
+            }
+        }
+        for (y, x) in [(0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0), (1.0, 1.0), (-1.0, -1.0), (2.0, -2.0)] {
+            let e = (f64::from(atan2_near(y, x)) - f64::from(y).atan2(f64::from(x))).abs();
+            worst = worst.max(e.min((e - std::f64::consts::TAU).abs()));
+        }
+        assert!(worst <= f64::from(ATAN2_NEAR_ERROR), "atan2: worst error {worst:e}");
+        let mut worst_asin = 0.0f64;
+        for k in 0..=1_000_000 {
+            let s = k as f32 * (WIDE_CIRCLE / 1_000_000.0);
+            let got = atan2_near(s, ((1.0 - s) * (1.0 + s)).sqrt());
+            worst_asin = worst_asin.max((f64::from(got) - f64::from(s).asin()).abs());
+        }
+        assert!(worst_asin <= 2.0 * f64::from(ATAN2_NEAR_ERROR), "asin: worst error {worst_asin:e}");
+        assert!(2.0 * (worst + worst_asin) < f64::from(CULL_MARGIN) / 10.0, "the margin covers both");
     }
 
     /// The fan cast must equal casting every beam on its own through the

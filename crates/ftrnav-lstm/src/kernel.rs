@@ -281,7 +281,7 @@ struct Layer<M = Packed> {
 pub(crate) struct Kernel<M: Matrix = Packed> {
     /// The compiled copy [`Kernel::step_raw`] runs, which the matrices are
     /// packed for; always one this CPU supports (for [`Int8`] matrices,
-    /// `Avx` stands for AVX2).
+    /// `Avx` stands for AVX2 and `Avx512` for AVX-512 VNNI).
     isa: Isa,
     norm: Normalization,
     layers: Vec<Layer<M>>,
@@ -617,7 +617,8 @@ mod tests {
         }
     }
 
-    /// The int8 copies (portable, and AVX2 where this CPU has it) give
+    /// The int8 copies (portable, and AVX2 and AVX-512 VNNI where this
+    /// CPU has them) give
     /// the very bits recorded here, on every block width, on padded
     /// matrices and on layers above the first.
     #[test]
@@ -631,14 +632,13 @@ mod tests {
         ];
         for (spec, want) in golden {
             let f32 = Kernel::new(&scaled_model(spec));
-            let portable = Kernel::int8_portable(&f32);
-            assert_eq!(digest_with(portable, Kernel::<Int8>::step_raw), want, "{spec}, portable");
-            let best = Kernel::int8(&f32);
-            let isa = best.isa;
-            if isa == Isa::Portable {
-                eprintln!("{spec}: no AVX2 here, the AVX2 copy is not checked");
+            for isa in Isa::ALL {
+                let Some(k) = Kernel::int8_with(&f32, isa) else {
+                    eprintln!("{spec}: this CPU lacks the int8 copy {isa:?}, not checked");
+                    continue;
+                };
+                assert_eq!(digest_with(k, Kernel::<Int8>::step_raw), want, "{spec} on {isa:?}");
             }
-            assert_eq!(digest_with(best, Kernel::<Int8>::step_raw), want, "{spec} on {isa:?}");
         }
     }
 

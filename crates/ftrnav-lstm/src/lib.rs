@@ -50,8 +50,9 @@
 //! - **Lockstep inference** ([`LockstepPlanner`], the [`Lockstep`](ftrnav_world::Lockstep) form
 //!   of [`FastPlanner`] that `ftrnav_world::run_alike` runs): many
 //!   episodes of one model advanced together by a matrix–matrix product,
-//!   each weight line loaded once per group of four episodes instead of
-//!   once per decision. Each lane gives the very bits the one-episode
+//!   each weight line loaded once per group of episodes (two on the
+//!   portable copy, four with AVX, eight with AVX-512F) instead of once
+//!   per decision. Each lane gives the very bits the one-episode
 //!   kernel would, so `evaluate`, `collect`, the success tests and the
 //!   refinement's rollouts (`ftrnav_refine::LockstepExplorer`) give the
 //!   same results as before, only sooner.
@@ -61,7 +62,7 @@
 //!   quantised to 7 bits per step, the features' weights and the FC head
 //!   kept f32. 38 % of the bytes of an `L128F64` decision and about twice
 //!   as fast; ω within ~0.003 rad of f32's on average. Every copy
-//!   (portable, AVX2) gives the same bits.
+//!   (portable, AVX2, AVX-512 VNNI) gives the same bits.
 //!
 //! ## How training is made fast
 //! Each LSTM layer runs over a whole mini-batch as one candle op with

@@ -211,10 +211,11 @@ class VecNav:
         npt.NDArray[np.bool_],
         npt.NDArray[np.bool_],
         npt.NDArray[np.bool_],
-        npt.NDArray[np.uint8],
+        Optional[npt.NDArray[np.uint8]],
         Optional[npt.NDArray[np.float32]],
     ]:
-        """Observations, rewards, terminated, truncated, reset, outcome codes, tasks (or None)."""
+        """Observations, rewards, terminated, truncated, reset, outcome codes (or None when no
+        episode ended), tasks (or None when no episode started)."""
     def tasks(self) -> Tuple[list[int], npt.NDArray[np.float32]]: ...
 
 def refine_defaults() -> str:

@@ -287,6 +287,9 @@ class NavEnv(gymnasium.Env):
         return img
 
 
+_F32 = np.dtype(np.float32)
+
+
 class NavVectorEnv(VectorEnv):
     """``num_envs`` copies of :class:`NavEnv` stepped together in Rust:
     one call advances every episode (in parallel, the GIL released), numpy
@@ -355,6 +358,7 @@ class NavVectorEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, num_envs)
         self._low, self._high = self.single_observation_space.low, self.single_observation_space.high
         self._act = self.single_action_space.shape[0]
+        self._shape = (num_envs, self._act)
         self._native: Optional[Any] = None
         self.pool_maps: list = []
 
@@ -373,12 +377,16 @@ class NavVectorEnv(VectorEnv):
     def step(self, actions: Any) -> tuple:
         if self._native is None:
             raise RuntimeError("call reset() before step()")
-        a = np.asarray(actions)
-        if a.dtype.kind not in "fiu":
-            raise ValueError(f"actions must be numbers, got an array of dtype {a.dtype}")
-        if a.size != self.num_envs * self._act or (a.ndim != 1 and a.shape != (self.num_envs, self._act)):
-            raise ValueError(f"actions must have shape {self.action_space.shape}, got {a.shape}")
-        a = np.ascontiguousarray(a, dtype=np.float32).reshape(self.num_envs, self._act)
+        a = actions
+        # The common case (a C-ordered float32 array of the batch's shape)
+        # goes straight through; anything else is checked and converted.
+        if not (type(a) is np.ndarray and a.dtype is _F32 and a.shape == self._shape and a.flags.c_contiguous):
+            a = np.asarray(actions)
+            if a.dtype.kind not in "fiu":
+                raise ValueError(f"actions must be numbers, got an array of dtype {a.dtype}")
+            if a.size != self.num_envs * self._act or (a.ndim != 1 and a.shape != self._shape):
+                raise ValueError(f"actions must have shape {self.action_space.shape}, got {a.shape}")
+            a = np.ascontiguousarray(a, dtype=np.float32).reshape(self._shape)
         try:
             obs, rewards, terminated, truncated, reset, outcome, tasks = self._native.step(a)
         except _ftrnav.FtrnavError as e:
@@ -387,7 +395,7 @@ class NavVectorEnv(VectorEnv):
             # Checked before any episode moves: the envs are as they were.
             raise ValueError(f"actions must be finite: {e}") from None
         infos: dict = {}
-        if outcome.any():
+        if outcome is not None:
             ended = outcome > 0
             infos["outcome"], infos["_outcome"] = self.OUTCOMES[outcome], ended
         if tasks is not None:

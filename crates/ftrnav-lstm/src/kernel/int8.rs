@@ -26,7 +26,10 @@
 //!   × 4 inputs (32 bytes, output-major). With AVX2 a step of four inputs
 //!   is one broadcast, then per register `vpmaddubsw` (u8 × i8 → pairs of
 //!   i16) and `vpmaddwd` by ones (→ i32 sums of four) added to an
-//!   accumulator.
+//!   accumulator. With AVX-512 VNNI two adjacent registers (16 outputs × 4
+//!   inputs, 64 bytes) are one `vpdpbusd`, which adds the four products
+//!   to each i32 lane in one instruction, and the f32 parts run on
+//!   512-bit vectors.
 //!
 //! The error this adds to ω over whole episodes, and what it does to the
 //! success rate, is measured in `ftrnav_lstm`'s tests and the README.
@@ -343,7 +346,7 @@ mod avx2 {
     /// pairs added to i16: at most 2·127·127, no saturation) then
     /// `vpmaddwd` by ones (pairs of those added to i32).
     #[target_feature(enable = "avx2")]
-    fn sums<const N: usize>(w: &[Reg], u: &[[u8; GROUP]], acc: &mut [[i32; LANES]; 8]) {
+    pub(super) fn sums<const N: usize>(w: &[Reg], u: &[[u8; GROUP]], acc: &mut [[i32; LANES]; 8]) {
         let ones = _mm256_set1_epi16(1);
         let mut a: [__m256i; N] = [_mm256_setzero_si256(); N];
         for (wg, ug) in w.chunks_exact(N).zip(u) {
@@ -372,8 +375,68 @@ mod avx2 {
     }
 }
 
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use std::arch::x86_64::{
+        __m512i, _mm512_dpbusd_epi32, _mm512_loadu_si512, _mm512_set1_epi32, _mm512_setzero_si512, _mm512_storeu_si512,
+    };
+
+    use super::{GROUP, Int8, LANES, Quantised, Reg};
+
+    /// [`Int8::matvec_portable`] with AVX-512 VNNI: the same integer sums,
+    /// so the same bits; the f32 inputs and the FC head on 512-bit vectors.
+    #[target_feature(enable = "avx512f,avx512bw,avx512vnni")]
+    pub(super) fn matvec(p: &Int8, v: &[f32], out: &mut [f32], scratch: &mut Quantised) {
+        match p.regs {
+            1 => p.matvec_with::<1>(v, out, scratch, |w, u, acc| super::avx2::sums::<1>(w, u, acc)),
+            2 => p.matvec_with::<2>(v, out, scratch, |w, u, acc| sums::<2, 1>(w, u, acc)),
+            4 => p.matvec_with::<4>(v, out, scratch, |w, u, acc| sums::<4, 2>(w, u, acc)),
+            _ => p.matvec_with::<8>(v, out, scratch, |w, u, acc| sums::<8, 4>(w, u, acc)),
+        }
+    }
+
+    /// The integer sums of one block and segment with `N` registers of 8
+    /// outputs, as `Z = N / 2` accumulators of 16: `acc[i][lane] = Σ_g Σ_t
+    /// q·u`. Each group of four inputs is one broadcast; two adjacent
+    /// registers (16 outputs × 4 inputs, 64 bytes) are one `vpdpbusd`
+    /// (u8 × i8, four products added to each i32 lane, exactly).
+    #[target_feature(enable = "avx512f,avx512bw,avx512vnni")]
+    fn sums<const N: usize, const Z: usize>(w: &[Reg], u: &[[u8; GROUP]], acc: &mut [[i32; LANES]; 8]) {
+        debug_assert_eq!(2 * Z, N, "two registers per accumulator");
+        let mut a: [__m512i; Z] = [_mm512_setzero_si512(); Z];
+        for (wg, ug) in w.chunks_exact(N).zip(u) {
+            let x = _mm512_set1_epi32(i32::from_le_bytes(*ug));
+            let (pairs, _) = wg.as_chunks::<2>();
+            for (a, pair) in a.iter_mut().zip(pairs) {
+                *a = _mm512_dpbusd_epi32(*a, x, load(pair));
+            }
+        }
+        let (out, _) = acc.as_chunks_mut::<2>();
+        for (o, a) in out.iter_mut().zip(a) {
+            // SAFETY: writes the sixteen i32 (two rows of eight) `o`
+            // refers to; AVX-512F is enabled.
+            #[allow(unsafe_code)]
+            unsafe {
+                _mm512_storeu_si512(std::ptr::from_mut(o).cast(), a);
+            }
+        }
+    }
+
+    #[target_feature(enable = "avx512f")]
+    fn load(pair: &[Reg; 2]) -> __m512i {
+        // SAFETY: reads the 64 bytes of the two registers `pair` refers
+        // to (`Reg` is 32 bytes, so they are contiguous); AVX-512F is
+        // enabled.
+        #[allow(unsafe_code)]
+        unsafe {
+            _mm512_loadu_si512(std::ptr::from_ref(pair).cast())
+        }
+    }
+}
+
 impl Kernel<Int8> {
-    /// The int8 copy of an f32 kernel, on AVX2 where this CPU has it.
+    /// The int8 copy of an f32 kernel, on the widest copy this CPU has
+    /// (AVX-512 VNNI, AVX2, or portable).
     pub(crate) fn int8(f32: &Kernel) -> Kernel<Int8> {
         // The first layer's inputs (the features, in their own ranges)
         // and the FC head stay f32; the gates' inputs that are an `h` in
@@ -399,7 +462,7 @@ impl Kernel<Int8> {
         let scratch = matrices.clone().map(Int8::scratch).reduce(Int8::larger).unwrap_or_default();
         let z = matrices.map(Matrix::padded).max().unwrap_or(0);
         Kernel {
-            isa: if avx2() { super::Isa::Avx } else { super::Isa::Portable },
+            isa: int8_isa(),
             norm: f32.norm.clone(),
             layers,
             dense,
@@ -411,24 +474,49 @@ impl Kernel<Int8> {
         }
     }
 
-    /// The same on the portable copy, for tests.
+    /// The same on the copy `isa` (`Avx` is the AVX2 copy, `Avx512` the
+    /// AVX-512 VNNI one), if this CPU can run it; for tests.
     #[cfg(test)]
-    pub(crate) fn int8_portable(f32: &Kernel) -> Kernel<Int8> {
-        Kernel { isa: super::Isa::Portable, ..Kernel::int8(f32) }
+    pub(crate) fn int8_with(f32: &Kernel, isa: super::Isa) -> Option<Kernel<Int8>> {
+        let supported = match isa {
+            super::Isa::Portable => true,
+            super::Isa::Avx => avx2(),
+            super::Isa::Avx512 => vnni(),
+        };
+        supported.then(|| Kernel { isa, ..Kernel::int8(f32) })
     }
 
     /// One step on the raw inputs; returns ω, not clamped.
     pub(crate) fn step_raw(&mut self, x: &[f32]) -> f32 {
         #[cfg(target_arch = "x86_64")]
-        if self.isa == super::Isa::Avx {
-            #[allow(unsafe_code)]
-            // SAFETY: `isa` is `Avx` only where `avx2()` found AVX2 on
-            // this CPU (`Kernel::int8`), all `step_avx2` needs.
-            unsafe {
-                return self.step_avx2(x);
+        match self.isa {
+            super::Isa::Avx512 => {
+                #[allow(unsafe_code)]
+                // SAFETY: `isa` is `Avx512` only where `vnni()` found
+                // AVX-512F, BW and VNNI on this CPU (`Kernel::int8`), all
+                // `step_avx512` needs.
+                unsafe {
+                    return self.step_avx512(x);
+                }
             }
+            super::Isa::Avx => {
+                #[allow(unsafe_code)]
+                // SAFETY: `isa` is `Avx` only where `avx2()` found AVX2 on
+                // this CPU (`Kernel::int8`), all `step_avx2` needs.
+                unsafe {
+                    return self.step_avx2(x);
+                }
+            }
+            super::Isa::Portable => {}
         }
         self.step_with(x, |p, v, out, q| p.matvec_portable(v, out, q))
+    }
+
+    /// The step compiled for AVX-512 VNNI.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512bw,avx512vnni")]
+    fn step_avx512(&mut self, x: &[f32]) -> f32 {
+        self.step_with(x, |p, v, out, q| avx512::matvec(p, v, out, q))
     }
 
     /// The step compiled for AVX2.
@@ -458,6 +546,28 @@ impl Kernel<Int8> {
     fn matrices(&self) -> impl Iterator<Item = &Int8> {
         self.layers.iter().map(|l| &l.gates).chain(&self.dense)
     }
+}
+
+/// The widest int8 copy this CPU runs: `Avx512` for AVX-512 VNNI, `Avx`
+/// for AVX2.
+fn int8_isa() -> super::Isa {
+    if vnni() {
+        super::Isa::Avx512
+    } else if avx2() {
+        super::Isa::Avx
+    } else {
+        super::Isa::Portable
+    }
+}
+
+/// Whether this CPU has AVX-512F, BW and VNNI.
+fn vnni() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    return std::arch::is_x86_feature_detected!("avx512f")
+        && std::arch::is_x86_feature_detected!("avx512bw")
+        && std::arch::is_x86_feature_detected!("avx512vnni");
+    #[cfg(not(target_arch = "x86_64"))]
+    false
 }
 
 /// Whether this CPU has AVX2.

@@ -18,9 +18,10 @@
 //! or in a batch of any size, beside any other episodes (test
 //! `lockstep_lanes_give_the_bits_of_single_steps`).
 //!
-//! Copies: portable, and AVX (also on AVX-512 machines: the batch is bound
-//! by arithmetic, not by L2, and an AVX-512 copy would need its own
-//! hardware to be tested on).
+//! Copies: portable (groups of two), AVX (groups of four lanes, two
+//! 256-bit accumulators each) and AVX-512F (groups of eight, one 512-bit
+//! accumulator each). The batch is bound by arithmetic, so the widest
+//! copy the CPU has is the one that runs.
 
 use super::{Isa, LINE, Line, Packed};
 use crate::cell::cell_row;
@@ -54,18 +55,13 @@ pub(crate) struct Lockstep {
     a: Vec<f32>,
     b: Vec<f32>,
     ws: usize,
-    /// A group's inputs interleaved, `[j][lane of the group]`.
-    t: Vec<f32>,
     c_prev: Vec<f32>,
 }
 
 impl Lockstep {
     /// The lockstep form of `kernel` for `lanes` episodes, all reset.
     pub(crate) fn new(kernel: &super::Kernel, lanes: usize) -> Lockstep {
-        let isa = match kernel.isa {
-            Isa::Portable => Isa::Portable,
-            Isa::Avx | Isa::Avx512 => Isa::Avx,
-        };
+        let isa = kernel.isa;
         let layers: Vec<Layer> = kernel
             .layers
             .iter()
@@ -80,7 +76,6 @@ impl Lockstep {
         let dense: Vec<Packed> = kernel.dense.iter().map(|d| d.repacked(1)).collect();
         let zs = layers.iter().map(|l| l.gates.padded()).chain(dense.iter().map(Packed::padded)).max().unwrap_or(0);
         let ws = kernel.a.len();
-        let kmax = layers.iter().map(|l| l.gates.k).chain(dense.iter().map(|d| d.k)).max().unwrap_or(0);
         let c_prev = vec![0.0; layers.iter().map(|l| l.hidden).max().unwrap_or(0)];
         Lockstep {
             isa,
@@ -93,7 +88,6 @@ impl Lockstep {
             a: vec![0.0; lanes * ws],
             b: vec![0.0; lanes * ws],
             ws,
-            t: vec![0.0; kmax * Isa::Avx.group().max(Isa::Portable.group())],
             c_prev,
         }
     }
@@ -127,16 +121,33 @@ impl Lockstep {
         assert!(out.len() >= lanes.len(), "an output per lane");
         assert!(lanes.iter().all(|&l| l < self.lanes), "lane out of range");
         #[cfg(target_arch = "x86_64")]
-        if self.isa == Isa::Avx {
-            #[allow(unsafe_code)]
-            // SAFETY: `step_avx` needs only AVX, and `self.isa` is `Avx`
-            // only when the kernel it was made from ran a copy this CPU
-            // supports that includes AVX (AVX or AVX-512F).
-            unsafe {
-                return self.step_avx(lanes, x, out);
+        match self.isa {
+            Isa::Avx512 => {
+                #[allow(unsafe_code)]
+                // SAFETY: `self.isa` is the copy of the kernel it was made
+                // from, which runs only a copy this CPU supports
+                // (`Kernel::with_isa`); `step_avx512` needs AVX-512F.
+                unsafe {
+                    return self.step_avx512(lanes, x, out);
+                }
             }
+            Isa::Avx => {
+                #[allow(unsafe_code)]
+                // SAFETY: as above; `step_avx` needs only AVX.
+                unsafe {
+                    return self.step_avx(lanes, x, out);
+                }
+            }
+            Isa::Portable => {}
         }
         self.step_with(lanes, x, out, Isa::Portable.group(), lanes_portable);
+    }
+
+    /// The step compiled for AVX-512F.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn step_avx512(&mut self, lanes: &[usize], x: &[f32], out: &mut [f32]) {
+        self.step_with(lanes, x, out, Isa::Avx512.group(), |p, t, blk, o| super::x86::lanes_avx512(p, t, blk, o));
     }
 
     /// The step compiled for AVX.
@@ -155,7 +166,7 @@ impl Lockstep {
         x: &[f32],
         out: &mut [f32],
         group: usize,
-        product: impl Fn(&[Line], &[Line], &[f32], &mut [[f32; LINE]]) + Copy,
+        product: impl Fn(&[Line], &[Line], &[&[f32]], &mut [[f32; LINE]]) + Copy,
     ) {
         let w = self.norm.width();
         for li in 0..self.layers.len() {
@@ -172,7 +183,7 @@ impl Lockstep {
                     }
                 }
             }
-            matmul(&layer.gates, &layer.v, k, lanes, &mut self.z, self.zs, &mut self.t, group, product);
+            matmul(&layer.gates, &layer.v, k, lanes, &mut self.z, self.zs, group, product);
             let h = layer.hidden;
             for &s in lanes {
                 self.c_prev[..h].copy_from_slice(&layer.c[s * h..][..h]);
@@ -193,7 +204,7 @@ impl Lockstep {
         let n_dense = self.dense.len();
         for (i, d) in self.dense.iter().enumerate() {
             debug_assert_eq!(d.k, width, "FC input width");
-            matmul(d, &self.a, ws, lanes, &mut self.z, self.zs, &mut self.t, group, product);
+            matmul(d, &self.a, ws, lanes, &mut self.z, self.zs, group, product);
             let hidden = i + 1 < n_dense;
             for &s in lanes {
                 for (o, &y) in self.b[s * ws..][..d.rows].iter_mut().zip(&self.z[s * self.zs..][..d.rows]) {
@@ -212,9 +223,8 @@ impl Lockstep {
 /// `z[s] = W·v[s] + b` for every lane `s` of `lanes`, where lane `s`'s
 /// input is `v[s·vs ..][..k]` and its output `z[s·zs ..][..padded]`.
 /// Lanes go in groups of `group` (the last one smaller). `product`
-/// multiplies one block `(weights [k], bias [1])` into a group's
-/// interleaved inputs `t` (`[k][m]` for a group of `m`), one line of
-/// outputs per lane of the group.
+/// multiplies one block `(weights [k], bias [1])` into the inputs of a
+/// group's lanes (`k` each), one line of outputs per lane of the group.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn matmul(
@@ -224,24 +234,21 @@ fn matmul(
     lanes: &[usize],
     z: &mut [f32],
     zs: usize,
-    t: &mut [f32],
     group: usize,
-    product: impl Fn(&[Line], &[Line], &[f32], &mut [[f32; LINE]]),
+    product: impl Fn(&[Line], &[Line], &[&[f32]], &mut [[f32; LINE]]),
 ) {
     debug_assert_eq!(p.lines, 1, "lockstep matrices are packed one line wide");
     let k = p.k;
     let mut acc = [[0.0f32; LINE]; MAX_GROUP];
+    let mut xs: [&[f32]; MAX_GROUP] = [&[]; MAX_GROUP];
     for g in lanes.chunks(group) {
         let m = g.len();
-        let t = &mut t[..k * m];
-        for (j, tj) in t.chunks_exact_mut(m).enumerate() {
-            for (x, &s) in tj.iter_mut().zip(g) {
-                *x = v[s * vs + j];
-            }
+        for (x, &s) in xs.iter_mut().zip(g) {
+            *x = &v[s * vs..][..k];
         }
         let acc = &mut acc[..m];
         for (blk, (wb, b)) in p.blocks().enumerate() {
-            product(wb, b, t, acc);
+            product(wb, b, &xs[..m], acc);
             for (a, &s) in acc.iter().zip(g) {
                 z[s * zs + blk * LINE..][..LINE].copy_from_slice(a);
             }
@@ -250,29 +257,30 @@ fn matmul(
 }
 
 /// The widest group any copy uses.
-pub(super) const MAX_GROUP: usize = 4;
+pub(super) const MAX_GROUP: usize = 8;
 
 /// The portable block product: for each lane `i` of the group,
-/// `acc[i] = b + Σ_j w_j · t[j][i]`, in order of `j`.
+/// `acc[i] = b + Σ_j w_j · xs[i][j]`, in order of `j`.
 #[inline(always)]
-fn lanes_portable(wb: &[Line], b: &[Line], t: &[f32], acc: &mut [[f32; LINE]]) {
+fn lanes_portable(wb: &[Line], b: &[Line], xs: &[&[f32]], acc: &mut [[f32; LINE]]) {
     match acc.len() {
-        1 => product_n::<1>(wb, b, t, acc),
-        _ => product_n::<2>(wb, b, t, acc),
+        1 => product_n::<1>(wb, b, xs, acc),
+        _ => product_n::<2>(wb, b, xs, acc),
     }
 }
 
 /// [`lanes_portable`] for a group of `G` lanes; the compiler vectorises
 /// along the outputs of the line.
 #[inline(always)]
-fn product_n<const G: usize>(wb: &[Line], b: &[Line], t: &[f32], acc: &mut [[f32; LINE]]) {
+fn product_n<const G: usize>(wb: &[Line], b: &[Line], xs: &[&[f32]], acc: &mut [[f32; LINE]]) {
     let acc: &mut [[f32; LINE]; G] = acc.try_into().expect("a group of G lanes");
+    let xs: &[&[f32]; G] = xs.try_into().expect("an input per lane");
+    let xs = xs.map(|x| &x[..wb.len()]);
     *acc = [b[0].0; G];
-    let (t, _) = t.as_chunks::<G>();
-    for (w, x) in wb.iter().zip(t) {
-        for (a, &x) in acc.iter_mut().zip(x) {
+    for (j, w) in wb.iter().enumerate() {
+        for (a, x) in acc.iter_mut().zip(&xs) {
             for (a, &w) in a.iter_mut().zip(&w.0) {
-                *a += w * x;
+                *a += w * x[j];
             }
         }
     }
@@ -284,7 +292,8 @@ impl Isa {
     pub(crate) const fn group(self) -> usize {
         match self {
             Isa::Portable => 2,
-            Isa::Avx | Isa::Avx512 => 4,
+            Isa::Avx => 4,
+            Isa::Avx512 => 8,
         }
     }
 }

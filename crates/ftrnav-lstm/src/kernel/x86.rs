@@ -130,30 +130,32 @@ fn store16(out: &mut [f32; LINE], v: __m512) {
 }
 
 /// The AVX block product of the lockstep kernel: for each lane `i` of a
-/// group of up to four, `acc[i] = b + Σ_j w_j · t[j][i]` in order of `j`,
+/// group of up to four, `acc[i] = b + Σ_j w_j · xs[i][j]` in order of `j`,
 /// a separate multiply and add, like every other copy. Two 256-bit
 /// accumulators per lane take each weight line once.
 #[target_feature(enable = "avx")]
-pub(super) fn lanes_avx(wb: &[Line], b: &[Line], t: &[f32], acc: &mut [[f32; LINE]]) {
+pub(super) fn lanes_avx(wb: &[Line], b: &[Line], xs: &[&[f32]], acc: &mut [[f32; LINE]]) {
     match acc.len() {
-        1 => lanes_avx_n::<1>(wb, b, t, acc),
-        2 => lanes_avx_n::<2>(wb, b, t, acc),
-        3 => lanes_avx_n::<3>(wb, b, t, acc),
-        _ => lanes_avx_n::<4>(wb, b, t, acc),
+        1 => lanes_avx_n::<1>(wb, b, xs, acc),
+        2 => lanes_avx_n::<2>(wb, b, xs, acc),
+        3 => lanes_avx_n::<3>(wb, b, xs, acc),
+        _ => lanes_avx_n::<4>(wb, b, xs, acc),
     }
 }
 
 /// [`lanes_avx`] for a group of `G` lanes.
 #[target_feature(enable = "avx")]
-fn lanes_avx_n<const G: usize>(wb: &[Line], b: &[Line], t: &[f32], acc: &mut [[f32; LINE]]) {
+fn lanes_avx_n<const G: usize>(wb: &[Line], b: &[Line], xs: &[&[f32]], acc: &mut [[f32; LINE]]) {
     let acc: &mut [[f32; LINE]; G] = acc.try_into().expect("a group of G lanes");
+    let xs = rows::<G>(xs, wb.len());
     let bias = [load8(half(&b[0], 0)), load8(half(&b[0], 1))];
     let mut r: [[__m256; 2]; G] = [bias; G];
-    let (t, _) = t.as_chunks::<G>();
-    for (w, x) in wb.iter().zip(t) {
+    for (j, w) in wb.iter().enumerate() {
         let (w0, w1) = (load8(half(w, 0)), load8(half(w, 1)));
-        for (r, &x) in r.iter_mut().zip(x) {
-            let x = _mm256_set1_ps(x);
+        for (r, &x) in r.iter_mut().zip(&xs) {
+            // SAFETY: `j < wb.len()`, the length `rows` checked each row has.
+            #[allow(unsafe_code)]
+            let x = _mm256_set1_ps(unsafe { *x.add(j) });
             r[0] = _mm256_add_ps(r[0], _mm256_mul_ps(w0, x));
             r[1] = _mm256_add_ps(r[1], _mm256_mul_ps(w1, x));
         }
@@ -163,4 +165,58 @@ fn lanes_avx_n<const G: usize>(wb: &[Line], b: &[Line], t: &[f32], acc: &mut [[f
         store8(&mut o[0], r[0]);
         store8(&mut o[1], r[1]);
     }
+}
+
+/// The AVX-512F block product of the lockstep kernel: for each lane `i`
+/// of a group of up to eight, `acc[i] = b + Σ_j w_j · xs[i][j]` in order
+/// of `j`, a separate multiply and add, like every other copy. One 512-bit
+/// accumulator per lane; each weight line is loaded once per group, each
+/// input broadcast from its lane's row.
+#[target_feature(enable = "avx512f")]
+pub(super) fn lanes_avx512(wb: &[Line], b: &[Line], xs: &[&[f32]], acc: &mut [[f32; LINE]]) {
+    match acc.len() {
+        1 => lanes_avx512_n::<1>(wb, b, xs, acc),
+        2 => lanes_avx512_n::<2>(wb, b, xs, acc),
+        3 => lanes_avx512_n::<3>(wb, b, xs, acc),
+        4 => lanes_avx512_n::<4>(wb, b, xs, acc),
+        5 => lanes_avx512_n::<5>(wb, b, xs, acc),
+        6 => lanes_avx512_n::<6>(wb, b, xs, acc),
+        7 => lanes_avx512_n::<7>(wb, b, xs, acc),
+        _ => lanes_avx512_n::<8>(wb, b, xs, acc),
+    }
+}
+
+/// [`lanes_avx512`] for a group of `G` lanes.
+#[target_feature(enable = "avx512f")]
+fn lanes_avx512_n<const G: usize>(wb: &[Line], b: &[Line], xs: &[&[f32]], acc: &mut [[f32; LINE]]) {
+    let acc: &mut [[f32; LINE]; G] = acc.try_into().expect("a group of G lanes");
+    let xs = rows::<G>(xs, wb.len());
+    let mut r: [__m512; G] = [load16(&b[0]); G];
+    for (j, w) in wb.iter().enumerate() {
+        let w = load16(w);
+        for (r, &x) in r.iter_mut().zip(&xs) {
+            // SAFETY: `j < wb.len()`, the length `rows` checked each row has.
+            #[allow(unsafe_code)]
+            let x = unsafe { *x.add(j) };
+            *r = _mm512_add_ps(*r, _mm512_mul_ps(w, _mm512_set1_ps(x)));
+        }
+    }
+    for (o, &r) in acc.iter_mut().zip(&r) {
+        store16(o, r);
+    }
+}
+
+/// The start of each of the `G` input rows of a lockstep group, each
+/// checked to hold at least `k` floats (so that the products may read
+/// `x.add(j)` for `j < k` without a bounds check per input and lane,
+/// which the compiler does not lift out of their loop).
+#[inline(always)]
+fn rows<const G: usize>(xs: &[&[f32]], k: usize) -> [*const f32; G] {
+    assert_eq!(xs.len(), G, "an input row per lane");
+    let mut p = [std::ptr::null(); G];
+    for (p, x) in p.iter_mut().zip(xs) {
+        assert!(x.len() >= k, "an input per weight line");
+        *p = x.as_ptr();
+    }
+    p
 }
