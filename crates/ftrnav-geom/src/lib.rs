@@ -8,7 +8,9 @@
 //! - [`StaticScene`]: every static obstacle of a world in one `parry2d`
 //!   bounding-volume hierarchy, for fast ray casts (boxes, walls and
 //!   discs are cast by parry2d's arithmetic written out: the same bits,
-//!   2.5× faster for a whole scan);
+//!   2.5× faster for a whole scan; a fan tests each obstacle only with the
+//!   beams inside its angular extent, found in plain arithmetic within a
+//!   margin, since any superset of those beams gives the same distances);
 //! - [`Lidar`]: a planar range scanner with the paper's defaults (37 beams
 //!   from −90° to +90°, 5 m range), optional seeded Gaussian noise, and the
 //!   grouping of beams into the five sectors L, LM, M, RM, R;
