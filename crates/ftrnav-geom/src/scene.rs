@@ -237,11 +237,14 @@ impl StaticScene {
                 // a box's corner) is kept, not lost.
                 let half = atan2_near(s, ((1.0 - s) * (1.0 + s)).sqrt()) + CULL_MARGIN; // asin(ρ/d)
                 let mut a0 = atan2_near(to_c.y, to_c.x) - half - fan.first;
-                while a0 < 0.0 {
+                // Into [0, 2π): a turn added or taken in the usual case
+                // (a heading within a few turns of 0), the remainder else
+                // (NaN for an infinite heading, as before).
+                if a0 < 0.0 {
                     a0 += std::f32::consts::TAU;
                 }
-                while a0 >= std::f32::consts::TAU {
-                    a0 -= std::f32::consts::TAU;
+                if !(0.0..std::f32::consts::TAU).contains(&a0) {
+                    a0 = a0.rem_euclid(std::f32::consts::TAU);
                 }
                 let range = |a: f32| (ceil_i64(a / fan.step).max(0), floor_i64((a + 2.0 * half) / fan.step).min(n - 1));
                 [range(a0), range(a0 - std::f32::consts::TAU)]
@@ -454,6 +457,27 @@ mod tests {
         assert_eq!(Some(out[18]), want);
     }
 
+    /// A fan at any heading ends, far-off and non-finite ones included
+    /// (where the beams' own angles are beyond f32's precision, the
+    /// distances only have to lie in range).
+    #[test]
+    fn a_fan_at_any_heading_ends() {
+        let shapes: Vec<PlacedShape> = (0..20)
+            .map(|i| {
+                Shape::Box { center: [2.0 + (i % 5) as f32, 1.0 + (i / 5) as f32], size: [0.4, 0.4], angle_deg: 0.0 }
+                    .to_placed()
+                    .unwrap()
+            })
+            .collect();
+        let scene = StaticScene::new(&shapes);
+        let lidar = Lidar::new(LidarConfig::default()).unwrap();
+        let mut out = vec![0.0; lidar.beam_count()];
+        for theta in [1e6, -1e6, 1e30, -1e30, f32::MAX, f32::MIN, f32::INFINITY, f32::NEG_INFINITY, f32::NAN] {
+            lidar.scan(&scene, &[], Pose::new(0.5, 0.5, theta), None, &mut out);
+            assert!(out.iter().all(|&d| d.is_nan() || (0.0..=5.0).contains(&d)), "{theta}: {out:?}");
+        }
+    }
+
     /// The culling's `atan2` stays within its stated error of the f64
     /// `atan2` in every direction (the axes and diagonals included, at
     /// any scale), and so does the `asin` built on it up to
@@ -538,6 +562,11 @@ mod tests {
                     rng.random_range(0.0..30.0),
                     rng.random_range(-std::f32::consts::PI..std::f32::consts::PI),
                 );
+                let mut pose = pose;
+                if rng.random_bool(0.1) {
+                    // Headings turns away from (−π, π].
+                    pose.theta += [-40.0, -13.0, 13.0, 40.0][rng.random_range(0..4)];
+                }
                 lidar.scan(&scene, &[], pose, None, &mut out);
                 // The fan itself, bit for bit against parry2d's casts of
                 // every shape on its own.
