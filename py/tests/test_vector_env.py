@@ -92,6 +92,37 @@ def test_each_sub_env_matches_the_single_env_on_its_tasks(observation, action):
     assert episodes > n
 
 
+def test_actions_in_any_layout_give_the_same_steps():
+    # float32 in C order goes straight to Rust; float64, Fortran order, a
+    # strided view and nested lists are converted first. All step alike,
+    # ends and new tasks included.
+    forms = {
+        "c": lambda a: a,
+        "f64": lambda a: a.astype(np.float64),
+        "fortran": np.asfortranarray,
+        "strided": lambda a: np.repeat(a, 2, axis=0)[::2],
+        "list": lambda a: a.tolist(),
+    }
+    envs = {k: NavVectorEnv(6, action="v_omega") for k in forms}
+    for e in envs.values():
+        e.reset(seed=4)
+    rng = np.random.default_rng(2)
+    ended = 0
+    for _ in range(150):
+        a = np.stack([rng.uniform(0.0, 0.15, 6), rng.uniform(-1.5, 1.5, 6)], axis=1).astype(np.float32)
+        steps = {k: envs[k].step(f(a)) for k, f in forms.items()}
+        want = steps["c"]
+        ended += int(want[2].sum() + want[3].sum())
+        for k, got in steps.items():
+            for x, y in zip(got[:4], want[:4]):
+                np.testing.assert_array_equal(x, y, err_msg=k)
+            assert got[4].keys() == want[4].keys(), k
+            for key in want[4]:
+                np.testing.assert_array_equal(got[4][key], want[4][key], err_msg=f"{k}: {key}")
+    assert ended > 0, "some episode ended, so the outcome infos were compared too"
+    assert not forms["fortran"](np.zeros((6, 2), np.float32)).flags.c_contiguous
+
+
 def test_bad_use_is_refused_with_clear_errors():
     envs = NavVectorEnv(3)
     with pytest.raises(RuntimeError, match="reset"):

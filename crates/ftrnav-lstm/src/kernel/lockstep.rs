@@ -147,14 +147,14 @@ impl Lockstep {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
     fn step_avx512(&mut self, lanes: &[usize], x: &[f32], out: &mut [f32]) {
-        self.step_with(lanes, x, out, Isa::Avx512.group(), |p, t, blk, o| super::x86::lanes_avx512(p, t, blk, o));
+        self.step_with(lanes, x, out, Isa::Avx512.group(), |wb, b, xs, acc| super::x86::lanes_avx512(wb, b, xs, acc));
     }
 
     /// The step compiled for AVX.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
     fn step_avx(&mut self, lanes: &[usize], x: &[f32], out: &mut [f32]) {
-        self.step_with(lanes, x, out, Isa::Avx.group(), |p, t, blk, o| super::x86::lanes_avx(p, t, blk, o));
+        self.step_with(lanes, x, out, Isa::Avx.group(), |wb, b, xs, acc| super::x86::lanes_avx(wb, b, xs, acc));
     }
 
     /// One step, each group's block products by `product` (see
