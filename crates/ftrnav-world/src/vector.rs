@@ -5,7 +5,8 @@
 //! [`VectorEnv`] holds `N` sub-environments over a pool of maps. One
 //! [`VectorEnv::step`] takes one action per sub-environment and advances
 //! all of them in parallel (the calling thread and a pool of helper threads
-//! take turns at groups of four, see `share`), writing observations, rewards and the
+//! each step a fixed block of groups of four, and take what is left of
+//! the others' blocks, see `share`), writing observations, rewards and the
 //! episode ends into flat arrays. A sub-environment whose episode ended
 //! is reset on the *next* step (Gymnasium's `NEXT_STEP` autoreset): that
 //! step ignores its action and returns the new episode's first
@@ -34,7 +35,6 @@ use ftrnav_map::{Map, Sampler, StartGoal, mix_seed};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::{Action, EngineError, Episode, Outcome, World};
 
@@ -324,35 +324,60 @@ const SHARE: usize = 4;
 const ALONE: usize = 8;
 
 /// `f` of every item, in order, the items shared between the calling
-/// thread and the `helpers`: each takes the next item until none is left.
-/// A rayon call from a thread outside the pool (Python's, in the vector
-/// environment) would hand all the work to the pool and sleep until it is
-/// done, and a pool thread asleep since the last step takes microseconds
-/// to wake; here the caller works from the first instant, a helper that
-/// wakes late takes fewer items, and the helpers are one thread fewer than
-/// the pool's, so that no thread waits for a core. Which thread runs an
-/// item does not change its result.
+/// thread and the `helpers`. A rayon call from a thread outside the pool
+/// (Python's, in the vector environment) would hand all the work to the
+/// pool and sleep until it is done, and a pool thread asleep since the
+/// last step takes microseconds to wake; here the caller works from the
+/// first instant, and the helpers are one thread fewer than the pool's,
+/// so that no thread waits for a core.
+///
+/// Each of the `w` workers (the caller first) owns a contiguous block of
+/// the items, the same on every call: it runs its own block from the
+/// front, then takes what is left of the others' blocks from their backs.
+/// So a sub-environment is stepped by the same thread from one step to
+/// the next, and its world stays in that core's caches (taking the next
+/// free item instead made each item slower when both threads ran, the
+/// worlds moving between the cores). A helper that wakes late takes
+/// fewer items. Which thread runs an item does not change its result.
 fn share<T: Send, R: Send>(helpers: Option<&rayon::ThreadPool>, items: Vec<T>, f: impl Fn(T) -> R + Sync) -> Vec<R> {
     let cells: Vec<Mutex<Option<T>>> = items.into_iter().map(|t| Mutex::new(Some(t))).collect();
     let results: Vec<Mutex<Option<R>>> = cells.iter().map(|_| Mutex::new(None)).collect();
-    let next = AtomicUsize::new(0);
-    let work = || {
-        loop {
-            let k = next.fetch_add(1, Ordering::Relaxed);
-            let Some(cell) = cells.get(k) else { break };
-            let item = cell.lock().expect("an item is taken once").take().expect("an item is taken once");
-            let r = f(item);
-            *results[k].lock().expect("a result is written once") = Some(r);
+    let n = cells.len();
+    // Runs item `k` unless another worker took it first.
+    let run = |k: usize| -> bool {
+        let Some(item) = cells[k].lock().expect("an item's cell").take() else { return false };
+        let r = f(item);
+        *results[k].lock().expect("a result is written once") = Some(r);
+        true
+    };
+    // Owners go forward and thieves backward, each stopping at the first
+    // item already taken: the owner's items are a prefix of its block, the
+    // thieves' a suffix, so between them every item runs once.
+    let work = |w: usize, workers: usize| {
+        let block = |b: usize| (b * n / workers)..((b + 1) * n / workers);
+        for k in block(w) {
+            if !run(k) {
+                break;
+            }
+        }
+        for b in (1..workers).map(|d| (w + d) % workers) {
+            for k in block(b).rev() {
+                if !run(k) {
+                    break;
+                }
+            }
         }
     };
     match helpers {
-        Some(pool) if cells.len() * SHARE > ALONE => pool.in_place_scope(|s| {
-            for _ in 0..pool.current_num_threads().min(cells.len() - 1) {
-                s.spawn(|_| work());
+        Some(pool) if n * SHARE > ALONE => pool.in_place_scope(|s| {
+            let workers = 1 + pool.current_num_threads().min(n - 1);
+            for w in 1..workers {
+                let work = &work;
+                s.spawn(move |_| work(w, workers));
             }
-            work();
+            work(0, workers);
         }),
-        _ => work(),
+        _ => work(0, 1),
     }
     results.into_iter().map(|r| r.into_inner().expect("a result is written once").expect("every item ran")).collect()
 }
@@ -430,6 +455,34 @@ impl Slot {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Every item runs exactly once and the results come back in order,
+    /// for any number of items and helpers, also when one worker's block
+    /// is slow and the others take most of it from its back (or when the
+    /// caller's own items are slow and the helpers take them).
+    #[test]
+    fn share_runs_every_item_once_in_order() {
+        use std::sync::atomic::{AtomicUsize, Ordering};
+        for threads in [1, 2, 3, 5] {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            for n in [1, 2, 3, 4, 7, 16, 33] {
+                for slow in [None, Some(0), Some(n - 1)] {
+                    let runs: Vec<AtomicUsize> = (0..n).map(|_| AtomicUsize::new(0)).collect();
+                    let out = share(Some(&pool), (0..n).collect(), |i: usize| {
+                        runs[i].fetch_add(1, Ordering::Relaxed);
+                        // The slow item's block: a worker stuck there leaves
+                        // the rest of its block to the others.
+                        if slow.is_some_and(|s| i.abs_diff(s) <= n / 4) {
+                            std::thread::sleep(std::time::Duration::from_micros(200));
+                        }
+                        3 * i + 1
+                    });
+                    assert_eq!(out, (0..n).map(|i| 3 * i + 1).collect::<Vec<_>>(), "{threads} threads, {n} items");
+                    assert!(runs.iter().all(|r| r.load(Ordering::Relaxed) == 1), "{threads} threads, {n} items");
+                }
+            }
+        }
+    }
 
     fn env(n: usize) -> VectorEnv {
         let maps = ["home", "empty"].map(|m| ftrnav_map::load_named(m, None).unwrap()).to_vec();
