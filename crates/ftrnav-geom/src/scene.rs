@@ -209,64 +209,62 @@ impl StaticScene {
     #[inline(always)]
     fn cast_fan_shape(&self, i: usize, fan: &Fan, dirs: &[Vec2], out: &mut [f32]) {
         let n = fan.count as i64;
-        {
-            let (c, rho) = self.circles[i];
-            let to_c = c - fan.origin;
-            let d = to_c.length();
-            if d - rho >= fan.range {
-                return;
+        let (c, rho) = self.circles[i];
+        let to_c = c - fan.origin;
+        let d = to_c.length();
+        if d - rho >= fan.range {
+            return;
+        }
+        // The beams that can reach the shape, as up to two inclusive
+        // ranges (empty when the start exceeds the end). Any superset
+        // of them gives the same distances (a beam that misses the
+        // shape lowers nothing), so the angles below may be
+        // approximate as long as the interval is widened by more than
+        // their error.
+        let s = rho / d;
+        let beams = if s > WIDE_CIRCLE {
+            // The origin is inside the bounding circle, or nearly (its
+            // half-width is then above 81°): every beam.
+            [(0, n - 1), (1, 0)]
+        } else {
+            // Beams whose direction lies within the circle's angular
+            // half-width. The near edge's offset from beam 0 is wrapped
+            // into [0, 2π); the same interval one turn earlier catches a
+            // circle that straddles beam 0.
+            // Widened by `CULL_MARGIN`, far more than the error of these
+            // few operations: a beam tangent to the circle (one grazing
+            // a box's corner) is kept, not lost.
+            let half = asin_near(s) + CULL_MARGIN;
+            let mut a0 = atan2_near(to_c.y, to_c.x) - half - fan.first;
+            // Into [0, 2π): a turn added or taken in the usual case
+            // (a heading within a few turns of 0), the remainder else
+            // (NaN for an infinite heading, as before).
+            if a0 < 0.0 {
+                a0 += std::f32::consts::TAU;
             }
-            // The beams that can reach the shape, as up to two inclusive
-            // ranges (empty when the start exceeds the end). Any superset
-            // of them gives the same distances (a beam that misses the
-            // shape lowers nothing), so the angles below may be
-            // approximate as long as the interval is widened by more than
-            // their error.
-            let s = rho / d;
-            let beams = if s > WIDE_CIRCLE {
-                // The origin is inside the bounding circle, or nearly (its
-                // half-width is then above 81°): every beam.
-                [(0, n - 1), (1, 0)]
-            } else {
-                // Beams whose direction lies within the circle's angular
-                // half-width. The near edge's offset from beam 0 is wrapped
-                // into [0, 2π); the same interval one turn earlier catches a
-                // circle that straddles beam 0.
-                // Widened by `CULL_MARGIN`, far more than the error of these
-                // few operations: a beam tangent to the circle (one grazing
-                // a box's corner) is kept, not lost.
-                let half = atan2_near(s, ((1.0 - s) * (1.0 + s)).sqrt()) + CULL_MARGIN; // asin(ρ/d)
-                let mut a0 = atan2_near(to_c.y, to_c.x) - half - fan.first;
-                // Into [0, 2π): a turn added or taken in the usual case
-                // (a heading within a few turns of 0), the remainder else
-                // (NaN for an infinite heading, as before).
-                if a0 < 0.0 {
-                    a0 += std::f32::consts::TAU;
-                }
-                if !(0.0..std::f32::consts::TAU).contains(&a0) {
-                    a0 = a0.rem_euclid(std::f32::consts::TAU);
-                }
-                let range = |a: f32| (ceil_i64(a / fan.step).max(0), floor_i64((a + 2.0 * half) / fan.step).min(n - 1));
-                [range(a0), range(a0 - std::f32::consts::TAU)]
-            };
-            match &self.casters[i] {
-                Caster::Cuboid { pose, half } => {
-                    let o = Caster::local_origin(pose, fan.origin);
-                    for &(lo, hi) in &beams {
-                        if lo <= hi {
-                            let r = lo as usize..=hi as usize;
-                            Caster::slab_beams(pose, o, *half, &dirs[r.clone()], &mut out[r]);
-                        }
+            if !(0.0..std::f32::consts::TAU).contains(&a0) {
+                a0 = a0.rem_euclid(std::f32::consts::TAU);
+            }
+            let range = |a: f32| (ceil_i64(a / fan.step).max(0), floor_i64((a + 2.0 * half) / fan.step).min(n - 1));
+            [range(a0), range(a0 - std::f32::consts::TAU)]
+        };
+        match &self.casters[i] {
+            Caster::Cuboid { pose, half } => {
+                let o = Caster::local_origin(pose, fan.origin);
+                for &(lo, hi) in &beams {
+                    if lo <= hi {
+                        let r = lo as usize..=hi as usize;
+                        Caster::slab_beams(pose, o, *half, &dirs[r.clone()], &mut out[r]);
                     }
                 }
-                Caster::Ball { pose, radius } => {
-                    let o = Caster::local_origin(pose, fan.origin);
-                    lower(&beams, out, |b, max| Caster::ball(o, Caster::local_dir(pose, dirs[b]), *radius, max));
-                }
-                Caster::Parry => {
-                    let shape = &self.shapes[i];
-                    lower(&beams, out, |b, max| shape.cast_ray(&Ray::new(fan.origin, dirs[b]), max));
-                }
+            }
+            Caster::Ball { pose, radius } => {
+                let o = Caster::local_origin(pose, fan.origin);
+                lower(&beams, out, |b, max| Caster::ball(o, Caster::local_dir(pose, dirs[b]), *radius, max));
+            }
+            Caster::Parry => {
+                let shape = &self.shapes[i];
+                lower(&beams, out, |b, max| shape.cast_ray(&Ray::new(fan.origin, dirs[b]), max));
             }
         }
     }
@@ -275,12 +273,9 @@ impl StaticScene {
     /// nothing inside that box touches an obstacle (the robot's step
     /// skips its swept-disc cast there).
     pub fn boxes_clear_of(&self, lo: Vec2, hi: Vec2) -> bool {
-        let reach = Aabb::new(lo, hi);
-        if self.shapes.len() <= LINEAR_SHAPES {
-            !self.aabbs.iter().any(|a| a.intersects(&reach))
-        } else {
-            self.bvh.intersect_aabb(&reach).next().is_none()
-        }
+        let mut clear = true;
+        self.each_meeting(&Aabb::new(lo, hi), |_| clear = false);
+        clear
     }
 
     /// `f(i)` for every shape `i` whose bounding box meets `reach` (in no
@@ -311,8 +306,9 @@ impl StaticScene {
 
 /// How far [`StaticScene::cast_fan`] widens each obstacle's angular
 /// interval (rad): a beam tangent to an obstacle's bounding circle may
-/// hit it (a corner of a box lies on the circle), and the interval's exact
-/// ends must not lose it to rounding (test
+/// hit it (a corner of a box lies on the circle), and the interval's ends
+/// must not lose it to rounding or to the approximate angles
+/// ([`atan2_near`], [`asin_near`]; test
 /// `a_beam_grazing_a_corner_tangent_to_the_bounding_circle_hits`). At
 /// most a beam more per obstacle, now and then.
 const CULL_MARGIN: f32 = 1e-3;
@@ -351,6 +347,14 @@ fn atan2_near(y: f32, x: f32) -> f32 {
         a = std::f32::consts::PI - a;
     }
     if y < 0.0 { -a } else { a }
+}
+
+/// `asin(s)` for `s` in [0, [`WIDE_CIRCLE`]], as `atan2(s, √(1 − s²))`
+/// by [`atan2_near`]: within twice its error there (test
+/// `atan2_near_is_within_its_bound`).
+#[inline(always)]
+fn asin_near(s: f32) -> f32 {
+    atan2_near(s, ((1.0 - s) * (1.0 + s)).sqrt())
 }
 
 /// Lowers `out[b]` to `cast(b, out[b])` for every beam `b` of the inclusive
@@ -505,7 +509,7 @@ mod tests {
         let mut worst_asin = 0.0f64;
         for k in 0..=1_000_000 {
             let s = k as f32 * (WIDE_CIRCLE / 1_000_000.0);
-            let got = atan2_near(s, ((1.0 - s) * (1.0 + s)).sqrt());
+            let got = asin_near(s);
             worst_asin = worst_asin.max((f64::from(got) - f64::from(s).asin()).abs());
         }
         assert!(worst_asin <= 2.0 * f64::from(ATAN2_NEAR_ERROR), "asin: worst error {worst_asin:e}");
