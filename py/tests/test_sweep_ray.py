@@ -56,6 +56,43 @@ def ray_cli(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([str(exe), *args], capture_output=True, text=True, timeout=120)
 
 
+def stop_ray() -> None:
+    """What `ray stop --force` does, without its waits: every Ray process
+    (`RAY_PROCESSES`, the list `ray stop` matches) gets SIGKILL, then each
+    is waited for until it is gone or a zombie. Orphaned in a container
+    whose first process reaps nothing, the killed processes stay zombies,
+    and `ray stop` waits two seconds for them at each of its three stages.
+    Whatever is still running after that is left to `ray stop --force`."""
+    try:
+        import psutil  # Ray's own copy, on the path once Ray is imported
+        from ray.autoscaler._private.constants import RAY_PROCESSES
+    except ImportError:  # a Ray laid out otherwise: its own command
+        ray_cli("stop", "--force")
+        return
+
+    killed = []
+    for proc in psutil.process_iter(["name", "cmdline"]):
+        try:
+            name, args = proc.info["name"] or "", " ".join(proc.info["cmdline"] or [])
+            if proc.pid != os.getpid() and any(k in (name if by_name else args) for k, by_name in RAY_PROCESSES):
+                proc.kill()
+                killed.append(proc)
+        except psutil.Error:
+            pass  # gone already, or not ours to kill
+    deadline = time.monotonic() + 10.0
+
+    def running(proc) -> bool:
+        try:
+            return proc.status() != psutil.STATUS_ZOMBIE
+        except psutil.Error:
+            return False
+
+    while any(running(p) for p in killed) and time.monotonic() < deadline:
+        time.sleep(0.02)
+    if any(running(p) for p in killed):
+        ray_cli("stop", "--force")
+
+
 @contextlib.contextmanager
 def ray_cluster(head_cpus: int, node_cpus: int):
     """(address, node-2 raylet's node-manager port): a head and a second
@@ -73,7 +110,7 @@ def ray_cluster(head_cpus: int, node_cpus: int):
         yield f"127.0.0.1:{port}", worker_port
     finally:
         ray.shutdown()  # the sweeps leave this process connected
-        ray_cli("stop", "--force")
+        stop_ray()
         shutil.rmtree(session, ignore_errors=True)
 
 
