@@ -260,7 +260,8 @@ fn lockstep_step(
 /// one decision alone, and decisions in lockstep batches of B = 1, 8, 32
 /// and 128 on one thread and on two (time per decision), for the paper's
 /// LSTM_FT (`L128F64`) and lstm-nav (`L64F32`, 45 inputs); then one
-/// decision on the int8 copy of the weights (`--weights int8`).
+/// decision on the int8 copy of the weights (`--weights int8`), alone and
+/// in a lockstep batch of 32 on one thread.
 fn lstm(c: &mut Criterion) {
     for name in ["lstm-ft", "lstm-nav"] {
         let (mut planner, rows) = lstm_rows(name);
@@ -311,6 +312,20 @@ fn lstm(c: &mut Criterion) {
                 black_box(int8.predict(black_box(&rows[i * w..][..w])))
             })
         });
+        let mut lock = ftrnav_lstm::LockstepPlanner::new(&int8, 32);
+        let (mut x, mut out) = (vec![0.0; 32 * w], vec![0.0; 32]);
+        let mut i = 0;
+        c.bench_function(&format!("lstm/lockstep/{name}/int8, B=32, 1 thread(s)/per decision"), |b| {
+            b.iter_custom(|iters| {
+                let t0 = std::time::Instant::now();
+                for _ in 0..iters {
+                    i += 1;
+                    lockstep_step(&mut lock, &rows, w, i, &mut x, &mut out);
+                    black_box(&out);
+                }
+                t0.elapsed() / 32
+            })
+        });
     }
 }
 
@@ -328,9 +343,9 @@ fn int8_planner(name: &str) -> ftrnav_lstm::FastPlanner {
 fn floor_ratios() {
     println!("\nLSTM decisions against the memory floor of the same run (medians of 41 interleaved rounds):\n");
     println!(
-        "| model | floor | one decision | × floor | lockstep B=32, 1 thread, per decision | × floor | int8: one decision | × floor |"
+        "| model | floor | one decision | × floor | lockstep B=32, 1 thread, per decision | × floor | int8: one decision | × floor | int8: lockstep B=32, 1 thread, per decision | × floor |"
     );
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     for name in ["lstm-ft", "lstm-nav"] {
         let (mut planner, rows) = lstm_rows(name);
         let w = planner.input().width();
@@ -345,7 +360,9 @@ fn floor_ratios() {
             t0.elapsed().as_nanos() as f64 / reps as f64
         };
         let mut int8 = int8_planner(name);
-        let (mut floor, mut alone, mut batch, mut small) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let mut lock8 = ftrnav_lstm::LockstepPlanner::new(&int8, 32);
+        let (mut floor, mut alone, mut batch, mut small, mut batch8) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for _ in 0..41 {
             floor.push(time(
                 &mut |_| {
@@ -366,21 +383,25 @@ fn floor_ratios() {
                 },
                 2000,
             ));
+            batch8.push(time(&mut |i| lockstep_step(&mut lock8, &rows, w, i, &mut x, &mut out), 100) / 32.0);
         }
         let median = |v: &mut Vec<f64>| {
             v.sort_by(f64::total_cmp);
             v[v.len() / 2]
         };
         let (f, a, b, q) = (median(&mut floor), median(&mut alone), median(&mut batch), median(&mut small));
+        let b8 = median(&mut batch8);
         println!(
-            "| {name} | {:.2} µs | {:.2} µs | {:.2} | {:.2} µs | {:.2} | {:.2} µs | {:.2} |",
+            "| {name} | {:.2} µs | {:.2} µs | {:.2} | {:.2} µs | {:.2} | {:.2} µs | {:.2} | {:.2} µs | {:.2} |",
             f / 1e3,
             a / 1e3,
             a / f,
             b / 1e3,
             b / f,
             q / 1e3,
-            q / f
+            q / f,
+            b8 / 1e3,
+            b8 / f
         );
     }
 }

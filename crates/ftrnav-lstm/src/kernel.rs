@@ -574,45 +574,60 @@ mod tests {
     }
 
     /// Every lane of a lockstep batch gives the very bits of its own
-    /// one-episode kernel, on every copy this CPU runs, whichever lanes
-    /// step together and in whatever order: a changing, shuffled subset
-    /// steps each time (the last group smaller), one lane is reset
-    /// midway, and the lanes' `h` and `c` match at the end too.
+    /// one-episode kernel, f32 and int8, on every copy this CPU runs,
+    /// whichever lanes step together and in whatever order: a changing,
+    /// shuffled subset steps each time (the last group smaller), one lane
+    /// is reset midway, and the lanes' `h` and `c` match at the end too.
     #[test]
     fn lockstep_lanes_give_the_bits_of_single_steps() {
-        use rand::seq::SliceRandom;
         for spec in ["L128F64", "L100L50", "L7L3F5F2", "L33F17F9"] {
             let m = scaled_model(spec);
             for isa in Isa::ALL {
-                let Some(kernel) = Kernel::with_isa(&m, isa) else { continue };
-                let lanes = 11;
-                let mut batch = Lockstep::new(&kernel, lanes);
-                let mut single = vec![kernel.clone(); lanes];
-                let mut rng = ChaCha8Rng::seed_from_u64(9);
-                let mut out = vec![0.0; lanes];
-                for t in 0..150 {
-                    let mut active: Vec<usize> = (0..lanes).filter(|_| rng.random_bool(0.7)).collect();
-                    active.shuffle(&mut rng);
-                    if t == 70 {
-                        batch.reset(3);
-                        single[3].reset();
-                    }
-                    let scale = if t % 50 < 10 { 6.0 } else { 1.0 };
-                    let rows: Vec<f32> =
-                        (0..active.len() * INPUTS).map(|_| rng.random_range(-3.0f32..3.0) * scale).collect();
-                    batch.step(&active, &rows, &mut out);
-                    for (n, &l) in active.iter().enumerate() {
-                        let want = single[l].step(&rows[n * INPUTS..][..INPUTS]);
-                        assert_eq!(out[n].to_bits(), want.to_bits(), "{spec} on {isa:?}, step {t}, lane {l}");
-                    }
+                if let Some(kernel) = Kernel::with_isa(&m, isa) {
+                    let batch = Lockstep::new(&kernel, 11);
+                    lanes_match_single_steps(&format!("{spec} on {isa:?}"), &kernel, batch, Kernel::<Packed>::step);
                 }
-                for (l, k) in single.iter().enumerate() {
-                    for (bl, sl) in batch.layers.iter().zip(&k.layers) {
-                        let w = sl.v.len();
-                        assert_eq!(&bl.v[l * w..][..w], &sl.v[..], "{spec} on {isa:?}: lane {l}'s h");
-                        assert_eq!(&bl.c[l * sl.hidden..][..sl.hidden], &sl.c[..], "{spec} on {isa:?}: lane {l}'s c");
-                    }
+                if let Some(kernel) = Kernel::int8_with(&Kernel::new(&m), isa) {
+                    let batch = Lockstep::int8(&kernel, 11);
+                    lanes_match_single_steps(&format!("{spec} int8 on {isa:?}"), &kernel, batch, Kernel::<Int8>::step);
                 }
+            }
+        }
+    }
+
+    /// [`lockstep_lanes_give_the_bits_of_single_steps`] for one kernel and
+    /// its lockstep form `batch`, the single episodes stepped by `step`.
+    fn lanes_match_single_steps<M: Matrix>(
+        what: &str,
+        kernel: &Kernel<M>,
+        mut batch: Lockstep,
+        step: fn(&mut Kernel<M>, &[f32]) -> f32,
+    ) {
+        use rand::seq::SliceRandom;
+        let lanes = batch.lanes();
+        let mut single = vec![kernel.clone(); lanes];
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        let mut out = vec![0.0; lanes];
+        for t in 0..150 {
+            let mut active: Vec<usize> = (0..lanes).filter(|_| rng.random_bool(0.7)).collect();
+            active.shuffle(&mut rng);
+            if t == 70 {
+                batch.reset(3);
+                single[3].reset();
+            }
+            let scale = if t % 50 < 10 { 6.0 } else { 1.0 };
+            let rows: Vec<f32> = (0..active.len() * INPUTS).map(|_| rng.random_range(-3.0f32..3.0) * scale).collect();
+            batch.step(&active, &rows, &mut out);
+            for (n, &l) in active.iter().enumerate() {
+                let want = step(&mut single[l], &rows[n * INPUTS..][..INPUTS]);
+                assert_eq!(out[n].to_bits(), want.to_bits(), "{what}, step {t}, lane {l}");
+            }
+        }
+        for (l, k) in single.iter().enumerate() {
+            for (bl, sl) in batch.layers.iter().zip(&k.layers) {
+                let w = sl.v.len();
+                assert_eq!(&bl.v[l * w..][..w], &sl.v[..], "{what}: lane {l}'s h");
+                assert_eq!(&bl.c[l * sl.hidden..][..sl.hidden], &sl.c[..], "{what}: lane {l}'s c");
             }
         }
     }

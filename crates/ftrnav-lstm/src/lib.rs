@@ -62,7 +62,8 @@
 //!   quantised to 7 bits per step, the features' weights and the FC head
 //!   kept f32. 38 % of the bytes of an `L128F64` decision and about twice
 //!   as fast; ω within ~0.003 rad of f32's on average. Every copy
-//!   (portable, AVX2, AVX-512 VNNI) gives the same bits.
+//!   (portable, AVX2, AVX-512 VNNI) gives the same bits, alone or as a
+//!   lane of a lockstep batch.
 //!
 //! ## How training is made fast
 //! Each LSTM layer runs over a whole mini-batch as one candle op with

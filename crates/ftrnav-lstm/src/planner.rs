@@ -46,7 +46,7 @@ pub enum Precision {
     /// quantised to 7 bits per step; the features' weights and the FC head
     /// stay f32 (38 % of the bytes of f32 per `L128F64` decision). Its
     /// outputs differ from f32's by a small, measured amount (the same
-    /// bits on every CPU); it has no lockstep path.
+    /// bits on every CPU), alone or in a lockstep batch.
     Int8,
 }
 
@@ -222,17 +222,17 @@ pub struct LockstepPlanner {
 }
 
 impl LockstepPlanner {
-    /// `lanes` episodes of `planner`'s model, all reset. Panics on a
-    /// planner on [`Precision::Int8`], which has no lockstep path (its
-    /// [`Controller::lockstep`] is `None`).
+    /// `lanes` episodes of `planner`'s model on its weights (f32 or
+    /// int8), all reset.
     pub fn new(planner: &FastPlanner, lanes: usize) -> LockstepPlanner {
         let width = planner.input.width();
-        let Engine::F32(kernel) = &planner.kernel else {
-            panic!("{}: int8 weights have no lockstep path", planner.name)
+        let kernel = match &planner.kernel {
+            Engine::F32(k) => kernel::Lockstep::new(k, lanes),
+            Engine::Int8(k) => kernel::Lockstep::int8(k, lanes),
         };
         LockstepPlanner {
             name: planner.name.clone(),
-            kernel: kernel::Lockstep::new(kernel, lanes),
+            kernel,
             input: planner.input,
             speed: planner.speed,
             unblock: planner.unblock,
@@ -320,10 +320,7 @@ impl Controller for FastPlanner {
     }
 
     fn lockstep(&self, lanes: usize) -> Option<Box<dyn Lockstep>> {
-        match self.kernel {
-            Engine::F32(_) => Some(Box::new(LockstepPlanner::new(self, lanes))),
-            Engine::Int8(_) => None,
-        }
+        Some(Box::new(LockstepPlanner::new(self, lanes)))
     }
 }
 

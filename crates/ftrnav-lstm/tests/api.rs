@@ -7,8 +7,8 @@ use std::path::Path;
 
 use ftrnav_data::{Sequence, SequenceMeta};
 use ftrnav_lstm::{
-    CONFIG_FILE, CandlePlanner, FastPlanner, FineTuneConfig, LstmError, Model, Normalization, StageKind, TrainConfig,
-    WEIGHTS_FILE, evaluate, fine_tune, train,
+    CONFIG_FILE, CandlePlanner, FastPlanner, FineTuneConfig, LstmError, Model, Normalization, Precision, StageKind,
+    TrainConfig, WEIGHTS_FILE, evaluate, fine_tune, train,
 };
 use ftrnav_map::{Map, StartGoal};
 use ftrnav_world::{Controller, Job, World, run_alike, run_batch, run_episode};
@@ -241,7 +241,8 @@ fn planner_drives_the_engine_and_resets_per_episode() {
 /// Episodes run in lockstep groups (`run_alike`) are the very episodes
 /// each model drives alone (`run_batch`): same digests, outcomes and
 /// errors, for the paper's LSTM_FT and for lstm-nav (scan input, clearance
-/// speed law), with episodes of different lengths leaving their groups.
+/// speed law), each on f32 and on int8 weights, with episodes of
+/// different lengths leaving their groups.
 #[test]
 fn lockstep_episodes_are_the_episodes_run_alone() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
@@ -252,9 +253,11 @@ fn lockstep_episodes_are_the_episodes_run_alone() {
         (0..40).map(|i| Job { world: 0, task: pairs[i % pairs.len()].clone(), seed: i as u64, tag: i }).collect();
     // A start inside a wall (the hall's south wall) fails alike on both.
     jobs[7].task = StartGoal::facing_goal([10.0, 13.15], jobs[7].task.goal);
-    for name in ["lstm-ft", "lstm-nav"] {
+    let each = Precision::ALL.into_iter().flat_map(|p| [("lstm-ft", p), ("lstm-nav", p)]);
+    for (name, weights) in each {
         let model = Model::load(&root.join("models").join(name)).expect("shipped model");
-        let planner = FastPlanner::new(&model, name);
+        let planner = FastPlanner::with_weights(&model, name, weights);
+        let name = format!("{name} on {}", weights.as_str());
         assert!(planner.lockstep(4).is_some(), "{name} has a lockstep form");
         let alone = run_batch(&worlds, &jobs, |_| Box::new(planner.clone()));
         let make = || Box::new(planner.clone()) as Box<dyn Controller>;

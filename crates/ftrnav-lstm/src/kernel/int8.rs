@@ -42,6 +42,12 @@ const LANES: usize = 8;
 /// Inputs summed per lane by one register (four bytes per i32 lane).
 const GROUP: usize = 4;
 
+/// Episodes the lockstep int8 product sums in one pass over a block's
+/// weights: with 8 registers (64 outputs) a block is four 512-bit
+/// accumulators per episode, so four episodes fill 16 of the 32 vector
+/// registers, beside the block's four weight registers and a broadcast.
+pub(super) const LANE_GROUP: usize = 4;
+
 /// The largest quantised weight magnitude.
 const Q_MAX: f32 = 127.0;
 
@@ -56,7 +62,7 @@ const TINY: f32 = 7.5e-37;
 /// One register of weights: 8 outputs × 4 inputs, output-major.
 #[derive(Debug, Clone, Copy)]
 #[repr(C, align(32))]
-struct Reg([i8; LANES * GROUP]);
+pub(super) struct Reg([i8; LANES * GROUP]);
 
 /// A segment of the input vector, quantised with one scale.
 #[derive(Debug, Clone, Copy)]
@@ -180,9 +186,65 @@ impl Int8 {
             + 4 * (LANES * self.wx.len() + self.scale.len() + self.offset.len() + self.bias.len())
     }
 
+    /// The f32 part as a matrix of its own: the first `exact` inputs'
+    /// weights and the bias, packed one line wide for the lockstep kernel.
+    /// Its product `b + Σ_{j<exact} w_j·x_j` is, bit for bit, what
+    /// [`Int8::matvec_with`] has before it adds the int8 segments.
+    pub(super) fn exact_part(&self) -> Packed {
+        let width = self.regs * LANES;
+        let w =
+            |r: usize, j: usize| self.wx[((r / width) * self.exact + j) * self.regs + (r % width) / LANES][r % LANES];
+        Packed::new(1, self.rows, self.exact, w, |r| self.bias[r])
+    }
+
+    /// The int8 segments' share, added to the outputs of a group of (at
+    /// most [`LANE_GROUP`]) lanes: for lane `lanes[i]`, whose input
+    /// `q[i]` holds quantised, `z[lanes[i]·zs ..][..rows] += Σ_segments
+    /// (Σ q·u − 64·Σ q) · (s·t)`, segment by segment in order, in the very
+    /// f32 operations of [`Int8::matvec_with`]. `sums` gives the integer
+    /// sums of one block and segment for every lane of the group.
+    #[inline(always)]
+    pub(super) fn add_lanes_with(
+        &self,
+        lanes: &[usize],
+        q: &[Quantised],
+        z: &mut [f32],
+        zs: usize,
+        sums: impl LaneSums,
+    ) {
+        debug_assert!(lanes.len() <= LANE_GROUP && q.len() >= lanes.len(), "a quantised input per lane");
+        let m = lanes.len();
+        let width = self.regs * LANES;
+        let padded = self.bias.len();
+        let groups: usize = self.segments.iter().map(|s| s.groups()).sum();
+        let per = groups * self.regs;
+        let mut acc = [[[0i32; LANES]; 8]; LANE_GROUP];
+        for blk in 0..padded / width {
+            let wb = &self.q[blk * per..][..per];
+            let live = (self.rows - blk * width).min(width);
+            let mut g0 = 0;
+            for (si, seg) in self.segments.iter().enumerate() {
+                let n = seg.groups();
+                let us: [&[[u8; GROUP]]; LANE_GROUP] =
+                    std::array::from_fn(|i| q.get(i).map_or(&[][..], |q| &q.u[g0..g0 + n]));
+                sums(self.regs, &wb[g0 * self.regs..(g0 + n) * self.regs], &us[..m], &mut acc[..m]);
+                let base = si * padded + blk * width;
+                let (scale, offset) = (&self.scale[base..][..live], &self.offset[base..][..live]);
+                for ((&s, acc), q) in lanes.iter().zip(&acc).zip(q) {
+                    let t = q.scale[si];
+                    let y = &mut z[s * zs + blk * width..][..live];
+                    for (((y, &a), &sc), &off) in y.iter_mut().zip(acc.as_flattened()).zip(scale).zip(offset) {
+                        *y += (a - off) as f32 * (sc * t);
+                    }
+                }
+                g0 += n;
+            }
+        }
+    }
+
     /// Quantises `v` into `out`, segment by segment.
     #[inline(always)]
-    fn quantise(&self, v: &[f32], out: &mut Quantised) {
+    pub(super) fn quantise(&self, v: &[f32], out: &mut Quantised) {
         let mut g0 = 0;
         for (si, seg) in self.segments.iter().enumerate() {
             let v = &v[seg.start..seg.start + seg.len];
@@ -287,6 +349,41 @@ fn sums_portable<const N: usize>(w: &[Reg], u: &[[u8; GROUP]], acc: &mut [[i32; 
     }
 }
 
+/// The integer sums of one block and segment for a group of lanes:
+/// `sums(regs, weights [groups·regs], inputs, acc)` sets
+/// `acc[i][r][lane] = Σ_g Σ_t q·u` for the input `inputs[i]` of each lane
+/// `i` of the group (`regs` registers of the block, the rest of `acc[i]`
+/// unspecified).
+pub(super) trait LaneSums: Fn(usize, &[Reg], &[&[[u8; GROUP]]], &mut [[[i32; LANES]; 8]]) + Copy {}
+
+impl<F: Fn(usize, &[Reg], &[&[[u8; GROUP]]], &mut [[[i32; LANES]; 8]]) + Copy> LaneSums for F {}
+
+/// The portable [`LaneSums`]: each lane in turn.
+#[inline(always)]
+pub(super) fn lanes_portable(regs: usize, w: &[Reg], us: &[&[[u8; GROUP]]], acc: &mut [[[i32; LANES]; 8]]) {
+    match regs {
+        1 => each_lane(w, us, acc, sums_portable::<1>),
+        2 => each_lane(w, us, acc, sums_portable::<2>),
+        4 => each_lane(w, us, acc, sums_portable::<4>),
+        _ => each_lane(w, us, acc, sums_portable::<8>),
+    }
+}
+
+/// A [`LaneSums`] from the one-lane sums `sums` (which add to their
+/// accumulators): each lane's from zero, in turn.
+#[inline(always)]
+fn each_lane(
+    w: &[Reg],
+    us: &[&[[u8; GROUP]]],
+    acc: &mut [[[i32; LANES]; 8]],
+    sums: impl Fn(&[Reg], &[[u8; GROUP]], &mut [[i32; LANES]; 8]),
+) {
+    for (u, a) in us.iter().zip(acc) {
+        *a = [[0; LANES]; 8];
+        sums(w, u, a);
+    }
+}
+
 /// `1.5·2²³`: added to an `|x| ≤ 2²²`, it leaves `x` rounded to the
 /// nearest integer (ties to even) in the low bits of the sum.
 const ROUNDER: f32 = 12_582_912.0;
@@ -320,7 +417,7 @@ fn max_abs(v: &[f32]) -> (f32, bool) {
 }
 
 #[cfg(target_arch = "x86_64")]
-mod avx2 {
+pub(super) mod avx2 {
     use std::arch::x86_64::{
         __m256i, _mm256_add_epi32, _mm256_load_si256, _mm256_madd_epi16, _mm256_maddubs_epi16, _mm256_set1_epi16,
         _mm256_set1_epi32, _mm256_setzero_si256, _mm256_storeu_si256,
@@ -337,6 +434,18 @@ mod avx2 {
             2 => p.matvec_with::<2>(v, out, scratch, |w, u, acc| sums::<2>(w, u, acc)),
             4 => p.matvec_with::<4>(v, out, scratch, |w, u, acc| sums::<4>(w, u, acc)),
             _ => p.matvec_with::<8>(v, out, scratch, |w, u, acc| sums::<8>(w, u, acc)),
+        }
+    }
+
+    /// The lockstep [`super::LaneSums`] with AVX2: each lane in turn, the
+    /// same integer sums as [`super::lanes_portable`].
+    #[target_feature(enable = "avx2")]
+    pub(crate) fn lanes(regs: usize, w: &[Reg], us: &[&[[u8; GROUP]]], acc: &mut [[[i32; LANES]; 8]]) {
+        match regs {
+            1 => super::each_lane(w, us, acc, |w, u, a| sums::<1>(w, u, a)),
+            2 => super::each_lane(w, us, acc, |w, u, a| sums::<2>(w, u, a)),
+            4 => super::each_lane(w, us, acc, |w, u, a| sums::<4>(w, u, a)),
+            _ => super::each_lane(w, us, acc, |w, u, a| sums::<8>(w, u, a)),
         }
     }
 
@@ -376,12 +485,12 @@ mod avx2 {
 }
 
 #[cfg(target_arch = "x86_64")]
-mod avx512 {
+pub(super) mod avx512 {
     use std::arch::x86_64::{
         __m512i, _mm512_dpbusd_epi32, _mm512_loadu_si512, _mm512_set1_epi32, _mm512_setzero_si512, _mm512_storeu_si512,
     };
 
-    use super::{GROUP, Int8, LANES, Quantised, Reg};
+    use super::{GROUP, Int8, LANE_GROUP, LANES, Quantised, Reg};
 
     /// [`Int8::matvec_portable`] with AVX-512 VNNI: the same integer sums,
     /// so the same bits; the f32 inputs and the FC head on 512-bit vectors.
@@ -418,6 +527,54 @@ mod avx512 {
             #[allow(unsafe_code)]
             unsafe {
                 _mm512_storeu_si512(std::ptr::from_mut(o).cast(), a);
+            }
+        }
+    }
+
+    /// The lockstep [`super::LaneSums`] with AVX-512 VNNI, the same
+    /// integer sums as [`super::lanes_portable`]: each weight pair is
+    /// loaded once and multiplied into every lane of the group.
+    #[target_feature(enable = "avx512f,avx512bw,avx512vnni")]
+    pub(crate) fn lanes(regs: usize, w: &[Reg], us: &[&[[u8; GROUP]]], acc: &mut [[[i32; LANES]; 8]]) {
+        match regs {
+            1 => super::each_lane(w, us, acc, |w, u, a| super::avx2::sums::<1>(w, u, a)),
+            2 => lanes_n::<2, 1>(w, us, acc),
+            4 => lanes_n::<4, 2>(w, us, acc),
+            _ => lanes_n::<8, 4>(w, us, acc),
+        }
+    }
+
+    /// [`lanes`] on blocks of `N` registers, `Z = N / 2` accumulators of
+    /// 16 outputs per lane, for a group of up to [`LANE_GROUP`] lanes (a
+    /// smaller group repeats its last lane, whose repeated sums are
+    /// dropped).
+    #[target_feature(enable = "avx512f,avx512bw,avx512vnni")]
+    fn lanes_n<const N: usize, const Z: usize>(w: &[Reg], us: &[&[[u8; GROUP]]], acc: &mut [[[i32; LANES]; 8]]) {
+        debug_assert_eq!(2 * Z, N, "two registers per accumulator");
+        let m = us.len().min(acc.len());
+        assert!((1..=LANE_GROUP).contains(&m), "a group of 1 to {LANE_GROUP} lanes");
+        let n = w.len() / N;
+        let u: [&[[u8; GROUP]]; LANE_GROUP] = std::array::from_fn(|i| &us[i.min(m - 1)][..n]);
+        let mut a = [[_mm512_setzero_si512(); Z]; LANE_GROUP];
+        for g in 0..n {
+            let (pairs, _) = w[g * N..][..N].as_chunks::<2>();
+            let wv: [__m512i; Z] = std::array::from_fn(|z| load(&pairs[z]));
+            for (a, u) in a.iter_mut().zip(&u) {
+                let x = _mm512_set1_epi32(i32::from_le_bytes(u[g]));
+                for (a, &w) in a.iter_mut().zip(&wv) {
+                    *a = _mm512_dpbusd_epi32(*a, x, w);
+                }
+            }
+        }
+        for (o, a) in acc.iter_mut().zip(&a).take(m) {
+            let (out, _) = o.as_chunks_mut::<2>();
+            for (o, &a) in out.iter_mut().zip(a) {
+                // SAFETY: writes the sixteen i32 (two rows of eight) `o`
+                // refers to; AVX-512F is enabled.
+                #[allow(unsafe_code)]
+                unsafe {
+                    _mm512_storeu_si512(std::ptr::from_mut(o).cast(), a);
+                }
             }
         }
     }

@@ -22,8 +22,19 @@
 //! 256-bit accumulators each) and AVX-512F (groups of eight, one 512-bit
 //! accumulator each). The batch is bound by arithmetic, so the widest
 //! copy the CPU has is the one that runs.
+//!
+//! **int8** ([`Lockstep::int8`]). The batch of an [`Int8`] kernel splits
+//! each of its matrices in two: the f32 part (the first layer's weights on
+//! the features, the FC head, every bias) runs the f32 products above,
+//! then each lane's input is quantised as the one-episode kernel does it,
+//! and the int8 segments' integer sums are added for [`LANE_GROUP`] lanes
+//! at a time, each block's weights loaded once per group (with AVX-512
+//! VNNI, four `vpdpbusd` accumulators of 16 outputs per lane). Integer
+//! sums are exact and their scaling is the same f32 operations in the same
+//! order, so a lane gives the very bits of its one-episode int8 kernel.
 
-use super::{Isa, LINE, Line, Packed};
+use super::int8::{self, LANE_GROUP, LaneSums, Quantised};
+use super::{Int8, Isa, LINE, Line, Matrix, Packed};
 use crate::cell::cell_row;
 use crate::model::{Normalization, OMEGA_LIMIT};
 
@@ -32,8 +43,12 @@ use crate::model::{Normalization, OMEGA_LIMIT};
 pub(super) struct Layer {
     hidden: usize,
     input: usize,
-    /// The gates, packed one line (16 outputs) per block.
+    /// The gates (of an int8 kernel, their f32 part), packed one line (16
+    /// outputs) per block.
     gates: Packed,
+    /// Of an int8 kernel: its gates, whose int8 segments are added to the
+    /// f32 part's outputs, and a quantised input per lane of a group.
+    int8: Option<(Int8, Vec<Quantised>)>,
     /// `[lane][input + hidden]`: each lane's `[x; h_{t−1}]`.
     pub(super) v: Vec<f32>,
     /// `[lane][hidden]`: each lane's cell state.
@@ -61,7 +76,6 @@ pub(crate) struct Lockstep {
 impl Lockstep {
     /// The lockstep form of `kernel` for `lanes` episodes, all reset.
     pub(crate) fn new(kernel: &super::Kernel, lanes: usize) -> Lockstep {
-        let isa = kernel.isa;
         let layers: Vec<Layer> = kernel
             .layers
             .iter()
@@ -69,17 +83,49 @@ impl Lockstep {
                 hidden: l.hidden,
                 input: l.input,
                 gates: l.gates.repacked(1),
+                int8: None,
                 v: vec![0.0; lanes * (l.input + l.hidden)],
                 c: vec![0.0; lanes * l.hidden],
             })
             .collect();
         let dense: Vec<Packed> = kernel.dense.iter().map(|d| d.repacked(1)).collect();
+        Lockstep::with(kernel.isa, &kernel.norm, layers, dense, kernel.a.len(), lanes)
+    }
+
+    /// The lockstep form of the int8 `kernel` for `lanes` episodes, all
+    /// reset; each lane gives the bits of `kernel` itself.
+    pub(crate) fn int8(kernel: &super::Kernel<Int8>, lanes: usize) -> Lockstep {
+        let layers: Vec<Layer> = kernel
+            .layers
+            .iter()
+            .map(|l| Layer {
+                hidden: l.hidden,
+                input: l.input,
+                gates: l.gates.exact_part(),
+                int8: Some((l.gates.clone(), vec![l.gates.scratch(); LANE_GROUP])),
+                v: vec![0.0; lanes * (l.input + l.hidden)],
+                c: vec![0.0; lanes * l.hidden],
+            })
+            .collect();
+        let dense: Vec<Packed> = kernel.dense.iter().map(Int8::exact_part).collect();
+        Lockstep::with(kernel.isa, &kernel.norm, layers, dense, kernel.a.len(), lanes)
+    }
+
+    /// The lockstep kernel of these matrices, all lanes reset; `ws` is the
+    /// widest FC activation.
+    fn with(
+        isa: Isa,
+        norm: &Normalization,
+        layers: Vec<Layer>,
+        dense: Vec<Packed>,
+        ws: usize,
+        lanes: usize,
+    ) -> Lockstep {
         let zs = layers.iter().map(|l| l.gates.padded()).chain(dense.iter().map(Packed::padded)).max().unwrap_or(0);
-        let ws = kernel.a.len();
         let c_prev = vec![0.0; layers.iter().map(|l| l.hidden).max().unwrap_or(0)];
         Lockstep {
             isa,
-            norm: kernel.norm.clone(),
+            norm: norm.clone(),
             lanes,
             layers,
             dense,
@@ -90,6 +136,11 @@ impl Lockstep {
             ws,
             c_prev,
         }
+    }
+
+    /// Whether it steps an int8 kernel.
+    fn is_int8(&self) -> bool {
+        self.layers.iter().any(|l| l.int8.is_some())
     }
 
     /// Episodes it holds.
@@ -122,6 +173,23 @@ impl Lockstep {
         assert!(lanes.iter().all(|&l| l < self.lanes), "lane out of range");
         #[cfg(target_arch = "x86_64")]
         match self.isa {
+            Isa::Avx512 if self.is_int8() => {
+                #[allow(unsafe_code)]
+                // SAFETY: `self.isa` is that of the int8 kernel it was
+                // made from, `Avx512` only where `Kernel::int8` found
+                // AVX-512F, BW and VNNI on this CPU, all `step_vnni` needs.
+                unsafe {
+                    return self.step_vnni(lanes, x, out);
+                }
+            }
+            Isa::Avx if self.is_int8() => {
+                #[allow(unsafe_code)]
+                // SAFETY: as above, `Avx` only where it found AVX2, all
+                // `step_avx2` needs.
+                unsafe {
+                    return self.step_avx2(lanes, x, out);
+                }
+            }
             Isa::Avx512 => {
                 #[allow(unsafe_code)]
                 // SAFETY: `self.isa` is the copy of the kernel it was made
@@ -140,25 +208,68 @@ impl Lockstep {
             }
             Isa::Portable => {}
         }
-        self.step_with(lanes, x, out, Isa::Portable.group(), lanes_portable);
+        self.step_with(lanes, x, out, Isa::Portable.group(), lanes_portable, int8::lanes_portable);
+    }
+
+    /// The int8 step compiled for AVX-512 VNNI.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512bw,avx512vnni")]
+    fn step_vnni(&mut self, lanes: &[usize], x: &[f32], out: &mut [f32]) {
+        self.step_with(
+            lanes,
+            x,
+            out,
+            Isa::Avx512.group(),
+            |wb, b, xs, acc| super::x86::lanes_avx512(wb, b, xs, acc),
+            |r, w, us, acc| int8::avx512::lanes(r, w, us, acc),
+        );
+    }
+
+    /// The int8 step compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn step_avx2(&mut self, lanes: &[usize], x: &[f32], out: &mut [f32]) {
+        self.step_with(
+            lanes,
+            x,
+            out,
+            Isa::Avx.group(),
+            |wb, b, xs, acc| super::x86::lanes_avx(wb, b, xs, acc),
+            |r, w, us, acc| int8::avx2::lanes(r, w, us, acc),
+        );
     }
 
     /// The step compiled for AVX-512F.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
     fn step_avx512(&mut self, lanes: &[usize], x: &[f32], out: &mut [f32]) {
-        self.step_with(lanes, x, out, Isa::Avx512.group(), |wb, b, xs, acc| super::x86::lanes_avx512(wb, b, xs, acc));
+        self.step_with(
+            lanes,
+            x,
+            out,
+            Isa::Avx512.group(),
+            |wb, b, xs, acc| super::x86::lanes_avx512(wb, b, xs, acc),
+            int8::lanes_portable,
+        );
     }
 
     /// The step compiled for AVX.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx")]
     fn step_avx(&mut self, lanes: &[usize], x: &[f32], out: &mut [f32]) {
-        self.step_with(lanes, x, out, Isa::Avx.group(), |wb, b, xs, acc| super::x86::lanes_avx(wb, b, xs, acc));
+        self.step_with(
+            lanes,
+            x,
+            out,
+            Isa::Avx.group(),
+            |wb, b, xs, acc| super::x86::lanes_avx(wb, b, xs, acc),
+            int8::lanes_portable,
+        );
     }
 
     /// One step, each group's block products by `product` (see
-    /// [`lanes_portable`]); inlined into each compiled copy.
+    /// [`lanes_portable`]) and an int8 kernel's integer sums by `sums`
+    /// (unused on an f32 one); inlined into each compiled copy.
     #[inline(always)]
     fn step_with(
         &mut self,
@@ -167,6 +278,7 @@ impl Lockstep {
         out: &mut [f32],
         group: usize,
         product: impl Fn(&[Line], &[Line], &[&[f32]], &mut [[f32; LINE]]) + Copy,
+        sums: impl LaneSums,
     ) {
         let w = self.norm.width();
         for li in 0..self.layers.len() {
@@ -184,6 +296,14 @@ impl Lockstep {
                 }
             }
             matmul(&layer.gates, &layer.v, k, lanes, &mut self.z, self.zs, group, product);
+            if let Some((m, q)) = &mut layer.int8 {
+                for g in lanes.chunks(LANE_GROUP) {
+                    for (q, &s) in q.iter_mut().zip(g) {
+                        m.quantise(&layer.v[s * k..][..k], q);
+                    }
+                    m.add_lanes_with(g, &q[..g.len()], &mut self.z, self.zs, sums);
+                }
+            }
             let h = layer.hidden;
             for &s in lanes {
                 self.c_prev[..h].copy_from_slice(&layer.c[s * h..][..h]);
@@ -239,6 +359,16 @@ fn matmul(
 ) {
     debug_assert_eq!(p.lines, 1, "lockstep matrices are packed one line wide");
     let k = p.k;
+    if k == 0 {
+        // No inputs (the f32 part of an int8 layer above the first): the
+        // bias alone.
+        for &s in lanes {
+            for (o, b) in z[s * zs..][..p.padded()].chunks_exact_mut(LINE).zip(&p.b) {
+                o.copy_from_slice(&b.0);
+            }
+        }
+        return;
+    }
     let mut acc = [[0.0f32; LINE]; MAX_GROUP];
     let mut xs: [&[f32]; MAX_GROUP] = [&[]; MAX_GROUP];
     for g in lanes.chunks(group) {
