@@ -575,12 +575,14 @@ mod tests {
 
     /// Every lane of a lockstep batch gives the very bits of its own
     /// one-episode kernel, f32 and int8, on every copy this CPU runs,
-    /// whichever lanes step together and in whatever order: a changing,
-    /// shuffled subset steps each time (the last group smaller), one lane
-    /// is reset midway, and the lanes' `h` and `c` match at the end too.
+    /// whichever lanes step together and in whatever order: batches of
+    /// one, two and three lanes first, then a changing, shuffled subset
+    /// each time (the last group smaller), one lane reset midway, and the
+    /// lanes' `h` and `c` match at the end too. `L2L1` has int8 blocks of
+    /// a single register.
     #[test]
     fn lockstep_lanes_give_the_bits_of_single_steps() {
-        for spec in ["L128F64", "L100L50", "L7L3F5F2", "L33F17F9"] {
+        for spec in ["L128F64", "L100L50", "L7L3F5F2", "L33F17F9", "L2L1"] {
             let m = scaled_model(spec);
             for isa in Isa::ALL {
                 if let Some(kernel) = Kernel::with_isa(&m, isa) {
@@ -609,7 +611,10 @@ mod tests {
         let mut rng = ChaCha8Rng::seed_from_u64(9);
         let mut out = vec![0.0; lanes];
         for t in 0..150 {
-            let mut active: Vec<usize> = (0..lanes).filter(|_| rng.random_bool(0.7)).collect();
+            let mut active: Vec<usize> = match t {
+                0..3 => (0..lanes).skip(2 * t).take(t + 1).collect(),
+                _ => (0..lanes).filter(|_| rng.random_bool(0.7)).collect(),
+            };
             active.shuffle(&mut rng);
             if t == 70 {
                 batch.reset(3);

@@ -206,7 +206,9 @@ impl FastPlanner {
 /// batch ([`Lockstep`]; made by [`Controller::lockstep`]): one call
 /// advances every given lane's LSTM by a step with a matrix–matrix
 /// product, so each weight is loaded once per group of lanes, not once per
-/// decision. Each lane gives the very bits a [`FastPlanner`] would.
+/// decision (int8 weights: on the AVX-512 VNNI copy; the portable and
+/// AVX2 copies sum the int8 part lane after lane). Each lane gives the very
+/// bits a [`FastPlanner`] would.
 #[derive(Debug, Clone)]
 pub struct LockstepPlanner {
     name: String,

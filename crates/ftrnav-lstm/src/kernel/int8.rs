@@ -369,8 +369,9 @@ pub(super) fn lanes_portable(regs: usize, w: &[Reg], us: &[&[[u8; GROUP]]], acc:
     }
 }
 
-/// A [`LaneSums`] from the one-lane sums `sums` (which add to their
-/// accumulators): each lane's from zero, in turn.
+/// A [`LaneSums`] from the one-lane sums `sums` (which may add to their
+/// accumulators or overwrite them: each lane's are zeroed first), lane
+/// after lane.
 #[inline(always)]
 fn each_lane(
     w: &[Reg],

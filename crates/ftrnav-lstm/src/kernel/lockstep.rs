@@ -28,8 +28,10 @@
 //! the features, the FC head, every bias) runs the f32 products above,
 //! then each lane's input is quantised as the one-episode kernel does it,
 //! and the int8 segments' integer sums are added for [`LANE_GROUP`] lanes
-//! at a time, each block's weights loaded once per group (with AVX-512
-//! VNNI, four `vpdpbusd` accumulators of 16 outputs per lane). Integer
+//! at a time: with AVX-512 VNNI each block's weights are loaded once per
+//! group (four `vpdpbusd` accumulators of 16 outputs per lane); the
+//! portable and AVX2 copies sum lane after lane, the block's weights in
+//! L1 after the first. Integer
 //! sums are exact and their scaling is the same f32 operations in the same
 //! order, so a lane gives the very bits of its one-episode int8 kernel.
 
@@ -58,6 +60,9 @@ pub(super) struct Layer {
 /// The lockstep kernel of `lanes` episodes.
 #[derive(Debug, Clone)]
 pub(crate) struct Lockstep {
+    /// The copy that runs, that of the kernel it was made from: for an
+    /// int8 kernel ([`Lockstep::is_int8`]) `Avx` stands for AVX2 and
+    /// `Avx512` for AVX-512 VNNI, as in [`super::Kernel`].
     isa: Isa,
     norm: Normalization,
     lanes: usize,
