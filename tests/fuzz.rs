@@ -193,7 +193,8 @@ pub fn log_mcap(data: &[u8]) -> bool {
 
 /// A model folder: the first 4 bytes (little-endian) give the length of
 /// `model.json`, the rest is `model.safetensors`. An accepted model is run
-/// for a few decisions on zero and on large inputs.
+/// for a few decisions on zero, large and NaN inputs, on f32 and on int8
+/// weights, alone and as the lanes of a lockstep batch.
 pub fn model_folder(data: &[u8]) -> bool {
     let Some((len, rest)) = data.split_first_chunk::<4>() else { return false };
     let n = (u32::from_le_bytes(*len) as usize).min(rest.len());
@@ -202,10 +203,18 @@ pub fn model_folder(data: &[u8]) -> bool {
     s.file("m/model.json", json);
     s.file("m/model.safetensors", weights);
     let Ok(model) = ftrnav_lstm::Model::load(&s.0.join("m")) else { return false };
-    let mut planner = ftrnav_lstm::FastPlanner::new(&model, "fuzz");
     let width = model.input().width();
-    for row in [vec![0.0f32; width], vec![1e6f32; width]] {
-        let _ = planner.predict(&row);
+    let rows = [vec![0.0f32; width], vec![1e6f32; width], vec![f32::NAN; width]];
+    for weights in ftrnav_lstm::Precision::ALL {
+        let mut planner = ftrnav_lstm::FastPlanner::with_weights(&model, "fuzz", weights);
+        for row in &rows {
+            let _ = planner.predict(row);
+        }
+        // The same model in a lockstep batch: three lanes, then one.
+        let mut batch = ftrnav_lstm::LockstepPlanner::new(&planner, 3);
+        let mut out = [0.0f32; 3];
+        batch.predict(&[2, 0, 1], &rows.concat(), &mut out);
+        batch.predict(&[1], &rows[0], &mut out);
     }
     true
 }
