@@ -209,9 +209,11 @@ impl Packed {
         self.b.len() * LINE
     }
 
-    /// The blocks: `(weights [k·lines], bias [lines])`.
+    /// The blocks: `(weights [k·lines], bias [lines])`; with no inputs
+    /// (`k = 0`) each block's weights are empty.
     fn blocks(&self) -> impl Iterator<Item = (&[Line], &[Line])> {
-        self.w.chunks_exact(self.k * self.lines).zip(self.b.chunks_exact(self.lines))
+        let per = self.k * self.lines;
+        self.b.chunks_exact(self.lines).enumerate().map(move |(blk, b)| (&self.w[blk * per..][..per], b))
     }
 
     /// The portable `out = W·v + b` (`out.len() ≥ padded`).

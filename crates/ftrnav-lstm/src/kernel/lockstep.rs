@@ -364,16 +364,6 @@ fn matmul(
 ) {
     debug_assert_eq!(p.lines, 1, "lockstep matrices are packed one line wide");
     let k = p.k;
-    if k == 0 {
-        // No inputs (the f32 part of an int8 layer above the first): the
-        // bias alone.
-        for &s in lanes {
-            for (o, b) in z[s * zs..][..p.padded()].chunks_exact_mut(LINE).zip(&p.b) {
-                o.copy_from_slice(&b.0);
-            }
-        }
-        return;
-    }
     let mut acc = [[0.0f32; LINE]; MAX_GROUP];
     let mut xs: [&[f32]; MAX_GROUP] = [&[]; MAX_GROUP];
     for g in lanes.chunks(group) {
