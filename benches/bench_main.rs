@@ -82,7 +82,14 @@ impl Recorded {
 fn bench_decision(c: &mut Criterion, label: &str, map: &Map, ctl: &mut dyn Controller) {
     let r = Recorded::new(map);
     let scene = Some(r.world.scene());
-    ctl.reset(&EpisodeSetup { start: r.task.start, goal: r.goal, profile: &r.profile, lidar: &r.lidar, scene });
+    ctl.reset(&EpisodeSetup {
+        start: r.task.start,
+        goal: r.goal,
+        profile: &r.profile,
+        lidar: &r.lidar,
+        scene,
+        movers: &[],
+    });
     let mut i = 0;
     c.bench_function(&format!("decision/{label}"), |b| {
         b.iter(|| {

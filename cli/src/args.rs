@@ -68,7 +68,8 @@ pub struct EvaluateArgs {
     /// validation and test splits; grid-val, grid-test: the same with
     /// random-grid and warehouse worlds; dyn-val, dyn-test: 20 and 30
     /// clutter and room worlds with 3 moving boxes each, at the dynamic
-    /// speeds; building-val, building-test: 10 procedural 64 m building
+    /// speeds; dyn-val2: 60 more such validation worlds, none in dyn-val
+    /// (to confirm a choice made there); building-val, building-test: 10 procedural 64 m building
     /// floors each, 10 pairs ≥ 20 m apart per floor; movingai, rosmap: the
     /// --map files. On building-*, movingai and rosmap each task's step
     /// budget is max(150, ceil(3 · A* length / 0.6 m)). Test suites:
@@ -80,7 +81,7 @@ pub struct EvaluateArgs {
         long = "suite",
         value_name = "NAME",
         value_delimiter = ',',
-        value_parser = ["paper-static", "home", "dynamic", "barn", "barn-train", "barn-val", "barn-test", "fig10", "gen-val", "gen-test", "grid-val", "grid-test", "dyn-val", "dyn-test", "building-val", "building-test", "movingai", "rosmap"],
+        value_parser = ["paper-static", "home", "dynamic", "barn", "barn-train", "barn-val", "barn-test", "fig10", "gen-val", "gen-test", "grid-val", "grid-test", "dyn-val", "dyn-val2", "dyn-test", "building-val", "building-test", "movingai", "rosmap"],
     )]
     pub suites: Vec<String>,
     /// Controllers, comma-separated: fl, lstm-ft, lstm-ftr, lstm-nav,

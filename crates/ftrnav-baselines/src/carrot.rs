@@ -154,13 +154,14 @@ pub struct PlanTrace {
 /// The setup of `task` in `world` with the world's known map as the
 /// scene (what the planner of an episode there is given).
 fn with_known_setup<T>(world: &World, task: &StartGoal, f: impl FnOnce(&EpisodeSetup<'_>) -> T) -> T {
-    let known = world.known_scene();
+    let (known, movers) = (world.known_scene(), world.mover_defs());
     let setup = EpisodeSetup {
         start: task.start,
         goal: task.goal.into(),
         profile: world.profile(),
         lidar: world.lidar(),
         scene: Some(&known),
+        movers: &movers,
     };
     f(&setup)
 }
@@ -347,7 +348,7 @@ mod tests {
         let profile = ftrnav_map::RobotProfile::default();
         let lidar = ftrnav_geom::Lidar::new(profile.lidar.clone()).unwrap();
         let (start, goal) = (Pose::new(5.0, 14.0, 0.0), Vec2::new(15.0, 14.0));
-        global.reset(&EpisodeSetup { start, goal, profile: &profile, lidar: &lidar, scene: None });
+        global.reset(&EpisodeSetup { start, goal, profile: &profile, lidar: &lidar, scene: None, movers: &[] });
         let scan = vec![5.0; lidar.beam_count()];
         let obs = Observation {
             step: 0,

@@ -234,7 +234,14 @@ fn mean_decision_ns(name: &str, reps: usize) -> f64 {
     for _ in 0..reps {
         for rec in &recs {
             let goal = ftrnav_geom::Vec2::from(rec.task.goal);
-            c.reset(&EpisodeSetup { start: rec.task.start, goal, profile: &profile, lidar: &lidar, scene: None });
+            c.reset(&EpisodeSetup {
+                start: rec.task.start,
+                goal,
+                profile: &profile,
+                lidar: &lidar,
+                scene: None,
+                movers: &[],
+            });
             let t0 = Instant::now();
             for s in &rec.steps {
                 let obs = Observation {

@@ -3,7 +3,8 @@
 //!
 //! [`controller`] turns a name (`seek`, `fl` and its variants, `dwa`,
 //! `apf`, `astar*`, `lstm-ft`, `lstm-ftr`, `lstm-nav`, or `lstm` with a
-//! model folder, each with optional `+seen` / `+global` / `+shield`
+//! model folder, each with optional `+seen` / `+global` / `+shield` (or
+//! `+oracle-shield`)
 //! layers) into a [`ControllerFactory`]: resolved once (a model is loaded
 //! once and shared), it makes a fresh controller per episode
 //! ([`MakeController`]). [`resolve_controllers`] does a whole list the way
@@ -31,7 +32,7 @@ use std::sync::{Arc, OnceLock};
 
 use ftrnav_baselines::{Carrot, GLOBAL_SUFFIX, SEEN_SUFFIX};
 use ftrnav_lstm::{FastPlanner, Model, Precision};
-use ftrnav_world::{Controller, MakeController, SHIELD_SUFFIX, Seek, Shield};
+use ftrnav_world::{Controller, MakeController, ORACLE_SHIELD_SUFFIX, OracleView, SHIELD_SUFFIX, Seek, Shield};
 use serde::{Deserialize, Serialize};
 
 mod error;
@@ -68,7 +69,7 @@ pub struct Missing {
 /// Help text for a controller argument: every name [`controller`] knows
 /// without a model folder.
 pub const CONTROLLER_HELP: &str = "Controller: seek (turn toward the goal, no avoidance); fl / fl-left (fuzzy, left-turn \
-variant, multi-U escape on), fl-right (right-turn variant), fl-no-trap, fl-left-no-trap, fl-right-no-trap (escape off); dwa (dynamic window approach); apf (artificial potential field); astar (privileged oracle: follows A* on the known map; teacher of lstm-nav); astar-seen (the same A* on only what its lidar has hit so far, replanning: a map-less planner with memory); lstm-ft, lstm-ftr (the paper's LSTM planners in models/), lstm-nav (ftrnav's own: scan input, imitation of astar with DAgger; --model DIR picks another); lstm (needs --model DIR). Any name + `+seen` (dwa+seen, lstm-nav+seen) puts it behind the map-less global planner of astar-seen, which hands it carrots 3 m along its path; + `+global` (dwa+global) behind the global planner on the known map instead (astar-global: the map plus what the lidar hits that the map lacks); + `+shield` (fl+shield, lstm-nav+seen+shield) wraps it in the scan-based safety shield. An LSTM planner's name + `@int8` (lstm-ft@int8, lstm-nav@int8+seen) runs it on an int8 copy of the gates' weights on h (~40 % of the bytes and about half the time of an LSTM_FT decision; turns within a few thousandths of a radian of f32's on average)";
+variant, multi-U escape on), fl-right (right-turn variant), fl-no-trap, fl-left-no-trap, fl-right-no-trap (escape off); dwa (dynamic window approach); apf (artificial potential field); astar (privileged oracle: follows A* on the known map; teacher of lstm-nav); astar-seen (the same A* on only what its lidar has hit so far, replanning: a map-less planner with memory); lstm-ft, lstm-ftr (the paper's LSTM planners in models/), lstm-nav (ftrnav's own: scan input, imitation of astar with DAgger; --model DIR picks another); lstm (needs --model DIR). Any name + `+seen` (dwa+seen, lstm-nav+seen) puts it behind the map-less global planner of astar-seen, which hands it carrots 3 m along its path; + `+global` (dwa+global) behind the global planner on the known map instead (astar-global: the map plus what the lidar hits that the map lacks); + `+shield` (fl+shield, lstm-nav+seen+shield) wraps it in the scan-based safety shield; + `+oracle-shield` (dwa+oracle-shield) in the same shield told the movers' true outlines and velocities all round (privileged: measures what perfect sensing would leave). An LSTM planner's name + `@int8` (lstm-ft@int8, lstm-nav@int8+seen) runs it on an int8 copy of the gates' weights on h (~40 % of the bytes and about half the time of an LSTM_FT decision; turns within a few thousandths of a radian of f32's on average)";
 
 /// The shipped LSTM planners, each with its model folder under `models/`.
 const SHIPPED_LSTMS: [&str; 3] = ["lstm-ft", "lstm-ftr", "lstm-nav"];
@@ -123,11 +124,24 @@ pub struct ControllerFactory(Kind, Layers);
 /// What a factory wraps its controller in: a global planner
 /// ([`ftrnav_baselines::Carrot`]: the map-less one, `+seen`, or the one on
 /// the known map, `+global`) and then the safety shield
-/// ([`ftrnav_world::Shield`], `+shield`).
+/// ([`ftrnav_world::Shield`], `+shield`, or its oracle form,
+/// `+oracle-shield`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 struct Layers {
     planner: Planner,
-    shield: bool,
+    shield: Guard,
+}
+
+/// The shield behind a controller.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+enum Guard {
+    /// None.
+    #[default]
+    Bare,
+    /// `+shield`: the scan-based shield.
+    Scan,
+    /// `+oracle-shield`: the shield told the movers.
+    Oracle,
 }
 
 /// The global planner in front of a controller.
@@ -150,15 +164,23 @@ impl Layers {
             Planner::Seen => SEEN_SUFFIX,
             Planner::Global => GLOBAL_SUFFIX,
         };
-        format!("{planner}{}", if self.shield { SHIELD_SUFFIX } else { "" })
+        let shield = match self.shield {
+            Guard::Bare => "",
+            Guard::Scan => SHIELD_SUFFIX,
+            Guard::Oracle => ORACLE_SHIELD_SUFFIX,
+        };
+        format!("{planner}{shield}")
     }
 }
 
 /// Splits `dwa+seen+shield` into `dwa` and its layers.
 fn split_layers(name: &str) -> (&str, Layers) {
-    let (rest, shield) = match name.strip_suffix(SHIELD_SUFFIX) {
-        Some(b) => (b, true),
-        None => (name, false),
+    let (rest, shield) = if let Some(b) = name.strip_suffix(ORACLE_SHIELD_SUFFIX) {
+        (b, Guard::Oracle)
+    } else if let Some(b) = name.strip_suffix(SHIELD_SUFFIX) {
+        (b, Guard::Scan)
+    } else {
+        (name, Guard::Bare)
     };
     if let Some(b) = rest.strip_suffix(SEEN_SUFFIX) {
         (b, Layers { planner: Planner::Seen, shield })
@@ -276,7 +298,11 @@ impl ControllerFactory {
             Planner::Seen => Box::new(Carrot::seen(inner).with_name(self.name())),
             Planner::Global => Box::new(Carrot::global(inner).with_name(self.name())),
         };
-        if self.1.shield { Box::new(Shield::new(inner).with_name(self.name())) } else { inner }
+        match self.1.shield {
+            Guard::Bare => inner,
+            Guard::Scan => Box::new(Shield::new(inner).with_name(self.name())),
+            Guard::Oracle => Box::new(Shield::oracle(inner, OracleView::All).with_name(self.name())),
+        }
     }
 
     /// The controller's name (with `+seen`, `+global`, `+shield` for its layers; a
@@ -312,7 +338,8 @@ impl ControllerFactory {
     /// [`lstm`] or `named` has none yet).
     fn wrapped(self, layers: Layers) -> ControllerFactory {
         let planner = if layers.planner == Planner::Local { self.1.planner } else { layers.planner };
-        ControllerFactory(self.0, Layers { planner, shield: self.1.shield || layers.shield })
+        let shield = if layers.shield == Guard::Bare { self.1.shield } else { layers.shield };
+        ControllerFactory(self.0, Layers { planner, shield })
     }
 
     /// The controller as `ftrnav_eval::evaluate` and the reports take it, with
@@ -685,7 +712,14 @@ mod tests {
 
     #[test]
     fn a_shield_suffix_wraps_any_controller() {
-        for name in ["fl+shield", "dwa+shield", "lstm-ftr+shield", "seek+shield"] {
+        for name in [
+            "fl+shield",
+            "dwa+shield",
+            "lstm-ftr+shield",
+            "seek+shield",
+            "dwa+oracle-shield",
+            "lstm-nav+seen+oracle-shield",
+        ] {
             let f = controller(name, None).unwrap();
             assert_eq!((f.name(), f.make().name().to_string(), f.spec().name), (name.into(), name.into(), name.into()));
         }

@@ -35,7 +35,7 @@ proptest! {
         let pose = Pose::new(pose.0, pose.1, pose.2);
         let goal = Vec2::new(goal.0, goal.1);
         let scene = world.known_scene();
-        let setup = EpisodeSetup { start: pose, goal, profile: &profile, lidar: &lidar, scene: Some(&scene) };
+        let setup = EpisodeSetup { start: pose, goal, profile: &profile, lidar: &lidar, scene: Some(&scene), movers: &[] };
         let names = controller_names().into_iter().flat_map(|n| [n.to_string(), format!("{n}+shield")]);
         for name in names {
             let mut ctl = controller(&name, None).expect("a shipped controller").make();

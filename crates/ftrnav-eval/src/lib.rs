@@ -71,6 +71,6 @@ pub use report::{REPORT_FORMAT, REPORT_VERSION, Report, SeedGroup, SuiteInfo, di
 pub use run::{EpisodeDone, evaluate};
 pub use suite::{
     BUDGET_FACTOR, BUILDING_PAIRS, BUILDING_WORLDS, BarnSettings, DEFAULT_BARN_SCALE, DEFAULT_SAMPLED_PAIRS,
-    DYNAMIC_FACTORS, DYNAMIC_MOVERS, DYNAMIC_TEST_WORLDS, DYNAMIC_VAL_WORLDS, ROBOT_MEAN_SPEED, Suite, SuiteKind,
-    SuiteMap, SuiteTask, barn_files, episode_seed, task_budget,
+    DYNAMIC_FACTORS, DYNAMIC_MOVERS, DYNAMIC_TEST_WORLDS, DYNAMIC_VAL_WORLDS, DYNAMIC_VAL2_WORLDS, ROBOT_MEAN_SPEED,
+    Suite, SuiteKind, SuiteMap, SuiteTask, barn_files, episode_seed, task_budget,
 };

@@ -407,8 +407,10 @@ pub fn display_name(controller: &str) -> String {
     if let Some((g, k)) = controller.split_once('#') {
         return format!("{}#{k}", display_name(g));
     }
-    if let Some(base) = controller.strip_suffix(ftrnav_world::SHIELD_SUFFIX) {
-        return format!("{}{}", display_name(base), ftrnav_world::SHIELD_SUFFIX);
+    for suffix in [ftrnav_world::ORACLE_SHIELD_SUFFIX, ftrnav_world::SHIELD_SUFFIX] {
+        if let Some(base) = controller.strip_suffix(suffix) {
+            return format!("{}{suffix}", display_name(base));
+        }
     }
     for suffix in [ftrnav_baselines::SEEN_SUFFIX, ftrnav_baselines::GLOBAL_SUFFIX] {
         if let Some(base) = controller.strip_suffix(suffix) {

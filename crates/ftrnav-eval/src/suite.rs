@@ -52,6 +52,10 @@ pub enum SuiteKind {
     /// [`DYNAMIC_MOVERS`] moving boxes ([`ftrnav_map::add_movers`]) at the
     /// [`DYNAMIC_FACTORS`] speeds: where mover handling is chosen.
     DynVal,
+    /// [`DYNAMIC_VAL2_WORLDS`] further worlds of the same kind and split,
+    /// none of them in `dyn-val`: a larger, fresh validation set to
+    /// confirm a choice made on `dyn-val` before the test split is run.
+    DynVal2,
     /// The same of the test split.
     DynTest,
     /// Procedural 64 m `building` worlds of the validation split
@@ -65,7 +69,7 @@ pub enum SuiteKind {
 
 impl SuiteKind {
     /// Every kind, in the order reports list them.
-    pub const ALL: [SuiteKind; 18] = [
+    pub const ALL: [SuiteKind; 19] = [
         SuiteKind::PaperStatic,
         SuiteKind::Home,
         SuiteKind::Dynamic,
@@ -81,6 +85,7 @@ impl SuiteKind {
         SuiteKind::GridVal,
         SuiteKind::GridTest,
         SuiteKind::DynVal,
+        SuiteKind::DynVal2,
         SuiteKind::DynTest,
         SuiteKind::BuildingVal,
         SuiteKind::BuildingTest,
@@ -104,6 +109,7 @@ impl SuiteKind {
             SuiteKind::GridVal => "grid-val",
             SuiteKind::GridTest => "grid-test",
             SuiteKind::DynVal => "dyn-val",
+            SuiteKind::DynVal2 => "dyn-val2",
             SuiteKind::DynTest => "dyn-test",
             SuiteKind::BuildingVal => "building-val",
             SuiteKind::BuildingTest => "building-test",
@@ -120,6 +126,7 @@ impl SuiteKind {
             | SuiteKind::GenVal
             | SuiteKind::GridVal
             | SuiteKind::DynVal
+            | SuiteKind::DynVal2
             | SuiteKind::BuildingVal => Some(Split::Validation),
             SuiteKind::Barn => None,
             SuiteKind::PaperStatic
@@ -252,6 +259,10 @@ pub const DYNAMIC_MOVERS: usize = 3;
 
 /// Worlds of `dyn-val` (each run at every [`DYNAMIC_FACTORS`] speed).
 pub const DYNAMIC_VAL_WORLDS: u64 = 20;
+
+/// Worlds of `dyn-val2`: validation worlds `DYNAMIC_VAL_WORLDS ..
+/// DYNAMIC_VAL_WORLDS + DYNAMIC_VAL2_WORLDS`, after those of `dyn-val`.
+pub const DYNAMIC_VAL2_WORLDS: u64 = 60;
 
 /// Worlds of `dyn-test`.
 pub const DYNAMIC_TEST_WORLDS: u64 = 30;
@@ -769,22 +780,25 @@ impl Suite {
         let (split, count) = match kind {
             SuiteKind::GenVal | SuiteKind::GridVal => (Split::Validation, GENERATED_VAL_WORLDS),
             SuiteKind::DynVal => (Split::Validation, DYNAMIC_VAL_WORLDS),
+            SuiteKind::DynVal2 => (Split::Validation, DYNAMIC_VAL2_WORLDS),
             SuiteKind::DynTest => (Split::Test, DYNAMIC_TEST_WORLDS),
             SuiteKind::BuildingVal => (Split::Validation, BUILDING_WORLDS),
             SuiteKind::BuildingTest => (Split::Test, BUILDING_WORLDS),
             _ => (Split::Test, GENERATED_TEST_WORLDS),
         };
+        // `dyn-val2` continues the validation worlds where `dyn-val` stops.
+        let first = if kind == SuiteKind::DynVal2 { DYNAMIC_VAL_WORLDS } else { 0 };
         let kinds: &[WorldKind] = match kind {
             SuiteKind::GridVal | SuiteKind::GridTest => &[WorldKind::Grid, WorldKind::Warehouse],
-            SuiteKind::DynVal | SuiteKind::DynTest => &[WorldKind::Clutter, WorldKind::Rooms],
+            SuiteKind::DynVal | SuiteKind::DynVal2 | SuiteKind::DynTest => &[WorldKind::Clutter, WorldKind::Rooms],
             SuiteKind::BuildingVal | SuiteKind::BuildingTest => &[WorldKind::Building],
             _ => &[WorldKind::Mixed],
         };
         let pairs = if kinds == [WorldKind::Building] { BUILDING_PAIRS } else { GENERATED_PAIRS };
-        let dynamic = matches!(kind, SuiteKind::DynVal | SuiteKind::DynTest);
+        let dynamic = matches!(kind, SuiteKind::DynVal | SuiteKind::DynVal2 | SuiteKind::DynTest);
         let count = worlds.map_or(count, |w| (w as u64).min(count));
         let mut out = Vec::new();
-        for k in 0..count {
+        for k in first..first + count {
             let world_kind = kinds[k as usize % kinds.len()];
             let world_seed = ftrnav_map::world_seed(split, k, 0);
             let mut map = ftrnav_map::generate(world_kind, world_seed, pairs, split);

@@ -159,6 +159,7 @@ pub fn build_suites(suites: &[String], options: &SuiteOptions) -> Result<Vec<Sui
             | SuiteKind::GridVal
             | SuiteKind::GridTest
             | SuiteKind::DynVal
+            | SuiteKind::DynVal2
             | SuiteKind::DynTest
             | SuiteKind::BuildingVal
             | SuiteKind::BuildingTest => Suite::generated(kind, pairs, seed)?,
@@ -233,7 +234,7 @@ mod tests {
         assert!(matches!(&e, EvalError::UnknownSuite { name } if name == "nope"), "{e}");
         assert_eq!(
             e.to_string(),
-            "unknown suite `nope` (known: paper-static, home, dynamic, barn, movingai, rosmap, barn-train, barn-val, barn-test, fig10, gen-val, gen-test, grid-val, grid-test, dyn-val, dyn-test, building-val, building-test)"
+            "unknown suite `nope` (known: paper-static, home, dynamic, barn, movingai, rosmap, barn-train, barn-val, barn-test, fig10, gen-val, gen-test, grid-val, grid-test, dyn-val, dyn-val2, dyn-test, building-val, building-test)"
         );
         let options = SuiteOptions { maps: vec![PathBuf::from("maps/home.toml")], ..SuiteOptions::default() };
         let e = build_suites(&[], &options).unwrap_err().to_string();

@@ -432,6 +432,34 @@ fn dynamic_generated_suites_run_each_world_at_every_speed() {
 }
 
 #[test]
+fn dyn_val2_continues_where_dyn_val_stops() {
+    use ftrnav_eval::{DYNAMIC_FACTORS, DYNAMIC_VAL_WORLDS, DYNAMIC_VAL2_WORLDS};
+    let worlds = |kind| -> std::collections::BTreeSet<String> {
+        let suite = Suite::generated(kind, None, 0).unwrap();
+        suite.maps.iter().map(|m| m.map.name.split('@').next().unwrap().to_string()).collect()
+    };
+    let (first, second) = (worlds(SuiteKind::DynVal), worlds(SuiteKind::DynVal2));
+    assert_eq!(first.len() as u64, DYNAMIC_VAL_WORLDS);
+    // A world whose free space takes no mover, or that has no pair joined
+    // by a path, is left out (3 of the 60).
+    assert!((50..=DYNAMIC_VAL2_WORLDS).contains(&(second.len() as u64)), "{}", second.len());
+    assert!(first.is_disjoint(&second), "{:?}", first.intersection(&second).collect::<Vec<_>>());
+    let seeds = |names: &std::collections::BTreeSet<String>| -> Vec<u64> {
+        names.iter().map(|n| n.rsplit('-').next().unwrap().parse().unwrap()).collect()
+    };
+    assert!(seeds(&first).iter().all(|&s| s < 500_000 + DYNAMIC_VAL_WORLDS));
+    assert!(
+        seeds(&second)
+            .iter()
+            .all(|&s| (500_000 + DYNAMIC_VAL_WORLDS..500_000 + DYNAMIC_VAL_WORLDS + DYNAMIC_VAL2_WORLDS).contains(&s))
+    );
+    let suite = Suite::generated(SuiteKind::DynVal2, Some(4), 0).unwrap();
+    assert_eq!(SuiteKind::DynVal2.split(), Some(Split::Validation));
+    assert!(suite.maps.iter().all(|m| m.map.split == Some(Split::Validation) && !m.map.movers.is_empty()));
+    assert_eq!(suite.maps.len() % DYNAMIC_FACTORS.len(), 0);
+}
+
+#[test]
 fn building_suites_scale_the_budget_to_the_path_and_take_unmapped_obstacles() {
     use ftrnav_eval::{BUDGET_FACTOR, task_budget};
     let profile = ftrnav_map::RobotProfile::default();

@@ -233,7 +233,7 @@ mod tests {
         let pose = Pose::new(0.0, 0.0, 0.0);
         let goal = Pose::new(10.0, 0.0, 0.0).position();
         let mut fl = by_name("fl").unwrap();
-        fl.reset(&EpisodeSetup { start: pose, goal, profile: &profile, lidar: &lidar, scene: None });
+        fl.reset(&EpisodeSetup { start: pose, goal, profile: &profile, lidar: &lidar, scene: None, movers: &[] });
         let mut obs = Observation {
             step: 0,
             pose,

@@ -122,6 +122,50 @@ impl Shape {
         }
     }
 
+    /// Points along the shape's boundary, no farther apart than `spacing`
+    /// metres (every corner included): what a sensor that saw the whole
+    /// outline would report. A disc gets at least 8 points.
+    pub fn outline(&self, spacing: f32) -> Vec<[f32; 2]> {
+        let spacing = if spacing > 0.0 { spacing } else { f32::INFINITY };
+        let rectangle = |c: [f32; 2], half: [f32; 2], angle: f32| {
+            let (s, co) = angle.sin_cos();
+            [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]].map(|[a, b]: [f32; 2]| {
+                let (x, y) = (a * half[0], b * half[1]);
+                [c[0] + co * x - s * y, c[1] + s * x + co * y]
+            })
+        };
+        let corners: Vec<[f32; 2]> = match self {
+            Shape::Box { center, size, angle_deg } => {
+                rectangle(*center, [size[0] / 2.0, size[1] / 2.0], angle_deg.to_radians()).to_vec()
+            }
+            Shape::Wall { from, to, thickness } => {
+                let d = [to[0] - from[0], to[1] - from[1]];
+                let centre = [(from[0] + to[0]) / 2.0, (from[1] + to[1]) / 2.0];
+                rectangle(centre, [d[0].hypot(d[1]) / 2.0, thickness / 2.0], d[1].atan2(d[0])).to_vec()
+            }
+            Shape::Polygon { points } => points.clone(),
+            Shape::Disc { center, radius } => {
+                let n = ((std::f32::consts::TAU * radius / spacing).ceil() as usize).clamp(8, 4096);
+                return (0..n)
+                    .map(|k| {
+                        let a = std::f32::consts::TAU * k as f32 / n as f32;
+                        [center[0] + radius * a.cos(), center[1] + radius * a.sin()]
+                    })
+                    .collect();
+            }
+        };
+        let mut out = Vec::new();
+        for (i, &a) in corners.iter().enumerate() {
+            let b = corners[(i + 1) % corners.len()];
+            let n = (((b[0] - a[0]).hypot(b[1] - a[1]) / spacing).ceil() as usize).clamp(1, 4096);
+            out.extend((0..n).map(|k| {
+                let t = k as f32 / n as f32;
+                [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
+            }));
+        }
+        out
+    }
+
     /// Builds the `parry2d` shape, validating the description.
     pub fn to_placed(&self) -> Result<PlacedShape, GeomError> {
         match self {
@@ -232,6 +276,27 @@ mod tests {
         assert!((t - 1.8).abs() < 1e-5);
         // Past the end (x = 4.1) misses: square ends, no caps.
         assert!(w.cast_ray(&ray([4.1, 0.0], [0.0, 1.0]), 10.0).is_none());
+    }
+
+    #[test]
+    fn outlines_lie_on_the_boundary_without_gaps() {
+        let shapes = [
+            Shape::Box { center: [1.0, -2.0], size: [1.0, 0.4], angle_deg: 30.0 },
+            Shape::Wall { from: [0.0, 2.0], to: [3.0, 6.0], thickness: 0.3 },
+            Shape::Polygon { points: vec![[0.0, 0.0], [2.0, 0.0], [1.0, 2.0]] },
+            Shape::Disc { center: [4.0, 4.0], radius: 0.7 },
+        ];
+        for shape in &shapes {
+            let placed = shape.to_placed().unwrap();
+            let points = shape.outline(0.1);
+            assert!(points.len() >= 8, "{shape:?}");
+            for (i, p) in points.iter().enumerate() {
+                let d = placed.shape.distance_to_point(&placed.pose, Vec2::from(*p), false);
+                assert!(d < 1e-4, "{shape:?}: point {i} lies {d} m off the boundary");
+                let q = points[(i + 1) % points.len()];
+                assert!((p[0] - q[0]).hypot(p[1] - q[1]) <= 0.1 + 1e-5, "{shape:?}: gap after point {i}");
+            }
+        }
     }
 
     #[test]

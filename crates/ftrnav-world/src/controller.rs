@@ -1,7 +1,7 @@
 //! The `Controller` trait, what a controller sees at each step, and `Seek`.
 
 use ftrnav_geom::{Lidar, Pose, StaticScene, Vec2};
-use ftrnav_map::RobotProfile;
+use ftrnav_map::{Mover, RobotProfile};
 use serde::{Deserialize, Serialize};
 
 use crate::kinematics::{
@@ -39,6 +39,11 @@ pub struct EpisodeSetup<'a> {
     /// not read it; only oracles such as the A* teacher do. `None` where
     /// no world is at hand (a controller driven by hand).
     pub scene: Option<&'a StaticScene>,
+    /// The movers' shapes and tracks, where they will be at every step.
+    /// Privileged, like `scene`: only oracles read it (the oracle shield,
+    /// [`crate::Shield::oracle`]). Empty on a static map or where no
+    /// world is at hand.
+    pub movers: &'a [Mover],
 }
 
 /// What a controller sees at one step.

@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use ftrnav_geom::{Lidar, StaticScene};
 use ftrnav_geom::{Pose, Vec2};
-use ftrnav_map::{RobotProfile, StartGoal};
+use ftrnav_map::{Mover, RobotProfile, StartGoal};
 use rand::{RngCore, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -166,6 +166,9 @@ pub struct Episode {
     lidar: Lidar,
     /// The known map's scene (privileged; for [`EpisodeSetup::scene`]).
     known: std::sync::Arc<StaticScene>,
+    /// The movers' shapes and tracks (privileged; for
+    /// [`EpisodeSetup::movers`]).
+    movers: std::sync::Arc<[Mover]>,
     /// Steps allowed: the task's own budget, else the profile's.
     budget: usize,
     rng: ChaCha8Rng,
@@ -229,6 +232,7 @@ impl Episode {
             profile,
             lidar,
             known: world.known_scene(),
+            movers: world.mover_defs(),
             budget,
             rng: ChaCha8Rng::seed_from_u64(seed),
             pose: task.start,
@@ -288,6 +292,7 @@ impl Episode {
             profile: &self.profile,
             lidar: &self.lidar,
             scene: Some(&self.known),
+            movers: &self.movers,
         }
     }
 

@@ -51,6 +51,19 @@
 //!   those whose rollout stays clear of every static point (and of where
 //!   the moving points are now, for the first step) compete.
 //!
+//! # The oracle shield
+//!
+//! [`Shield::oracle`] (`NAME+oracle-shield`) is the same shield told the
+//! truth about the movers instead of tracking them from the scan
+//! ([`EpisodeSetup::movers`], which only oracles read). It exists to
+//! measure how many mover collisions are the scan's and the tracker's
+//! fault, and how many a reactive shield would meet even if it knew
+//! everything; no robot has that knowledge. What it is told is an
+//! [`OracleView`], from "the true velocity of each hit on a mover" up to
+//! "every mover, all round, through walls" (the registry's
+//! `+oracle-shield`). Scan hits on a mover are replaced by what the view
+//! gives; the static points and the rest of the shield are unchanged.
+//!
 //! ```
 //! use ftrnav_world::{Controller, Shield, Seek};
 //! let shielded = Shield::new(Box::new(Seek::default()));
@@ -59,10 +72,74 @@
 
 use ftrnav_geom::{Lidar, Pose};
 
+use ftrnav_map::Mover;
+
 use crate::{Action, Controller, ControllerError, EpisodeSetup, Observation};
 
 /// The suffix of a shielded controller's name (`fl+shield`).
 pub const SHIELD_SUFFIX: &str = "+shield";
+
+/// The suffix of a controller behind the oracle shield told every mover
+/// (`dwa+oracle-shield`, [`Shield::oracle`] with [`OracleView::All`]).
+pub const ORACLE_SHIELD_SUFFIX: &str = "+oracle-shield";
+
+/// Spacing (m) of the points the oracle shield puts on a mover's outline.
+pub const ORACLE_SPACING: f32 = 0.1;
+
+/// A scan hit nearer than this (m) to a point of a mover's outline is on
+/// that mover.
+pub const ORACLE_ON_MOVER: f32 = 0.1;
+
+/// What the oracle shield is told about the movers, from least to most.
+/// Each rung adds one thing to the one before; running a controller
+/// behind each in turn splits its mover collisions by what was missing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OracleView {
+    /// The scan's hits on movers, each with its mover's true velocity over
+    /// the coming step: perfect detection and velocity of what the scan
+    /// sees now, nothing more.
+    Hits,
+    /// The whole outline and velocity of every mover the scan hits now
+    /// (the faces it cannot see included).
+    InView,
+    /// Also every mover the scan has hit earlier in the episode, carried
+    /// on from where it was last hit at the velocity it had then: a
+    /// perfect constant-velocity tracker with unlimited memory.
+    SeenConstant,
+    /// Also every mover hit earlier, where it truly is now (its turns at
+    /// the ends of its track known).
+    Seen,
+    /// Every mover, always, all round and through walls.
+    All,
+}
+
+impl OracleView {
+    /// Every rung, least first.
+    pub const ALL: [OracleView; 5] =
+        [OracleView::Hits, OracleView::InView, OracleView::SeenConstant, OracleView::Seen, OracleView::All];
+
+    /// A short name, for tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            OracleView::Hits => "hits",
+            OracleView::InView => "in-view",
+            OracleView::SeenConstant => "seen-constant",
+            OracleView::Seen => "seen",
+            OracleView::All => "all",
+        }
+    }
+}
+
+/// A mover as the oracle shield knows it.
+#[derive(Debug, Clone)]
+struct Known {
+    mover: Mover,
+    /// Its outline in its own frame ([`ORACLE_SPACING`] apart).
+    outline: Vec<[f32; 2]>,
+    /// When (step) the scan last hit it, where it was then and its
+    /// velocity (world frame, m/step); `None`: never hit yet.
+    last_hit: Option<(f32, [f32; 2], [f32; 2])>,
+}
 
 /// Widest blob of scan hits (m, first to last hit) that may be a mover:
 /// the 1 m boxes of the dynamic suites read at most 1.41 m.
@@ -139,7 +216,11 @@ pub struct Shield {
     /// Steps of the rollout against moving points (default 5).
     pub mover_horizon: usize,
     /// Track and predict movers (default on; off: every hit is static).
+    /// The oracle shield is told them instead.
     pub predict: bool,
+    /// The oracle shield's view and its movers, from the episode's setup
+    /// ([`Shield::oracle`]); `None`: the scan-based shield.
+    oracle: Option<(OracleView, Vec<Known>)>,
     /// Commands changed so far in this episode.
     pub interventions: usize,
     /// Current hits (and ghosts) in the robot's frame, each with its
@@ -171,6 +252,7 @@ impl Shield {
             horizon: 3,
             mover_horizon: 5,
             predict: true,
+            oracle: None,
             interventions: 0,
             points: Vec::new(),
             previous_pose: None,
@@ -179,6 +261,18 @@ impl Shield {
             world: Vec::new(),
             tracks: Vec::new(),
         }
+    }
+
+    /// `inner` behind the oracle shield told `view` (see the module docs),
+    /// named `NAME+oracle-shield`.
+    pub fn oracle(inner: Box<dyn Controller>, view: OracleView) -> Shield {
+        let name = format!("{}{ORACLE_SHIELD_SUFFIX}", inner.name());
+        Shield { oracle: Some((view, Vec::new())), ..Shield::new(inner).with_name(name) }
+    }
+
+    /// What the oracle shield is told; `None` for the scan-based shield.
+    pub fn oracle_view(&self) -> Option<OracleView> {
+        self.oracle.as_ref().map(|(view, _)| *view)
     }
 
     /// The same shield under another name (a registry's `NAME+shield#k`).
@@ -292,10 +386,15 @@ impl Shield {
             self.points.push((p, [0.0, 0.0]));
             last = Some((i, p, r));
         }
-        if !self.predict {
-            self.runs = runs;
+        self.runs = runs;
+        if self.oracle.is_some() {
+            self.told(obs, &to_robot, &rotate_in);
             return;
         }
+        if !self.predict {
+            return;
+        }
+        let runs = std::mem::take(&mut self.runs);
         let mut world = std::mem::take(&mut self.world);
         world.clear();
         world.extend(self.points.iter().map(|(p, _)| to_world(*p)));
@@ -372,6 +471,57 @@ impl Shield {
         self.previous_scan.extend_from_slice(obs.scan);
     }
 
+    /// The oracle shield's sensing: the scan's hits on movers give way to
+    /// what its [`OracleView`] tells (the rest stay static points).
+    fn told(
+        &mut self,
+        obs: &Observation<'_>,
+        to_robot: &dyn Fn([f32; 2]) -> [f32; 2],
+        rotate_in: &dyn Fn([f32; 2]) -> [f32; 2],
+    ) {
+        let Some((view, known)) = &mut self.oracle else {
+            return;
+        };
+        let t = obs.step as f32;
+        let mut told: Vec<([f32; 2], [f32; 2])> = Vec::new();
+        let mut on_mover = vec![false; self.points.len()];
+        for k in known.iter_mut() {
+            let (now, next) = (k.mover.position_at(t), k.mover.position_at(t + 1.0));
+            let (now, u) = ([now.x, now.y], [next.x - now.x, next.y - now.y]);
+            let outline: Vec<[f32; 2]> = k.outline.iter().map(|p| to_robot([p[0] + now[0], p[1] + now[1]])).collect();
+            let mut hit = false;
+            for (i, (p, _)) in self.points.iter().enumerate() {
+                if outline.iter().any(|q| dist(*p, *q) < ORACLE_ON_MOVER) {
+                    on_mover[i] = true;
+                    hit = true;
+                    if *view == OracleView::Hits {
+                        told.push((*p, rotate_in(u)));
+                    }
+                }
+            }
+            if hit {
+                k.last_hit = Some((t, now, u));
+            }
+            let (at, u) = match (*view, k.last_hit) {
+                (OracleView::Hits, _) | (OracleView::SeenConstant | OracleView::Seen, None) => continue,
+                (OracleView::InView, _) if !hit => continue,
+                (OracleView::SeenConstant, Some((seen, p, u))) => {
+                    ([p[0] + u[0] * (t - seen), p[1] + u[1] * (t - seen)], u)
+                }
+                (OracleView::InView | OracleView::Seen | OracleView::All, _) => (now, u),
+            };
+            let (u, shift) = (rotate_in(u), [at[0] - now[0], at[1] - now[1]]);
+            let shift = rotate_in(shift);
+            told.extend(outline.iter().map(|p| ([p[0] + shift[0], p[1] + shift[1]], u)));
+        }
+        let mut i = 0;
+        self.points.retain(|_| {
+            i += 1;
+            !on_mover[i - 1]
+        });
+        self.points.extend(told);
+    }
+
     /// True when the previous scan saw `p` (world frame) as free: a beam
     /// of it passed within [`FREE_LATERAL`] m of `p` and read more than
     /// [`FREE_MARGIN`] m beyond it.
@@ -413,6 +563,14 @@ impl Controller for Shield {
     fn reset(&mut self, setup: &EpisodeSetup<'_>) {
         self.interventions = 0;
         self.tracks.clear();
+        if let Some((_, known)) = &mut self.oracle {
+            known.clear();
+            known.extend(setup.movers.iter().map(|m| Known {
+                mover: m.clone(),
+                outline: m.shape.outline(ORACLE_SPACING),
+                last_hit: None,
+            }));
+        }
         self.previous_pose = None;
         self.inner.reset(setup);
     }
@@ -576,6 +734,101 @@ goal = [18.0, 18.0]
         assert!(shielded.interventions > 0);
         let moved = rec.path().iter().map(|p| (p[0] - 5.0).hypot(p[1] - 10.0)).fold(0.0f32, f32::max);
         assert!(moved > 0.5, "it stepped aside: {moved} m");
+    }
+
+    /// The crossing map with the box coming up from behind the robot
+    /// (outside the 180° scan), along its axis, at 0.4 m/step.
+    fn from_behind_map() -> Map {
+        let mut map = crossing_map();
+        map.movers[0].waypoints = vec![[-4.0, 10.0], [12.0, 10.0]];
+        map
+    }
+
+    #[test]
+    fn only_an_oracle_told_of_unseen_movers_escapes_one_from_behind() {
+        let map = from_behind_map();
+        let task = map.pairs(&map.robot_profile()).unwrap().remove(0);
+        let mut world = World::new(&map).unwrap();
+        let mut scan = Shield::new(Box::new(stand()));
+        let rec = run_episode(&mut world, &task, &mut scan, 0).unwrap();
+        assert_eq!(rec.outcome, Outcome::Collision, "never seen, it runs the robot down");
+        assert_eq!(scan.interventions, 0);
+        for view in OracleView::ALL {
+            let mut oracle = Shield::oracle(Box::new(stand()), view);
+            assert_eq!((oracle.name(), oracle.oracle_view()), ("stand+oracle-shield", Some(view)));
+            let rec = run_episode(&mut world, &task, &mut oracle, 0).unwrap();
+            // Only the full view knows a mover the scan never hit.
+            assert_eq!(rec.outcome == Outcome::Collision, view != OracleView::All, "{view:?}");
+            assert_eq!(oracle.interventions > 0, view == OracleView::All, "{view:?}");
+        }
+    }
+
+    #[test]
+    fn on_a_static_map_the_oracle_shield_is_the_shield() {
+        let map = wall_map();
+        let task = map.pairs(&map.robot_profile()).unwrap().remove(0);
+        let mut world = World::new(&map).unwrap();
+        let scan = run_episode(&mut world, &task, &mut Shield::new(Box::new(reckless())), 0).unwrap();
+        for view in OracleView::ALL {
+            let oracle = run_episode(&mut world, &task, &mut Shield::oracle(Box::new(reckless()), view), 0).unwrap();
+            assert_eq!((oracle.path(), oracle.outcome), (scan.path(), scan.outcome), "{view:?}");
+        }
+    }
+
+    #[test]
+    fn each_view_tells_what_it_names() {
+        // A box 3 m ahead at step 0 drives off at 1 m/step, leaves the
+        // scan's 5 m, turns at the end of its track (step 5.7) and is on
+        // its way back, still out of range, at step 7 (the robot stands at
+        // (5, 10) looking along +x). Each view replaces the hits on it by
+        // what it tells.
+        let mut map = crossing_map();
+        map.movers[0].waypoints = vec![[8.0, 11.0], [8.0, 16.7]];
+        map.movers[0].speed = 1.0;
+        let task = map.pairs(&map.robot_profile()).unwrap().remove(0);
+        let mut world = World::new(&map).unwrap();
+        let outline = map.movers[0].shape.outline(ORACLE_SPACING).len();
+        let mover = &map.movers[0];
+        let speed = |t: f32| (mover.position_at(t + 1.0) - mover.position_at(t)).length();
+        for view in OracleView::ALL {
+            let mut ep = crate::Episode::start(&mut world, &task, 0, "stand").unwrap();
+            let mut shield = Shield::oracle(Box::new(stand()), view);
+            shield.reset(&ep.setup());
+            for step in 0..8 {
+                let obs = ep.observation();
+                let hits = obs.scan.iter().filter(|&&r| r < obs.lidar.config().range).count();
+                shield.sense(&obs);
+                let moving: Vec<_> = shield.points.iter().filter(|(_, u)| *u != [0.0, 0.0]).collect();
+                let expect = match (view, hits > 0) {
+                    (OracleView::Hits, _) => hits,
+                    (OracleView::InView, false) => 0,
+                    _ => outline,
+                };
+                assert_eq!(moving.len(), expect, "{view:?}, step {step}, {hits} hits");
+                assert_eq!(shield.points.len(), expect, "{view:?}: the hits on the mover are dropped");
+                // The velocity over this step; carried on, that of the last hit.
+                let told = if view == OracleView::SeenConstant && hits == 0 { 1.0 } else { speed(step as f32) };
+                assert!(moving.iter().all(|(_, u)| (u[0].hypot(u[1]) - told).abs() < 1e-5), "{view:?}, step {step}");
+                if step == 0 {
+                    assert!(hits > 0, "the box is in view at first");
+                }
+                if step == 7 {
+                    assert_eq!(hits, 0, "the box has left the scan");
+                    // Where the told outline is (world frame: the robot
+                    // stands at (5, 10) facing +x, so add that).
+                    let n = moving.len().max(1) as f32;
+                    let y = 10.0 + moving.iter().map(|(p, _)| p[1]).sum::<f32>() / n;
+                    let truth = mover.position_at(7.0).y;
+                    match view {
+                        OracleView::Seen | OracleView::All => assert!((y - truth).abs() < 1e-3, "{view:?}: {y}"),
+                        // Carried on upward from its last hit, past its turn.
+                        OracleView::SeenConstant => assert!(y > 16.7 && y > truth + 1.5, "{y} vs {truth}"),
+                        _ => {}
+                    }
+                }
+                ep.apply(&mut world, Action { v: 0.0, omega: 0.0 }, 0).unwrap();
+            }
+        }
     }
 
     #[test]

@@ -62,6 +62,9 @@ pub struct World {
     /// given the map knows (the same `Arc` as `scene` when there are none).
     known: std::sync::Arc<StaticScene>,
     movers: std::sync::Arc<Vec<MoverBody>>,
+    /// The movers as the map describes them (privileged; for
+    /// [`crate::EpisodeSetup::movers`]).
+    mover_defs: std::sync::Arc<[Mover]>,
     bodies: RigidBodySet,
     colliders: ColliderSet,
     broad_phase: BroadPhaseBvh,
@@ -128,6 +131,7 @@ impl World {
             scene,
             known,
             movers: std::sync::Arc::new(movers),
+            mover_defs: map.movers.clone().into(),
             bodies,
             colliders,
             broad_phase: BroadPhaseBvh::new(),
@@ -153,6 +157,12 @@ impl World {
     /// unmapped obstacles ([`ftrnav_map::Map::unmapped`]). Shared.
     pub fn known_scene(&self) -> std::sync::Arc<StaticScene> {
         self.known.clone()
+    }
+
+    /// The movers as the map describes them (their shapes and tracks):
+    /// privileged, for oracles only. Shared.
+    pub fn mover_defs(&self) -> std::sync::Arc<[Mover]> {
+        self.mover_defs.clone()
     }
 
     /// The map's name.

@@ -1,0 +1,122 @@
+//! The oracle-shield ladder: how many mover collisions a reactive shield
+//! leaves as it is told more and more of the truth about the movers.
+//!
+//! Each controller runs bare, behind the scan-based shield (`+shield`),
+//! and behind the oracle shield told each [`OracleView`] in turn (hits'
+//! true velocities; whole outlines in view; every mover hit so far,
+//! carried on at its last velocity; the same where it truly is; every
+//! mover). The table pools an LSTM planner's training seeds.
+//!
+//! ```sh
+//! cargo run --release -p ftrnav-eval --example shield-ladder                 # dyn-val,dyn-val2; lstm-nav (3 seeds), dwa
+//! cargo run --release -p ftrnav-eval --example shield-ladder -- dyn-test dwa fl
+//! ```
+//!
+//! The first argument is the suites (comma-separated), the rest the
+//! controllers (`lstm-nav` runs the shipped model and the two seeds in
+//! `models/seeds/`).
+
+use std::collections::BTreeMap;
+use std::error::Error;
+
+use ftrnav_controllers::{ControllerFactory, controller, shipped_model_dir};
+use ftrnav_eval::suites::{SuiteOptions, build_suites};
+use ftrnav_eval::{ControllerSpec, evaluate, stats::wilson};
+use ftrnav_world::{Controller, OracleView, Shield};
+
+/// A rung of the ladder: no shield, the scan-based one, or an oracle.
+#[derive(Clone, Copy)]
+enum Rung {
+    Bare,
+    Scan,
+    Oracle(OracleView),
+}
+
+impl Rung {
+    fn all() -> Vec<Rung> {
+        [Rung::Bare, Rung::Scan].into_iter().chain(OracleView::ALL.map(Rung::Oracle)).collect()
+    }
+
+    fn name(self) -> String {
+        match self {
+            Rung::Bare => "no shield".into(),
+            Rung::Scan => "shield (scan tracker)".into(),
+            Rung::Oracle(view) => format!("oracle: {}", view.name()),
+        }
+    }
+
+    fn wrap(self, inner: Box<dyn Controller>) -> Box<dyn Controller> {
+        match self {
+            Rung::Bare => inner,
+            Rung::Scan => Box::new(Shield::new(inner)),
+            Rung::Oracle(view) => Box::new(Shield::oracle(inner, view)),
+        }
+    }
+}
+
+#[allow(clippy::print_stdout)] // the example's own table
+fn main() -> Result<(), Box<dyn Error>> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let suites: Vec<String> =
+        args.first().map_or("dyn-val,dyn-val2", String::as_str).split(',').map(str::to_string).collect();
+    let names: Vec<String> = if args.len() > 1 { args[1..].to_vec() } else { vec!["lstm-nav".into(), "dwa".into()] };
+    let mut bases: Vec<(String, ControllerFactory)> = Vec::new();
+    for name in &names {
+        if name == "lstm-nav" {
+            let seeds = ["models/seeds/lstm-nav-s1", "models/seeds/lstm-nav-s2"].map(std::path::PathBuf::from);
+            for dir in std::iter::once(shipped_model_dir(name)).chain(seeds) {
+                bases.push((name.clone(), controller(name, Some(&dir))?));
+            }
+        } else {
+            bases.push((name.clone(), controller(name, None)?));
+        }
+    }
+    let rungs = Rung::all();
+    let jobs: Vec<(usize, Rung)> = (0..bases.len()).flat_map(|b| rungs.iter().map(move |&r| (b, r))).collect();
+    let specs: Vec<ControllerSpec> = jobs
+        .iter()
+        .enumerate()
+        .map(|(i, (b, r))| ControllerSpec::new(format!("{}#{i} {}", bases[*b].0, r.name())))
+        .collect();
+    let suites = build_suites(&suites, &SuiteOptions::default())?;
+    let make = |c: usize| {
+        let (b, rung) = jobs[c];
+        rung.wrap(bases[b].1.make())
+    };
+    let report = evaluate(&suites, &specs, make, &mut |_| {})?;
+    // (controller, rung) → episodes, mover collisions, all collisions, successes.
+    let mut table: BTreeMap<(usize, usize), [usize; 4]> = BTreeMap::new();
+    for m in &report.results {
+        let c = specs.iter().position(|s| s.name == m.controller).ok_or("a result for no controller")?;
+        let (b, _) = jobs[c];
+        let group = names.iter().position(|n| *n == bases[b].0).unwrap_or(0);
+        let rung = c % rungs.len();
+        let row = table.entry((group, rung)).or_default();
+        row[0] += m.episodes;
+        row[1] += m.failures.collision_mover;
+        row[2] += (m.collision_rate * m.episodes as f64).round() as usize;
+        row[3] += (m.success_rate * m.episodes as f64).round() as usize;
+    }
+    let suite_names: Vec<&str> = suites.iter().map(|s| s.name()).collect();
+    println!("Mover collisions on {} (episodes pooled over suites and seeds; Wilson 95 %):\n", suite_names.join(" + "));
+    println!("| what the shield knows | {} |", names.join(" | "));
+    println!("|---|{}", "---|".repeat(names.len()));
+    for (r, rung) in rungs.iter().enumerate() {
+        let cells: Vec<String> = (0..names.len())
+            .map(|g| {
+                let [n, movers, _, reached] = table.get(&(g, r)).copied().unwrap_or_default();
+                let (lo, hi) = wilson(movers, n);
+                let pct = |x: f64| 100.0 * x;
+                format!(
+                    "{movers} / {n} = {:.2} % [{:.2}–{:.2}], success {:.1} %",
+                    pct(movers as f64 / n.max(1) as f64),
+                    pct(lo),
+                    pct(hi),
+                    pct(reached as f64 / n.max(1) as f64)
+                )
+            })
+            .collect();
+        println!("| {} | {} |", rung.name(), cells.join(" | "));
+    }
+    Ok(())
+}
