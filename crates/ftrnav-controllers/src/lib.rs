@@ -69,7 +69,7 @@ pub struct Missing {
 /// Help text for a controller argument: every name [`controller`] knows
 /// without a model folder.
 pub const CONTROLLER_HELP: &str = "Controller: seek (turn toward the goal, no avoidance); fl / fl-left (fuzzy, left-turn \
-variant, multi-U escape on), fl-right (right-turn variant), fl-no-trap, fl-left-no-trap, fl-right-no-trap (escape off); dwa (dynamic window approach); apf (artificial potential field); astar (privileged oracle: follows A* on the known map; teacher of lstm-nav); astar-seen (the same A* on only what its lidar has hit so far, replanning: a map-less planner with memory); lstm-ft, lstm-ftr (the paper's LSTM planners in models/), lstm-nav (ftrnav's own: scan input, imitation of astar with DAgger; --model DIR picks another); lstm (needs --model DIR). Any name + `+seen` (dwa+seen, lstm-nav+seen) puts it behind the map-less global planner of astar-seen, which hands it carrots 3 m along its path; + `+global` (dwa+global) behind the global planner on the known map instead (astar-global: the map plus what the lidar hits that the map lacks); + `+shield` (fl+shield, lstm-nav+seen+shield) wraps it in the scan-based safety shield; + `+oracle-shield` (dwa+oracle-shield) in the same shield told the movers' true outlines and velocities all round (privileged: measures what perfect sensing would leave). An LSTM planner's name + `@int8` (lstm-ft@int8, lstm-nav@int8+seen) runs it on an int8 copy of the gates' weights on h (~40 % of the bytes and about half the time of an LSTM_FT decision; turns within a few thousandths of a radian of f32's on average)";
+variant, multi-U escape on), fl-right (right-turn variant), fl-no-trap, fl-left-no-trap, fl-right-no-trap (escape off); dwa (dynamic window approach); apf (artificial potential field); astar (privileged oracle: follows A* on the known map; teacher of lstm-nav); astar-seen (the same A* on only what its lidar has hit so far, replanning: a map-less planner with memory); lstm-ft, lstm-ftr (the paper's LSTM planners in models/), lstm-nav (ftrnav's own: scan input, imitation of astar with DAgger; --model DIR picks another); lstm (needs --model DIR). Any name + `+seen` (dwa+seen, lstm-nav+seen) puts it behind the map-less global planner of astar-seen, which hands it carrots 3 m along its path; + `+global` (dwa+global) behind the global planner on the known map instead (astar-global: the map plus what the lidar hits that the map lacks); + `+shield` (fl+shield, lstm-nav+seen+shield) wraps it in the scan-based safety shield; + `+oracle-shield` (dwa+oracle-shield) in the same shield told the movers' true outlines and velocities all round, their turns foreseen (privileged: measures what perfect knowledge would leave). An LSTM planner's name + `@int8` (lstm-ft@int8, lstm-nav@int8+seen) runs it on an int8 copy of the gates' weights on h (~40 % of the bytes and about half the time of an LSTM_FT decision; turns within a few thousandths of a radian of f32's on average)";
 
 /// The shipped LSTM planners, each with its model folder under `models/`.
 const SHIPPED_LSTMS: [&str; 3] = ["lstm-ft", "lstm-ftr", "lstm-nav"];
@@ -301,7 +301,11 @@ impl ControllerFactory {
         match self.1.shield {
             Guard::Bare => inner,
             Guard::Scan => Box::new(Shield::new(inner).with_name(self.name())),
-            Guard::Oracle => Box::new(Shield::oracle(inner, OracleView::All).with_name(self.name())),
+            Guard::Oracle => {
+                let mut oracle = Shield::oracle(inner, OracleView::All).with_name(self.name());
+                oracle.foresight = true;
+                Box::new(oracle)
+            }
         }
     }
 

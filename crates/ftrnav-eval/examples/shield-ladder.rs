@@ -5,7 +5,10 @@
 //! and behind the oracle shield told each [`OracleView`] in turn (hits'
 //! true velocities; whole outlines in view; every mover hit so far,
 //! carried on at its last velocity; the same where it truly is; every
-//! mover). The table pools an LSTM planner's training seeds.
+//! mover), first with the velocities a perfect tracker could measure
+//! (over the last step), then with foresight (over the coming step: each
+//! turn at the end of a track known as it happens). The table pools an
+//! LSTM planner's training seeds.
 //!
 //! ```sh
 //! cargo run --release -p ftrnav-eval --example shield-ladder                 # dyn-val,dyn-val2; lstm-nav (3 seeds), dwa
@@ -29,19 +32,22 @@ use ftrnav_world::{Controller, OracleView, Shield};
 enum Rung {
     Bare,
     Scan,
-    Oracle(OracleView),
+    /// The view, and whether with foresight.
+    Oracle(OracleView, bool),
 }
 
 impl Rung {
     fn all() -> Vec<Rung> {
-        [Rung::Bare, Rung::Scan].into_iter().chain(OracleView::ALL.map(Rung::Oracle)).collect()
+        let oracles = [false, true].into_iter().flat_map(|f| OracleView::ALL.map(|v| Rung::Oracle(v, f)));
+        [Rung::Bare, Rung::Scan].into_iter().chain(oracles).collect()
     }
 
     fn name(self) -> String {
         match self {
             Rung::Bare => "no shield".into(),
             Rung::Scan => "shield (scan tracker)".into(),
-            Rung::Oracle(view) => format!("oracle: {}", view.name()),
+            Rung::Oracle(view, false) => format!("oracle: {}", view.name()),
+            Rung::Oracle(view, true) => format!("oracle: {}, foresight", view.name()),
         }
     }
 
@@ -49,7 +55,11 @@ impl Rung {
         match self {
             Rung::Bare => inner,
             Rung::Scan => Box::new(Shield::new(inner)),
-            Rung::Oracle(view) => Box::new(Shield::oracle(inner, view)),
+            Rung::Oracle(view, foresight) => {
+                let mut shield = Shield::oracle(inner, view);
+                shield.foresight = foresight;
+                Box::new(shield)
+            }
         }
     }
 }

@@ -63,6 +63,12 @@
 //! "every mover, all round, through walls" (the registry's
 //! `+oracle-shield`). Scan hits on a mover are replaced by what the view
 //! gives; the static points and the rest of the shield are unchanged.
+//! Each mover's velocity is the one a perfect tracker could measure, its
+//! displacement over the last step, unless [`Shield::foresight`] is on:
+//! then it is the displacement over the coming step, which knows each
+//! turn at the end of a mover's track as it happens (the registry's
+//! `+oracle-shield` has it). At the first step, which has no last step,
+//! it is always the coming one.
 //!
 //! ```
 //! use ftrnav_world::{Controller, Shield, Seek};
@@ -221,6 +227,9 @@ pub struct Shield {
     /// The oracle shield's view and its movers, from the episode's setup
     /// ([`Shield::oracle`]); `None`: the scan-based shield.
     oracle: Option<(OracleView, Vec<Known>)>,
+    /// The oracle shield tells each mover's velocity over the coming step
+    /// (its turns foreseen) instead of over the last one (default off).
+    pub foresight: bool,
     /// Commands changed so far in this episode.
     pub interventions: usize,
     /// Current hits (and ghosts) in the robot's frame, each with its
@@ -253,6 +262,7 @@ impl Shield {
             mover_horizon: 5,
             predict: true,
             oracle: None,
+            foresight: false,
             interventions: 0,
             points: Vec::new(),
             previous_pose: None,
@@ -264,7 +274,9 @@ impl Shield {
     }
 
     /// `inner` behind the oracle shield told `view` (see the module docs),
-    /// named `NAME+oracle-shield`.
+    /// with velocities measured over the last step (set
+    /// [`Shield::foresight`] for the coming step's), named
+    /// `NAME+oracle-shield`.
     pub fn oracle(inner: Box<dyn Controller>, view: OracleView) -> Shield {
         let name = format!("{}{ORACLE_SHIELD_SUFFIX}", inner.name());
         Shield { oracle: Some((view, Vec::new())), ..Shield::new(inner).with_name(name) }
@@ -483,11 +495,17 @@ impl Shield {
             return;
         };
         let t = obs.step as f32;
+        let foresight = self.foresight || obs.step == 0;
         let mut told: Vec<([f32; 2], [f32; 2])> = Vec::new();
         let mut on_mover = vec![false; self.points.len()];
         for k in known.iter_mut() {
-            let (now, next) = (k.mover.position_at(t), k.mover.position_at(t + 1.0));
-            let (now, u) = ([now.x, now.y], [next.x - now.x, next.y - now.y]);
+            let now = k.mover.position_at(t);
+            let u = if foresight {
+                k.mover.position_at(t + 1.0) - now
+            } else {
+                now - k.mover.position_at(t - 1.0)
+            };
+            let (now, u) = ([now.x, now.y], [u.x, u.y]);
             let outline: Vec<[f32; 2]> = k.outline.iter().map(|p| to_robot([p[0] + now[0], p[1] + now[1]])).collect();
             let mut hit = false;
             for (i, (p, _)) in self.points.iter().enumerate() {
@@ -790,9 +808,10 @@ goal = [18.0, 18.0]
         let outline = map.movers[0].shape.outline(ORACLE_SPACING).len();
         let mover = &map.movers[0];
         let speed = |t: f32| (mover.position_at(t + 1.0) - mover.position_at(t)).length();
-        for view in OracleView::ALL {
+        for (view, foresight) in OracleView::ALL.into_iter().flat_map(|v| [(v, false), (v, true)]) {
             let mut ep = crate::Episode::start(&mut world, &task, 0, "stand").unwrap();
             let mut shield = Shield::oracle(Box::new(stand()), view);
+            shield.foresight = foresight;
             shield.reset(&ep.setup());
             for step in 0..8 {
                 let obs = ep.observation();
@@ -806,8 +825,14 @@ goal = [18.0, 18.0]
                 };
                 assert_eq!(moving.len(), expect, "{view:?}, step {step}, {hits} hits");
                 assert_eq!(shield.points.len(), expect, "{view:?}: the hits on the mover are dropped");
-                // The velocity over this step; carried on, that of the last hit.
-                let told = if view == OracleView::SeenConstant && hits == 0 { 1.0 } else { speed(step as f32) };
+                // The velocity over the coming step (foresight, or the first
+                // step) or the last; carried on, that of the last hit.
+                let t = step as f32;
+                let told = match (view, hits) {
+                    (OracleView::SeenConstant, 0) => 1.0,
+                    _ if foresight || step == 0 => speed(t),
+                    _ => speed(t - 1.0),
+                };
                 assert!(moving.iter().all(|(_, u)| (u[0].hypot(u[1]) - told).abs() < 1e-5), "{view:?}, step {step}");
                 if step == 0 {
                     assert!(hits > 0, "the box is in view at first");
