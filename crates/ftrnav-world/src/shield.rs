@@ -500,11 +500,7 @@ impl Shield {
         let mut on_mover = vec![false; self.points.len()];
         for k in known.iter_mut() {
             let now = k.mover.position_at(t);
-            let u = if foresight {
-                k.mover.position_at(t + 1.0) - now
-            } else {
-                now - k.mover.position_at(t - 1.0)
-            };
+            let u = if foresight { k.mover.position_at(t + 1.0) - now } else { now - k.mover.position_at(t - 1.0) };
             let (now, u) = ([now.x, now.y], [u.x, u.y]);
             let outline: Vec<[f32; 2]> = k.outline.iter().map(|p| to_robot([p[0] + now[0], p[1] + now[1]])).collect();
             let mut hit = false;
