@@ -30,8 +30,12 @@
 //!   round the robot ([`COMPACT`]: a corner seen from inside) are static.
 //! - A small blob is matched to the nearest small blob of the previous
 //!   scan (within [`MOVER_MAX_SPEED`] m of it, or within [`TRACK_GATE`] m
-//!   of where a tracked one was predicted to be); its velocity is its
-//!   centre's displacement. It starts to move when one of its hits lies
+//!   of where a tracked one was predicted to be). Each step's
+//!   displacement starts from its centre's and is refined by laying its
+//!   hits on the previous blob's faces (point to line, [`align`]); its
+//!   velocity is the mean of the last [`VELOCITY_WINDOW`] displacements,
+//!   restarted when one disagrees by more than [`VELOCITY_RESET`] (a
+//!   turn). It starts to move when one of its hits lies
 //!   where the previous scan saw free space (a beam passed within
 //!   [`FREE_LATERAL`] m of the spot and read more than [`FREE_MARGIN`] m
 //!   beyond it): a static obstacle never does that, however its visible
@@ -179,6 +183,18 @@ pub const MOVER_MIN_SPEED: f32 = 0.1;
 /// Steps a moving blob is remembered after it left the field of view.
 pub const GHOST_STEPS: usize = 3;
 
+/// A tracked blob's velocity is the mean of its last this many
+/// displacements (validation, `dyn-val` + `dyn-val2`: 3 of 1–5).
+pub const VELOCITY_WINDOW: usize = 3;
+
+/// A displacement farther than this (m/step) from the track's velocity
+/// restarts the mean (a mover turning, a face coming into view).
+pub const VELOCITY_RESET: f32 = 0.4;
+
+/// The pull toward the centres' displacement in [`align`]'s fit, per
+/// point.
+pub const ALIGN_PULL: f32 = 0.05;
+
 /// A blob of the previous scan (or a ghost), in the world frame.
 #[derive(Debug, Clone)]
 struct Track {
@@ -189,6 +205,9 @@ struct Track {
     points: Vec<[f32; 2]>,
     /// Steps since it was last seen (0: in the last scan).
     unseen: usize,
+    /// Its last displacements (m/step, newest last; at most
+    /// [`VELOCITY_WINDOW`]), whose mean is `velocity`.
+    steps: Vec<[f32; 2]>,
 }
 
 /// What a rollout met: the first step of a conflict with a static point
@@ -441,11 +460,28 @@ impl Shield {
                     (d <= gate).then_some((k, d))
                 })
                 .min_by(|a, b| a.1.total_cmp(&b.1));
-            let mut track = Track { centre, velocity: None, points: world[from..to].to_vec(), unseen: 0 };
+            let mut track =
+                Track { centre, velocity: None, points: world[from..to].to_vec(), unseen: 0, steps: Vec::new() };
             if let Some((k, _)) = matched {
                 claimed[k] = true;
                 let before = &previous[k];
-                let u = [(centre[0] - before.centre[0]), (centre[1] - before.centre[1])];
+                // This step's displacement: the centres' moved, then
+                // refined by laying the hits on the previous blob's faces.
+                let moved = [(centre[0] - before.centre[0]), (centre[1] - before.centre[1])];
+                let moved = align(&before.points, &world[from..to], moved, ALIGN_PULL);
+                // Its velocity: the mean of the last VELOCITY_WINDOW
+                // displacements, restarted when this one disagrees with it.
+                let mut steps = match before.velocity {
+                    Some(v) if dist(v, moved) > VELOCITY_RESET => Vec::new(),
+                    _ => before.steps.clone(),
+                };
+                steps.push(moved);
+                if steps.len() > VELOCITY_WINDOW {
+                    steps.drain(..steps.len() - VELOCITY_WINDOW);
+                }
+                let n = steps.len() as f32;
+                let u = steps.iter().fold([0.0, 0.0], |m, s| [m[0] + s[0] / n, m[1] + s[1] / n]);
+                track.steps = steps;
                 let speed = (u[0] * u[0] + u[1] * u[1]).sqrt();
                 // Only a mover can stand where the last scan saw free space.
                 let intruded = world[from..to].iter().any(|p| self.was_free(obs.lidar, *p));
@@ -554,6 +590,74 @@ impl Shield {
             && rho * off.sin().abs() <= FREE_LATERAL
             && rho + FREE_MARGIN < ranges[k]
     }
+}
+
+/// The displacement that lays the points `cur` (a blob's hits) on the
+/// faces through `prev` (the same blob's hits one scan earlier, in beam
+/// order): point to line, translation only, Gauss–Newton from `d0` (the
+/// centres' displacement) and pulled toward it with weight `pull` per
+/// point, which fixes the slide along a single face that the faces
+/// leave unmeasured. Segments longer than 0.8 m (a gap between two
+/// faces) and points more than 0.5 m off every face or beyond a face's
+/// ends (a face newly in view) are left out; with nothing left, `d0`.
+fn align(prev: &[[f32; 2]], cur: &[[f32; 2]], d0: [f32; 2], pull: f32) -> [f32; 2] {
+    if prev.len() < 2 || cur.is_empty() {
+        return d0;
+    }
+    let mut d = d0;
+    for _ in 0..8 {
+        let (mut a, mut b) = ([[0.0f32; 2]; 2], [0.0f32; 2]);
+        let mut used = 0usize;
+        for p in cur {
+            let q = [p[0] - d[0], p[1] - d[1]];
+            let mut best: Option<(f32, [f32; 2])> = None;
+            for w in prev.windows(2) {
+                let (s0, s1) = (w[0], w[1]);
+                let (ex, ey) = (s1[0] - s0[0], s1[1] - s0[1]);
+                let len2 = ex * ex + ey * ey;
+                if !(1e-6..=0.8 * 0.8).contains(&len2) {
+                    continue;
+                }
+                let t = ((q[0] - s0[0]) * ex + (q[1] - s0[1]) * ey) / len2;
+                if !(-0.25..=1.25).contains(&t) {
+                    continue;
+                }
+                let len = len2.sqrt();
+                let n = [-ey / len, ex / len];
+                let r = (q[0] - s0[0]) * n[0] + (q[1] - s0[1]) * n[1];
+                if best.is_none_or(|(br, _)| r.abs() < br.abs()) {
+                    best = Some((r, n));
+                }
+            }
+            let Some((r, n)) = best else { continue };
+            if r.abs() > 0.5 {
+                continue;
+            }
+            used += 1;
+            for i in 0..2 {
+                for j in 0..2 {
+                    a[i][j] += n[i] * n[j];
+                }
+                b[i] += n[i] * r;
+            }
+        }
+        if used == 0 {
+            return d0;
+        }
+        let reg = pull * used as f32;
+        let (a00, a01, a11) = (a[0][0] + reg, a[0][1], a[1][1] + reg);
+        let (g0, g1) = (b[0] - reg * (d[0] - d0[0]), b[1] - reg * (d[1] - d0[1]));
+        let det = a00 * a11 - a01 * a01;
+        if det.abs() < 1e-9 {
+            return d;
+        }
+        let step = [(a11 * g0 - a01 * g1) / det, (a00 * g1 - a01 * g0) / det];
+        d = [d[0] + step[0], d[1] + step[1]];
+        if step[0].hypot(step[1]) < 1e-4 {
+            break;
+        }
+    }
+    d
 }
 
 /// Distance from `p` to the segment `a`–`b`.
@@ -876,6 +980,63 @@ goal = [18.0, 18.0]
         let with = run_episode(&mut world, &task, &mut shielded, 0).unwrap();
         assert_eq!(with.outcome, Outcome::Reached);
         assert_eq!(with.path(), without.path(), "no blob was predicted to move");
+    }
+
+    #[test]
+    fn alignment_measures_what_the_faces_show() {
+        // A box corner seen as two faces, moved by (0.3, -0.2): both
+        // components are measured, whatever the start (the pull toward it
+        // keeps under a tenth of the start's error).
+        let corner = |d: [f32; 2]| -> Vec<[f32; 2]> {
+            let mut v: Vec<[f32; 2]> = (0..5).map(|i| [2.0 + d[0], 1.0 + 0.25 * i as f32 + d[1]]).collect();
+            v.extend((1..5).map(|i| [2.0 + 0.25 * i as f32 + d[0], 1.0 + d[1]]));
+            v
+        };
+        let (prev, cur) = (corner([0.0, 0.0]), corner([0.3, -0.2]));
+        for d0 in [[0.0, 0.0], [0.5, 0.1], [0.2, -0.4]] {
+            let d = align(&prev, &cur, d0, ALIGN_PULL);
+            assert!(dist(d, [0.3, -0.2]) <= 0.1 * dist(d0, [0.3, -0.2]) + 1e-3, "from {d0:?}: {d:?}");
+        }
+        // One face (x = 2) moved by (0.3, 0.1): the normal part is
+        // measured, the slide along the face stays near the start's.
+        let face = |d: [f32; 2]| -> Vec<[f32; 2]> { (0..5).map(|i| [2.0 + d[0], 0.25 * i as f32 + d[1]]).collect() };
+        let d = align(&face([0.0, 0.0]), &face([0.3, 0.1]), [0.1, 0.25], ALIGN_PULL);
+        assert!((d[0] - 0.3).abs() < 0.03 && (d[1] - 0.25).abs() < 1e-3, "{d:?}");
+        // Nothing to lay the points on: the start.
+        assert_eq!(align(&[[0.0, 0.0]], &cur, [0.4, 0.4], ALIGN_PULL), [0.4, 0.4]);
+        let far: Vec<[f32; 2]> = cur.iter().map(|p| [p[0] + 5.0, p[1]]).collect();
+        assert_eq!(align(&prev, &far, [0.0, 0.0], ALIGN_PULL), [0.0, 0.0]);
+    }
+
+    #[test]
+    fn a_steady_movers_velocity_is_what_it_moves() {
+        // A 1 m box crossing 3–4 m ahead of a standing robot at 0.3 m/step
+        // (between its beams, so its centre's displacement jitters): once
+        // tracked over the window, the shield's velocity for it is a
+        // median 0.03 m/step from the truth and never 0.1 off.
+        let mut map = crossing_map();
+        map.movers[0].waypoints = vec![[8.5, 7.0], [8.5, 16.0]];
+        map.movers[0].speed = 0.3;
+        let task = map.pairs(&map.robot_profile()).unwrap().remove(0);
+        let mut world = World::new(&map).unwrap();
+        let mut ep = crate::Episode::start(&mut world, &task, 0, "stand").unwrap();
+        let mut shield = Shield::new(Box::new(stand()));
+        shield.reset(&ep.setup());
+        let mut errors = Vec::new();
+        for step in 0..20 {
+            shield.sense(&ep.observation());
+            let moving: Vec<[f32; 2]> =
+                shield.points.iter().filter(|(_, u)| *u != [0.0, 0.0]).map(|(_, u)| *u).collect();
+            if step >= 2 + VELOCITY_WINDOW && !moving.is_empty() {
+                errors.push(dist(moving[0], [0.0, 0.3]));
+            }
+            ep.apply(&mut world, Action { v: 0.0, omega: 0.0 }, 0).unwrap();
+        }
+        assert!(errors.len() >= 10, "tracked in {} steps", errors.len());
+        let worst = errors.iter().copied().fold(0.0f32, f32::max);
+        let mut sorted = errors.clone();
+        sorted.sort_by(f32::total_cmp);
+        assert!(sorted[sorted.len() / 2] < 0.03 && worst < 0.1, "errors {errors:?}");
     }
 
     #[test]
