@@ -105,8 +105,9 @@ pub const ORACLE_ON_MOVER: f32 = 0.1;
 /// behind each in turn splits its mover collisions by what was missing.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum OracleView {
-    /// The scan's hits on movers, each with its mover's true velocity over
-    /// the coming step: perfect detection and velocity of what the scan
+    /// The scan's hits on movers, each with its mover's true velocity
+    /// (measured over the last step, or with [`Shield::foresight`] over
+    /// the coming one): perfect detection and velocity of what the scan
     /// sees now, nothing more.
     Hits,
     /// The whole outline and velocity of every mover the scan hits now
@@ -598,8 +599,9 @@ impl Shield {
 /// centres' displacement) and pulled toward it with weight `pull` per
 /// point, which fixes the slide along a single face that the faces
 /// leave unmeasured. Segments longer than 0.8 m (a gap between two
-/// faces) and points more than 0.5 m off every face or beyond a face's
-/// ends (a face newly in view) are left out; with nothing left, `d0`.
+/// faces) and points more than 0.5 m off every face or past a face's
+/// ends by more than a quarter of it (a face newly in view) are left
+/// out; with nothing left, `d0`.
 fn align(prev: &[[f32; 2]], cur: &[[f32; 2]], d0: [f32; 2], pull: f32) -> [f32; 2] {
     if prev.len() < 2 || cur.is_empty() {
         return d0;
