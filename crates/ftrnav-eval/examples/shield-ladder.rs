@@ -70,42 +70,42 @@ fn main() -> Result<(), Box<dyn Error>> {
     let suites: Vec<String> =
         args.first().map_or("dyn-val,dyn-val2", String::as_str).split(',').map(str::to_string).collect();
     let names: Vec<String> = if args.len() > 1 { args[1..].to_vec() } else { vec!["lstm-nav".into(), "dwa".into()] };
-    let mut bases: Vec<(String, ControllerFactory)> = Vec::new();
-    for name in &names {
+    // Each base controller with the index of its name in `names` (an LSTM
+    // planner's seeds share one).
+    let mut bases: Vec<(usize, ControllerFactory)> = Vec::new();
+    for (group, name) in names.iter().enumerate() {
         if name == "lstm-nav" {
             let seeds = ["models/seeds/lstm-nav-s1", "models/seeds/lstm-nav-s2"].map(std::path::PathBuf::from);
             for dir in std::iter::once(shipped_model_dir(name)).chain(seeds) {
-                bases.push((name.clone(), controller(name, Some(&dir))?));
+                bases.push((group, controller(name, Some(&dir))?));
             }
         } else {
-            bases.push((name.clone(), controller(name, None)?));
+            bases.push((group, controller(name, None)?));
         }
     }
     let rungs = Rung::all();
-    let jobs: Vec<(usize, Rung)> = (0..bases.len()).flat_map(|b| rungs.iter().map(move |&r| (b, r))).collect();
+    // Every (base, rung), run as one controller each.
+    let jobs: Vec<(usize, usize)> = (0..bases.len()).flat_map(|b| (0..rungs.len()).map(move |r| (b, r))).collect();
     let specs: Vec<ControllerSpec> = jobs
         .iter()
         .enumerate()
-        .map(|(i, (b, r))| ControllerSpec::new(format!("{}#{i} {}", bases[*b].0, r.name())))
+        .map(|(i, &(b, r))| ControllerSpec::new(format!("{}#{i} {}", names[bases[b].0], rungs[r].name())))
         .collect();
     let suites = build_suites(&suites, &SuiteOptions::default())?;
     let make = |c: usize| {
-        let (b, rung) = jobs[c];
-        rung.wrap(bases[b].1.make())
+        let (b, r) = jobs[c];
+        rungs[r].wrap(bases[b].1.make())
     };
     let report = evaluate(&suites, &specs, make, &mut |_| {})?;
-    // (controller, rung) → episodes, mover collisions, all collisions, successes.
-    let mut table: BTreeMap<(usize, usize), [usize; 4]> = BTreeMap::new();
+    // (name, rung) → episodes, mover collisions, successes.
+    let mut table: BTreeMap<(usize, usize), [usize; 3]> = BTreeMap::new();
     for m in &report.results {
         let c = specs.iter().position(|s| s.name == m.controller).ok_or("a result for no controller")?;
-        let (b, _) = jobs[c];
-        let group = names.iter().position(|n| *n == bases[b].0).unwrap_or(0);
-        let rung = c % rungs.len();
-        let row = table.entry((group, rung)).or_default();
+        let (b, r) = jobs[c];
+        let row = table.entry((bases[b].0, r)).or_default();
         row[0] += m.episodes;
         row[1] += m.failures.collision_mover;
-        row[2] += (m.collision_rate * m.episodes as f64).round() as usize;
-        row[3] += (m.success_rate * m.episodes as f64).round() as usize;
+        row[2] += (m.success_rate * m.episodes as f64).round() as usize;
     }
     let suite_names: Vec<&str> = suites.iter().map(|s| s.name()).collect();
     println!("Mover collisions on {} (episodes pooled over suites and seeds; Wilson 95 %):\n", suite_names.join(" + "));
@@ -114,7 +114,7 @@ fn main() -> Result<(), Box<dyn Error>> {
     for (r, rung) in rungs.iter().enumerate() {
         let cells: Vec<String> = (0..names.len())
             .map(|g| {
-                let [n, movers, _, reached] = table.get(&(g, r)).copied().unwrap_or_default();
+                let [n, movers, reached] = table.get(&(g, r)).copied().unwrap_or_default();
                 let (lo, hi) = wilson(movers, n);
                 let pct = |x: f64| 100.0 * x;
                 format!(

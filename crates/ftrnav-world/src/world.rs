@@ -41,8 +41,9 @@ impl Clone for Pipeline {
     }
 }
 
+/// A mover's rapier body; its description is the same index of
+/// [`World::mover_defs`].
 struct MoverBody {
-    def: Mover,
     /// The mover's shape in its own frame (relative to its reference point).
     local: PlacedShape,
     body: RigidBodyHandle,
@@ -121,7 +122,7 @@ impl World {
                 body,
                 &mut bodies,
             );
-            movers.push(MoverBody { def: m.clone(), local, body });
+            movers.push(MoverBody { local, body });
         }
         let scene = std::sync::Arc::new(StaticScene::new(&statics));
         let known = if map.unmapped.is_empty() { scene.clone() } else { std::sync::Arc::new(map.known_scene()?) };
@@ -204,9 +205,9 @@ impl World {
             return;
         }
         self.time_set = true;
-        for m in self.movers.iter() {
+        for (m, def) in self.movers.iter().zip(self.mover_defs.iter()) {
             if let Some(b) = self.bodies.get_mut(m.body) {
-                b.set_translation(m.def.position_at(t as f32), false);
+                b.set_translation(def.position_at(t as f32), false);
             }
         }
         self.pipeline.0.step(
@@ -275,8 +276,8 @@ impl World {
         let motion = pose.heading() * v;
         let ball = Ball::new(self.profile.radius);
         let mut toi = self.static_toi(start, motion, &ball);
-        for m in self.movers.iter() {
-            if let Some(t) = self.mover_toi(m, start, motion, &ball, toi) {
+        for (m, def) in self.movers.iter().zip(self.mover_defs.iter()) {
+            if let Some(t) = self.mover_toi(m, def, start, motion, &ball, toi) {
                 toi = t;
             }
         }
@@ -328,17 +329,25 @@ impl World {
 
     /// Same against one mover, whose own motion over `[t, t + 1]` is split
     /// at its waypoints into straight pieces.
-    fn mover_toi(&self, m: &MoverBody, start: Vec2, motion: Vec2, ball: &Ball, before: f32) -> Option<f32> {
+    fn mover_toi(
+        &self,
+        m: &MoverBody,
+        def: &Mover,
+        start: Vec2,
+        motion: Vec2,
+        ball: &Ball,
+        before: f32,
+    ) -> Option<f32> {
         let t0 = self.time as f32;
         let mut cuts = vec![t0];
-        cuts.extend(m.def.breakpoints(t0, t0 + 1.0));
+        cuts.extend(def.breakpoints(t0, t0 + 1.0));
         cuts.push(t0 + 1.0);
         for w in cuts.windows(2) {
             let (a, b) = (w[0] - t0, w[1] - t0);
             if a >= before {
                 return None;
             }
-            let (pa, pb) = (m.def.position_at(w[0]), m.def.position_at(w[1]));
+            let (pa, pb) = (def.position_at(w[0]), def.position_at(w[1]));
             let span = b - a;
             if span <= 0.0 {
                 continue;
