@@ -413,9 +413,47 @@ fn floor_ratios() {
     }
 }
 
-criterion_group!(benches, scans, decisions, episodes, vector, plans, lstm);
+/// One training run's hot path: fine-tuning a shipped model (BPTT through
+/// the LSTM layer op, Adam) on tracks built from recorded rows, the size
+/// of a refinement iteration's training set for LSTM_FT (100 tracks of 70
+/// steps, one mini-batch of 150) and of one lstm-nav mini-batch (64
+/// tracks). Each run is 4 epochs, so 4 Adam steps, then the fit metrics
+/// over the tracks (the fast kernel, a few per cent of the run).
+fn train(c: &mut Criterion) {
+    let mut group = c.benchmark_group("train");
+    group.sample_size(10);
+    for (name, count, batch) in [("lstm-ft", 100, 150), ("lstm-nav", 64, 64)] {
+        let model =
+            ftrnav_lstm::Model::load(&ftrnav_benches::repo_root().join("models").join(name)).expect("shipped model");
+        let (planner, rows) = lstm_rows(name);
+        let w = planner.input().width();
+        let n = rows.len() / w;
+        let tracks: Vec<ftrnav_lstm::Track> = (0..count)
+            .map(|k| {
+                let mut t = ftrnav_lstm::Track::new(w);
+                for s in 0..70 {
+                    let i = (k * 13 + s) % n;
+                    t.push(&rows[i * w..][..w], (0.1 * (k + s) as f32).sin() * 0.5);
+                }
+                t
+            })
+            .collect();
+        let config = ftrnav_lstm::FineTuneConfig { batch_size: batch, epochs: 4, ..Default::default() };
+        group.bench_function(format!("{name}/fine-tune {count} tracks x 70 steps, batch {batch}, 4 epochs"), |b| {
+            b.iter(|| {
+                black_box(ftrnav_lstm::fine_tune_tracks(&model, &config, &tracks, &[], &mut |_| {}).expect("trains"))
+            })
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, scans, decisions, episodes, vector, plans, lstm, train);
 
 fn main() {
+    // As the `ftrnav` binary does: training frees and reallocates megabytes
+    // per step.
+    ftrnav_lstm::keep_freed_memory();
     benches();
     Criterion::default().configure_from_args().final_summary();
     // The ratio table goes with the LSTM benches: printed when they ran

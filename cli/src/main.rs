@@ -17,6 +17,7 @@ mod output;
 
 fn main() -> ExitCode {
     let cli = args::Cli::parse();
+    ftrnav_lstm::keep_freed_memory();
     set_thread_count(cli.threads);
     match commands::run(cli) {
         Ok(code) => code,

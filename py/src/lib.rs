@@ -13,7 +13,8 @@
 //!   `run_episode(live=…)` and `Simulator(live=…)` stream to.
 //! - `evaluate`: the CLI's suites; returns the report's JSON text.
 //! - Training: `pretrain`, `refine`, and the L25 study's `oed_settings`
-//!   and `oed_report` (the sweeps of `ftrnav.sweep` call these).
+//!   and `oed_report` (the sweeps of `ftrnav.sweep` call these);
+//!   `keep_freed_memory` for a process that trains.
 //!
 //! Errors: a missing file raises `FileNotFoundError`; everything else the
 //! crates reject raises [`errors::FtrnavError`] (a `ValueError`) with the
@@ -65,5 +66,6 @@ fn _ftrnav(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(train::oed_report, m)?)?;
     m.add_function(wrap_pyfunction!(train::refine, m)?)?;
     m.add_function(wrap_pyfunction!(train::refine_defaults, m)?)?;
+    m.add_function(wrap_pyfunction!(train::keep_freed_memory, m)?)?;
     Ok(())
 }

@@ -267,6 +267,16 @@ pub fn refine(
     )
 }
 
+/// Tells glibc's allocator to keep freed memory for reuse in this process
+/// (`ftrnav_lstm::keep_freed_memory`; nothing elsewhere). Training frees
+/// and reallocates megabytes every step; without it glibc unmaps and
+/// faults them in again. The module never calls it on its own: it changes
+/// the allocator of the whole interpreter. A sweep's Ray workers call it.
+#[pyfunction]
+pub fn keep_freed_memory() {
+    ftrnav_lstm::keep_freed_memory();
+}
+
 /// The refinement's default settings, as JSON (the field names `refine`'s
 /// `config` takes).
 #[pyfunction]

@@ -4,6 +4,9 @@ against the CLI's own outputs."""
 from __future__ import annotations
 
 import json
+import platform
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -121,3 +124,36 @@ def test_refine_refuses_unknown_settings_and_an_existing_run(model, tmp_path):
     with pytest.raises(ftrnav.FtrnavError, match="resume=True"):
         ftrnav.refine(start, tmp_path / "r", config=one, dense_map="empty", fl_maps=["empty"])
     assert json.loads(_ftrnav.refine_defaults())["rounds"] == 9
+
+
+KEEP_CHECK = """
+import ctypes
+import ftrnav
+
+class MallInfo2(ctypes.Structure):
+    _fields_ = [(n, ctypes.c_size_t) for n in
+                ("arena", "ordblks", "smblks", "hblks", "hblkhd", "usmblks", "fsmblks", "uordblks", "fordblks", "keepcost")]
+
+libc = ctypes.CDLL(None)
+libc.mallinfo2.restype = MallInfo2
+
+def mapped(size):
+    before = libc.mallinfo2().hblks
+    block = bytearray(size)
+    during = libc.mallinfo2().hblks
+    del block
+    return during - before
+
+# 8 MiB gets a mapping of its own (and its free raises glibc's threshold
+# to 8 MiB); after the call, 24 MiB comes from the heap.
+print(mapped(8 << 20))
+ftrnav.keep_freed_memory()
+print(mapped(24 << 20))
+"""
+
+
+@pytest.mark.skipif(platform.system() != "Linux" or platform.libc_ver()[0] != "glibc", reason="glibc's allocator only")
+def test_keep_freed_memory_serves_megabytes_from_the_heap():
+    # In a process of its own: the setting lasts until the process exits.
+    out = subprocess.run([sys.executable, "-c", KEEP_CHECK], capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["1", "0"]

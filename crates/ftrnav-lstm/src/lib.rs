@@ -67,9 +67,10 @@
 //!
 //! ## How training is made fast
 //! Each LSTM layer runs over a whole mini-batch as one candle op with
-//! hand-written back-propagation through time: only `h·W_h`, `∂G·W_hᵀ` and
-//! the fused cell stay in the step loop; `X·W_x` and the weight gradients
-//! are single large products over all steps. The cell uses the same fast
+//! hand-written back-propagation through time: only one product per step
+//! (`[x_t, 1, h_{t−1}]·W` forward, `∂G_t·W_hᵀ` backward) and the fused
+//! cell stay in the step loop; the weight gradients (and `∂X` for layers
+//! above the first) are single large products over all steps. The cell uses the same fast
 //! activations as the inference kernel, so a model is deployed with the
 //! very function it was trained as. The sequences of a batch are dealt
 //! into two fixed shards that run on two threads when candle may use more
@@ -84,7 +85,12 @@
 //! (0.26 s per epoch on one thread). About 80 % of the time is the LSTM
 //! layers — mostly the matrix products, which run at ~60 % of the core's
 //! AVX2 peak — ~10 % the FC head and the rest candle's graph, Adam and
-//! memory management. A decision of [`FastPlanner`] (77 k multiply–adds
+//! memory management. A process that trains should call
+//! [`keep_freed_memory`] first (the `ftrnav` binary does): without it
+//! glibc unmaps and faults in again the megabytes each step frees, which
+//! cost `pretrain` ~20 % of its time on a 2-core Zen 5. The bench
+//! `train/` (`cargo bench -p ftrnav-benches --bench ftrnav -- train/`)
+//! times a fine-tuning of LSTM_FT and of lstm-nav. A decision of [`FastPlanner`] (77 k multiply–adds
 //! over 310 KB of weights) takes ~2.6 µs with AVX-512, ~3 µs with AVX and
 //! ~5 µs with SSE2 only; the wide copies are bound by how fast L2 feeds
 //! the weights to the core.
@@ -146,5 +152,5 @@ pub use pretrain::{Pretrained, SuccessTest, pretrain};
 pub use track::Track;
 pub use train::{
     EpochReport, FineTuneConfig, Metrics, ModelConfig, TrainConfig, TrainOutcome, evaluate, evaluate_tracks, fine_tune,
-    fine_tune_tracks, train, train_tracks,
+    fine_tune_tracks, keep_freed_memory, train, train_tracks,
 };

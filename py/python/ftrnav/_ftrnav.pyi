@@ -220,6 +220,14 @@ class VecNav:
 
 def refine_defaults() -> str:
     """The refinement's default settings as JSON."""
+def keep_freed_memory() -> None:
+    """Tells glibc's allocator to keep freed memory for reuse in this
+    process (blocks up to 32 MiB from the heap, which is never trimmed):
+    training frees and reallocates megabytes every step, and without it
+    they are unmapped and faulted in again (~20 % of ``pretrain``'s time on
+    2 cores). The process keeps its peak heap until it exits. Nothing on
+    other platforms; the ``ftrnav`` binary and a sweep's Ray workers call
+    it, the module itself never does."""
 def evaluate(
     suites: list[str],
     controllers: list[str],

@@ -45,7 +45,7 @@ from pathlib import Path
 from typing import Any, Dict, Iterator, List, Optional, Union
 
 from . import _spec
-from ._cells import RESULT_FILE, TMP_PREFIX, read_result, run_task
+from ._cells import RESULT_FILE, TMP_PREFIX, read_result, run_task, run_task_in_worker
 from ._spec import SEEDED, SPEC_VERSION, STAGES, Cell, Plan, Spec, SpecError, Task, load, parse, task_key
 
 __all__ = [
@@ -245,7 +245,7 @@ def _run_ray(todo: List[Task], address: Optional[str], progress: bool, retries: 
     wanted = max(t.threads for t in todo)
     if wanted > largest:
         raise SweepError(f"threads = {wanted}, but the largest node of this Ray has {largest:g} CPUs: no task could start")
-    remote = ray.remote(run_task)
+    remote = ray.remote(run_task_in_worker)
     refs: Dict[str, Any] = {}
     task_of: Dict[Any, Task] = {}
     # Upstream tasks first (their results are the inputs), and among

@@ -83,6 +83,17 @@ def run_task(payload: Dict[str, Any], *_upstream_done: Any) -> Dict[str, Any]:
             os.environ["RAYON_NUM_THREADS"] = saved
 
 
+def run_task_in_worker(payload: Dict[str, Any], *upstream_done: Any) -> Dict[str, Any]:
+    """`run_task` in a Ray worker. A worker is a process of its own, so its
+    allocator is told to keep freed memory (`ftrnav.keep_freed_memory`:
+    training frees and reallocates megabytes every step); the serial
+    backend runs in the caller's process and leaves its allocator alone."""
+    from .. import _ftrnav
+
+    _ftrnav.keep_freed_memory()
+    return run_task(payload, *upstream_done)
+
+
 def _run(payload: Dict[str, Any], folder: Path, threads: int) -> Dict[str, Any]:
     tmp = folder.parent / f"{TMP_PREFIX}{folder.name}-{uuid.uuid4().hex[:12]}"
     tmp.mkdir(parents=True)
