@@ -6,9 +6,12 @@
 //! true velocities; whole outlines in view; every mover hit so far,
 //! carried on at its last velocity; the same where it truly is; every
 //! mover), first with the velocities a perfect tracker could measure
-//! (over the last step), then with foresight (over the coming step: each
-//! turn at the end of a track known as it happens). The table pools an
-//! LSTM planner's training seeds.
+//! (over the last step), then the same hedged against turns
+//! ([`Shield::hedge_turns`]: each mover also anywhere on its line within
+//! its travel, either way), then with foresight (over the coming step:
+//! each turn at the end of a track known as it happens). The scan-based
+//! shield runs with and without the hedge too. The table pools an LSTM
+//! planner's training seeds.
 //!
 //! ```sh
 //! cargo run --release -p ftrnav-eval --example shield-ladder                 # dyn-val,dyn-val2; lstm-nav (3 seeds), dwa
@@ -27,37 +30,59 @@ use ftrnav_eval::suites::{SuiteOptions, build_suites};
 use ftrnav_eval::{ControllerSpec, evaluate, stats::wilson};
 use ftrnav_world::{Controller, OracleView, Shield};
 
-/// A rung of the ladder: no shield, the scan-based one, or an oracle.
+/// A rung of the ladder: no shield, the scan-based one (hedged against
+/// turns or not), or an oracle.
 #[derive(Clone, Copy)]
 enum Rung {
     Bare,
-    Scan,
-    /// The view, and whether with foresight.
-    Oracle(OracleView, bool),
+    /// Whether hedged against turns.
+    Scan(bool),
+    /// The view, and how it knows turns.
+    Oracle(OracleView, Turns),
+}
+
+/// How an oracle rung meets the movers' turns.
+#[derive(Clone, Copy, PartialEq)]
+enum Turns {
+    /// Velocities over the last step: a turn is seen a step late.
+    Late,
+    /// The same, hedged ([`Shield::hedge_turns`]).
+    Hedged,
+    /// Velocities over the coming step.
+    Foreseen,
 }
 
 impl Rung {
     fn all() -> Vec<Rung> {
-        let oracles = [false, true].into_iter().flat_map(|f| OracleView::ALL.map(|v| Rung::Oracle(v, f)));
-        [Rung::Bare, Rung::Scan].into_iter().chain(oracles).collect()
+        let oracles = [Turns::Late, Turns::Hedged, Turns::Foreseen]
+            .into_iter()
+            .flat_map(|t| OracleView::ALL.map(|v| Rung::Oracle(v, t)));
+        [Rung::Bare, Rung::Scan(false), Rung::Scan(true)].into_iter().chain(oracles).collect()
     }
 
     fn name(self) -> String {
         match self {
             Rung::Bare => "no shield".into(),
-            Rung::Scan => "shield (scan tracker)".into(),
-            Rung::Oracle(view, false) => format!("oracle: {}", view.name()),
-            Rung::Oracle(view, true) => format!("oracle: {}, foresight", view.name()),
+            Rung::Scan(false) => "shield (scan tracker)".into(),
+            Rung::Scan(true) => "shield (scan tracker), turns hedged".into(),
+            Rung::Oracle(view, Turns::Late) => format!("oracle: {}", view.name()),
+            Rung::Oracle(view, Turns::Hedged) => format!("oracle: {}, turns hedged", view.name()),
+            Rung::Oracle(view, Turns::Foreseen) => format!("oracle: {}, foresight", view.name()),
         }
     }
 
     fn wrap(self, inner: Box<dyn Controller>) -> Box<dyn Controller> {
         match self {
             Rung::Bare => inner,
-            Rung::Scan => Box::new(Shield::new(inner)),
-            Rung::Oracle(view, foresight) => {
+            Rung::Scan(hedge) => {
+                let mut shield = Shield::new(inner);
+                shield.hedge_turns = hedge;
+                Box::new(shield)
+            }
+            Rung::Oracle(view, turns) => {
                 let mut shield = Shield::oracle(inner, view);
-                shield.foresight = foresight;
+                shield.foresight = turns == Turns::Foreseen;
+                shield.hedge_turns = turns == Turns::Hedged;
                 Box::new(shield)
             }
         }

@@ -74,6 +74,22 @@
 //! `+oracle-shield` has it). At the first step, which has no last step,
 //! it is always the coming one.
 //!
+//! # Hedging against turns
+//!
+//! A mover's velocity says where it goes if it keeps going; these movers
+//! turn back at the ends of their tracks, and a shield that sees the turn
+//! a step late may have no way left out of the track. With
+//! [`Shield::hedge_turns`] each hedged mover is also checked anywhere on
+//! its line within its travel so far, either way: a robot standing in a
+//! receding mover's track is then in conflict and steps out of it before
+//! the mover turns. The scan tracker hedges only the movers in view whose
+//! velocity rests on a full window of displacements; the oracle hedges
+//! every mover it tells where it truly is. Off by default: on the
+//! validation movers it cut lstm-nav's collisions behind the oracle told
+//! every mover the scan has hit from 2.0 to 0.8 %, but behind the scan
+//! tracker only from 5.5 to 5.1 % (not significant), so the tracker, not
+//! the hedge, is what a ≤ 1 % shield still lacks (`docs/lstm-nav.md` §2c).
+//!
 //! ```
 //! use ftrnav_world::{Controller, Shield, Seek};
 //! let shielded = Shield::new(Box::new(Seek::default()));
@@ -264,6 +280,16 @@ pub struct Shield {
     world: Vec<[f32; 2]>,
     /// The previous scan's small blobs and the ghosts.
     tracks: Vec<Track>,
+    /// Hedge against turns (default off): each mover the shield knows
+    /// where it is now is also checked anywhere on its line within its
+    /// travel so far, either way, since it may turn back at any step. The
+    /// scan tracker hedges the movers in view whose velocity rests on a
+    /// full window of `VELOCITY_WINDOW` displacements (not the ghosts);
+    /// the oracle hedges every mover it tells where it truly is (for
+    /// `seen-constant`, those hit now).
+    pub hedge_turns: bool,
+    /// Per point of `points`, whether it is hedged.
+    hedged: Vec<bool>,
 }
 
 fn dist(a: [f32; 2], b: [f32; 2]) -> f32 {
@@ -290,6 +316,8 @@ impl Shield {
             runs: Vec::new(),
             world: Vec::new(),
             tracks: Vec::new(),
+            hedge_turns: false,
+            hedged: Vec::new(),
         }
     }
 
@@ -356,6 +384,23 @@ impl Shield {
                     *(if moving { &mut out.moving } else { &mut out.fixed }) = Some(k);
                 }
             }
+            if self.hedge_turns && out.moving.is_none() && k < self.mover_horizon {
+                // A hedged mover may have turned back at any step: by the
+                // end of this one it is anywhere on its line within its
+                // travel so far, either way.
+                let t = k1;
+                for (i, (p, u)) in self.points.iter().enumerate() {
+                    if !self.hedged.get(i).copied().unwrap_or(false) {
+                        continue;
+                    }
+                    let lo = [p[0] - t * u[0], p[1] - t * u[1]];
+                    let hi = [p[0] + t * u[0], p[1] + t * u[1]];
+                    if segment_distance([nx, ny], lo, hi) < clearance {
+                        out.moving = Some(k);
+                        break;
+                    }
+                }
+            }
             if out.fixed.is_some() && (out.moving.is_some() || k >= self.mover_horizon) {
                 break;
             }
@@ -401,6 +446,7 @@ impl Shield {
         };
         let rotate_in = |u: [f32; 2]| [c * u[0] + s * u[1], -s * u[0] + c * u[1]];
         self.points.clear();
+        self.hedged.clear();
         let mut runs = std::mem::take(&mut self.runs);
         runs.clear();
         let mut last: Option<(usize, [f32; 2], f32)> = None;
@@ -431,6 +477,7 @@ impl Shield {
         world.clear();
         world.extend(self.points.iter().map(|(p, _)| to_world(*p)));
         let previous = std::mem::take(&mut self.tracks);
+        let mut hedged_ranges: Vec<(usize, usize)> = Vec::new();
         let mut claimed = vec![false; previous.len()];
         let mut tracks = Vec::new();
         for &(from, to) in &runs {
@@ -493,6 +540,9 @@ impl Shield {
                 for point in &mut self.points[from..to] {
                     point.1 = u;
                 }
+                if self.hedge_turns && track.steps.len() >= VELOCITY_WINDOW {
+                    hedged_ranges.push((from, to));
+                }
             }
             tracks.push(track);
         }
@@ -513,6 +563,11 @@ impl Shield {
             tracks.push(Track { centre, points, unseen: t.unseen + 1, ..t });
         }
         self.tracks = tracks;
+        self.hedged.clear();
+        self.hedged.resize(self.points.len(), false);
+        for (from, to) in hedged_ranges {
+            self.hedged[from..to].iter_mut().for_each(|h| *h = true);
+        }
         self.runs = runs;
         self.world = world;
         self.previous_pose = Some(pose);
@@ -534,6 +589,7 @@ impl Shield {
         let t = obs.step as f32;
         let foresight = self.foresight || obs.step == 0;
         let mut told: Vec<([f32; 2], [f32; 2])> = Vec::new();
+        let mut told_hedged: Vec<bool> = Vec::new();
         let mut on_mover = vec![false; self.points.len()];
         for k in known.iter_mut() {
             let now = k.mover.position_at(t);
@@ -547,6 +603,7 @@ impl Shield {
                     hit = true;
                     if *view == OracleView::Hits {
                         told.push((*p, rotate_in(u)));
+                        told_hedged.push(self.hedge_turns);
                     }
                 }
             }
@@ -563,6 +620,8 @@ impl Shield {
             };
             let (u, shift) = (rotate_in(u), [at[0] - now[0], at[1] - now[1]]);
             let shift = rotate_in(shift);
+            let hedge = self.hedge_turns && (hit || *view != OracleView::SeenConstant);
+            told_hedged.extend(std::iter::repeat_n(hedge, outline.len()));
             told.extend(outline.iter().map(|p| ([p[0] + shift[0], p[1] + shift[1]], u)));
         }
         let mut i = 0;
@@ -570,6 +629,9 @@ impl Shield {
             i += 1;
             !on_mover[i - 1]
         });
+        self.hedged.clear();
+        self.hedged.resize(self.points.len(), false);
+        self.hedged.extend(told_hedged);
         self.points.extend(told);
     }
 
@@ -883,15 +945,46 @@ goal = [18.0, 18.0]
         }
     }
 
+    /// The crossing map with a box faster than the robot turning back just
+    /// ahead of it: it starts 2 m ahead receding along the robot's axis at
+    /// 0.6 m/step, turns 3.5 m away and comes straight back.
+    fn turning_back_map() -> Map {
+        let mut map = crossing_map();
+        let m = &mut map.movers[0];
+        (m.waypoints, m.speed, m.phase) = (vec![[4.0, 10.0], [8.5, 10.0]], 0.6, 3.0);
+        map
+    }
+
+    #[test]
+    fn hedged_against_turns_a_shield_leaves_a_track_before_its_mover_turns_back() {
+        let map = turning_back_map();
+        let task = map.pairs(&map.robot_profile()).unwrap().remove(0);
+        let mut world = World::new(&map).unwrap();
+        let mut run = |foresight: bool, hedge: bool| {
+            let mut oracle = Shield::oracle(Box::new(stand()), OracleView::All);
+            (oracle.foresight, oracle.hedge_turns) = (foresight, hedge);
+            run_episode(&mut world, &task, &mut oracle, 0).unwrap()
+        };
+        let late = run(false, false);
+        assert_eq!(late.outcome, Outcome::Collision, "seeing the turn a step late, it cannot get away");
+        let hedged = run(false, true);
+        assert_ne!(hedged.outcome, Outcome::Collision, "hedged, it leaves the track in time");
+        let off = hedged.path().iter().map(|p| (p[1] - 10.0).abs()).fold(0.0f32, f32::max);
+        assert!(off > 0.5, "it left the mover's line: {off} m off it");
+        assert_ne!(run(true, false).outcome, Outcome::Collision, "foreseeing the turn, it gets away too");
+    }
+
     #[test]
     fn on_a_static_map_the_oracle_shield_is_the_shield() {
         let map = wall_map();
         let task = map.pairs(&map.robot_profile()).unwrap().remove(0);
         let mut world = World::new(&map).unwrap();
         let scan = run_episode(&mut world, &task, &mut Shield::new(Box::new(reckless())), 0).unwrap();
-        for view in OracleView::ALL {
-            let oracle = run_episode(&mut world, &task, &mut Shield::oracle(Box::new(reckless()), view), 0).unwrap();
-            assert_eq!((oracle.path(), oracle.outcome), (scan.path(), scan.outcome), "{view:?}");
+        for (view, hedge) in OracleView::ALL.into_iter().flat_map(|v| [(v, false), (v, true)]) {
+            let mut oracle = Shield::oracle(Box::new(reckless()), view);
+            oracle.hedge_turns = hedge;
+            let oracle = run_episode(&mut world, &task, &mut oracle, 0).unwrap();
+            assert_eq!((oracle.path(), oracle.outcome), (scan.path(), scan.outcome), "{view:?}, hedged {hedge}");
         }
     }
 
