@@ -387,7 +387,10 @@ impl Shield {
             if self.hedge_turns && out.moving.is_none() && k < self.mover_horizon {
                 // A hedged mover may have turned back at any step: by the
                 // end of this one it is anywhere on its line within its
-                // travel so far, either way.
+                // travel so far, either way. Checked where the robot ends
+                // the step (its whole step would conflict every command
+                // at once while the robot still stands on the line: the
+                // escape would lose its order).
                 let t = k1;
                 for (i, (p, u)) in self.points.iter().enumerate() {
                     if !self.hedged.get(i).copied().unwrap_or(false) {
