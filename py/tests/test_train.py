@@ -4,6 +4,7 @@ against the CLI's own outputs."""
 from __future__ import annotations
 
 import json
+import os
 import platform
 import subprocess
 import sys
@@ -130,17 +131,18 @@ KEEP_CHECK = """
 import ctypes
 import ftrnav
 
-class MallInfo2(ctypes.Structure):
-    _fields_ = [(n, ctypes.c_size_t) for n in
+# `mallinfo` (int fields) rather than `mallinfo2`, which glibc before 2.33 lacks.
+class MallInfo(ctypes.Structure):
+    _fields_ = [(n, ctypes.c_int) for n in
                 ("arena", "ordblks", "smblks", "hblks", "hblkhd", "usmblks", "fsmblks", "uordblks", "fordblks", "keepcost")]
 
 libc = ctypes.CDLL(None)
-libc.mallinfo2.restype = MallInfo2
+libc.mallinfo.restype = MallInfo
 
 def mapped(size):
-    before = libc.mallinfo2().hblks
+    before = libc.mallinfo().hblks
     block = bytearray(size)
-    during = libc.mallinfo2().hblks
+    during = libc.mallinfo().hblks
     del block
     return during - before
 
@@ -153,6 +155,10 @@ print(mapped(24 << 20))
 
 
 @pytest.mark.skipif(platform.system() != "Linux" or platform.libc_ver()[0] != "glibc", reason="glibc's allocator only")
+@pytest.mark.skipif(
+    any(k.startswith("MALLOC_") or k == "GLIBC_TUNABLES" for k in os.environ),
+    reason="glibc's allocator is configured from the environment",
+)
 def test_keep_freed_memory_serves_megabytes_from_the_heap():
     # In a process of its own: the setting lasts until the process exits.
     out = subprocess.run([sys.executable, "-c", KEEP_CHECK], capture_output=True, text=True, check=True).stdout

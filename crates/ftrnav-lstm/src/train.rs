@@ -120,32 +120,43 @@ pub struct EpochReport {
     pub elapsed_s: f64,
 }
 
-/// Tells glibc's allocator to keep freed memory for reuse: call it once,
-/// early, in a process that trains (the `ftrnav` binary does, before its
-/// threads start; the benches do). The Python module does not: it would
-/// change the allocator of the user's whole interpreter. On targets other
-/// than Linux with glibc it does nothing.
+/// Tells glibc's allocator to keep freed memory for reuse, once per
+/// process (later calls do nothing): call it early in a process that
+/// trains, best before other threads start (the `ftrnav` binary does so
+/// first thing; the benches and a sweep's Ray workers call it too). The
+/// Python module exposes it but never calls it by itself, since it
+/// changes the allocator of the whole interpreter. On targets other than
+/// Linux with glibc it does nothing.
 ///
 /// glibc serves a block above its mmap threshold (128 KiB at first) with
 /// its own mapping and unmaps it on free, and trims the heap's free top
 /// back to the kernel; a training step frees and reallocates megabytes of
 /// tensors, so every step faulted the same pages in again. With this,
-/// blocks up to 32 MiB (the largest threshold glibc accepts) come from the
-/// heap, which is never trimmed, so the process keeps its peak heap until
-/// it exits (~75 MB for `ftrnav refine`). Measured on the 2-core Zen 5,
+/// blocks up to 32 MiB (the largest threshold 64-bit glibc accepts; on
+/// 32-bit glibc the call is refused and nothing changes) come from the
+/// heap, whose top is never trimmed, so the process keeps about its peak
+/// heap until it exits (~75 MB for `ftrnav refine`; a wholly empty
+/// secondary arena may still be given back). Measured on the 2-core Zen 5,
 /// the same model bits either way: `refine` defaults 0.5–0.9 million
 /// minor page faults → 17 000, 2.5–3.8 → 1.1 s of system time, 25.3 →
 /// 23.7 s wall (means of three interleaved runs); `pretrain --epochs 150`
 /// 13.6 → 10.6 s; a short `imitate` 26.9 → 23.2 s.
 pub fn keep_freed_memory() {
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
-    // SAFETY: `mallopt` only sets two of glibc's integer allocator thresholds (it touches no
-    // memory of ours); a `malloc` on another thread at that moment sees the old or the new
-    // value, both valid thresholds.
-    #[allow(unsafe_code)]
-    unsafe {
-        libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
-        libc::mallopt(libc::M_TRIM_THRESHOLD, i32::MAX);
+    {
+        static ONCE: std::sync::Once = std::sync::Once::new();
+        ONCE.call_once(|| {
+            // SAFETY: `mallopt` sets two of glibc's allocator thresholds and touches no memory of
+            // ours. glibc marks it MT-Unsafe ("const:mallopt"): it writes settings that `malloc` on
+            // other threads reads without a lock. The fields are word-sized integers, each written
+            // once (the `Once`), so such a reader sees the old or the new threshold, both valid;
+            // callers are asked to call it before other threads start, where the race cannot arise.
+            #[allow(unsafe_code)]
+            unsafe {
+                libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
+                libc::mallopt(libc::M_TRIM_THRESHOLD, i32::MAX);
+            }
+        });
     }
 }
 

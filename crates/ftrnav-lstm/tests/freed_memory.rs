@@ -1,21 +1,30 @@
 //! `keep_freed_memory` on glibc: blocks of a few MiB come from the heap
 //! instead of their own mappings, and the heap keeps its freed top. A test
-//! binary of its own, so no other test allocates meanwhile.
+//! binary of its own with a single test, so no other test allocates
+//! meanwhile (keep it the only one here).
 
 #![cfg(all(target_os = "linux", target_env = "gnu"))]
 
 use std::hint::black_box;
 
 /// glibc's counts: (blocks held in their own mappings, heap bytes).
+/// `mallinfo`, not `mallinfo2`, which glibc before 2.33 lacks; its `int`
+/// fields hold these small counts.
 fn counts() -> (usize, usize) {
-    // SAFETY: `mallinfo2` only reads glibc's allocator statistics.
-    #[allow(unsafe_code)]
-    let info = unsafe { libc::mallinfo2() };
-    (info.hblks, info.arena)
+    // SAFETY: `mallinfo` only reads glibc's allocator statistics.
+    #[allow(unsafe_code, deprecated)]
+    let info = unsafe { libc::mallinfo() };
+    (info.hblks as usize, info.arena as usize)
 }
 
 #[test]
 fn a_kept_process_serves_megabytes_from_its_heap_and_keeps_them() {
+    // Settings from the environment would move the thresholds this test
+    // relies on.
+    if std::env::vars().any(|(k, _)| k.starts_with("MALLOC_") || k == "GLIBC_TUNABLES") {
+        eprintln!("skipped: glibc's allocator is configured from the environment");
+        return;
+    }
     // By default a block of 8 MiB gets its own mapping (glibc's threshold
     // starts at 128 KiB; freeing it raises the threshold to 8 MiB).
     let (maps, _) = counts();

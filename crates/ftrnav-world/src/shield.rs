@@ -86,7 +86,7 @@
 //! velocity rests on a full window of displacements; the oracle hedges
 //! every mover it tells where it truly is. Off by default: on the
 //! validation movers it cut lstm-nav's collisions behind the oracle told
-//! every mover the scan has hit from 2.0 to 0.8 %, but behind the scan
+//! every mover the scan has hit from 2.0 to 0.8 % (test 1.0 %), but behind the scan
 //! tracker only from 5.5 to 5.1 % (not significant), so the tracker, not
 //! the hedge, is what a ≤ 1 % shield still lacks (`docs/lstm-nav.md` §2c).
 //!
@@ -384,6 +384,7 @@ impl Shield {
                     *(if moving { &mut out.moving } else { &mut out.fixed }) = Some(k);
                 }
             }
+            debug_assert_eq!(self.hedged.len(), self.points.len(), "one hedge flag per point");
             if self.hedge_turns && out.moving.is_none() && k < self.mover_horizon {
                 // A hedged mover may have turned back at any step: by the
                 // end of this one it is anywhere on its line within its
@@ -473,6 +474,7 @@ impl Shield {
             return;
         }
         if !self.predict {
+            self.hedged.resize(self.points.len(), false);
             return;
         }
         let runs = std::mem::take(&mut self.runs);
@@ -606,7 +608,7 @@ impl Shield {
                     hit = true;
                     if *view == OracleView::Hits {
                         told.push((*p, rotate_in(u)));
-                        told_hedged.push(self.hedge_turns);
+                        told_hedged.push(self.hedge_turns && u != [0.0, 0.0]);
                     }
                 }
             }
@@ -623,7 +625,7 @@ impl Shield {
             };
             let (u, shift) = (rotate_in(u), [at[0] - now[0], at[1] - now[1]]);
             let shift = rotate_in(shift);
-            let hedge = self.hedge_turns && (hit || *view != OracleView::SeenConstant);
+            let hedge = self.hedge_turns && u != [0.0, 0.0] && (hit || *view != OracleView::SeenConstant);
             told_hedged.extend(std::iter::repeat_n(hedge, outline.len()));
             told.extend(outline.iter().map(|p| ([p[0] + shift[0], p[1] + shift[1]], u)));
         }
@@ -1135,6 +1137,47 @@ goal = [18.0, 18.0]
         let mut sorted = errors.clone();
         sorted.sort_by(f32::total_cmp);
         assert!(sorted[sorted.len() / 2] < 0.03 && worst < 0.1, "errors {errors:?}");
+    }
+
+    #[test]
+    fn the_scan_tracker_hedges_a_mover_in_view_once_its_window_is_full() {
+        // The steady crossing box of the test above: hedged only from the
+        // scan whose velocity rests on VELOCITY_WINDOW displacements on,
+        // only among this scan's hits (never a ghost), and not at all
+        // without `hedge_turns`.
+        let mut map = crossing_map();
+        map.movers[0].waypoints = vec![[8.5, 7.0], [8.5, 16.0]];
+        map.movers[0].speed = 0.3;
+        let task = map.pairs(&map.robot_profile()).unwrap().remove(0);
+        for hedge in [false, true] {
+            let mut world = World::new(&map).unwrap();
+            let mut ep = crate::Episode::start(&mut world, &task, 0, "stand").unwrap();
+            let mut shield = Shield::new(Box::new(stand()));
+            shield.hedge_turns = hedge;
+            shield.reset(&ep.setup());
+            let (mut first_moving, mut first_hedged) = (None, None);
+            for step in 0..40 {
+                shield.sense(&ep.observation());
+                assert_eq!(shield.hedged.len(), shield.points.len());
+                let moving = shield.points.iter().any(|(_, u)| *u != [0.0, 0.0]);
+                let hedged = shield.hedged.iter().any(|&h| h);
+                first_moving = first_moving.or(moving.then_some(step));
+                first_hedged = first_hedged.or(hedged.then_some(step));
+                // This scan's hits come first in `points`, the ghosts after.
+                let hits = shield.runs.last().map_or(0, |r| r.1);
+                for (i, &h) in shield.hedged.iter().enumerate() {
+                    assert!(!h || (i < hits && shield.points[i].1 != [0.0, 0.0]), "point {i} of {hits} hits");
+                }
+                ep.apply(&mut world, Action { v: 0.0, omega: 0.0 }, 0).unwrap();
+            }
+            let first_moving = first_moving.expect("the box is tracked as moving");
+            if hedge {
+                let first_hedged = first_hedged.expect("hedged once its window is full");
+                assert!(first_hedged >= first_moving + VELOCITY_WINDOW - 1, "{first_moving} → {first_hedged}");
+            } else {
+                assert_eq!(first_hedged, None);
+            }
+        }
     }
 
     #[test]
