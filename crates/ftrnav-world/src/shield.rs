@@ -1108,15 +1108,22 @@ goal = [18.0, 18.0]
         assert_eq!(align(&prev, &far, [0.0, 0.0], ALIGN_PULL), [0.0, 0.0]);
     }
 
+    /// The crossing map with its box crossing 3.5 m ahead of the robot,
+    /// across its view, at a steady 0.3 m/step.
+    fn steady_crossing_map() -> Map {
+        let mut map = crossing_map();
+        map.movers[0].waypoints = vec![[8.5, 7.0], [8.5, 16.0]];
+        map.movers[0].speed = 0.3;
+        map
+    }
+
     #[test]
     fn a_steady_movers_velocity_is_what_it_moves() {
         // A 1 m box crossing 3–4 m ahead of a standing robot at 0.3 m/step
         // (between its beams, so its centre's displacement jitters): once
         // tracked over the window, the shield's velocity for it is a
         // median 0.03 m/step from the truth and never 0.1 off.
-        let mut map = crossing_map();
-        map.movers[0].waypoints = vec![[8.5, 7.0], [8.5, 16.0]];
-        map.movers[0].speed = 0.3;
+        let map = steady_crossing_map();
         let task = map.pairs(&map.robot_profile()).unwrap().remove(0);
         let mut world = World::new(&map).unwrap();
         let mut ep = crate::Episode::start(&mut world, &task, 0, "stand").unwrap();
@@ -1145,9 +1152,7 @@ goal = [18.0, 18.0]
         // scan whose velocity rests on VELOCITY_WINDOW displacements on,
         // only among this scan's hits (never a ghost), and not at all
         // without `hedge_turns`.
-        let mut map = crossing_map();
-        map.movers[0].waypoints = vec![[8.5, 7.0], [8.5, 16.0]];
-        map.movers[0].speed = 0.3;
+        let map = steady_crossing_map();
         let task = map.pairs(&map.robot_profile()).unwrap().remove(0);
         for hedge in [false, true] {
             let mut world = World::new(&map).unwrap();
