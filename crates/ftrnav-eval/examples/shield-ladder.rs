@@ -10,8 +10,12 @@
 //! ([`Shield::hedge_turns`]: each mover also anywhere on its line within
 //! its travel, either way), then with foresight (over the coming step:
 //! each turn at the end of a track known as it happens). The scan-based
-//! shield runs with and without the hedge too. The table pools an LSTM
-//! planner's training seeds.
+//! shield runs with and without the hedge too, and told one part of the
+//! truth at a time ([`TrackerAssist`]: which of its movers are static
+//! faces, the velocities of the movers it has not found yet, the
+//! velocities of those it tracks), which splits the gap between the scan
+//! tracker and the first oracle rung by the tracker's parts. The table
+//! pools an LSTM planner's training seeds.
 //!
 //! ```sh
 //! cargo run --release -p ftrnav-eval --example shield-ladder                 # dyn-val,dyn-val2; lstm-nav (3 seeds), dwa
@@ -28,15 +32,16 @@ use std::error::Error;
 use ftrnav_controllers::{ControllerFactory, controller, shipped_model_dir};
 use ftrnav_eval::suites::{SuiteOptions, build_suites};
 use ftrnav_eval::{ControllerSpec, evaluate, stats::wilson};
-use ftrnav_world::{Controller, OracleView, Shield};
+use ftrnav_world::{Controller, OracleView, Shield, TrackerAssist};
 
 /// A rung of the ladder: no shield, the scan-based one (hedged against
-/// turns or not), or an oracle.
+/// turns or not), the scan tracker told part of the truth, or an oracle.
 #[derive(Clone, Copy)]
 enum Rung {
     Bare,
     /// Whether hedged against turns.
     Scan(bool),
+    Assisted(TrackerAssist),
     /// The view, and how it knows turns.
     Oracle(OracleView, Turns),
 }
@@ -57,7 +62,12 @@ impl Rung {
         let oracles = [Turns::Late, Turns::Hedged, Turns::Foreseen]
             .into_iter()
             .flat_map(|t| OracleView::ALL.map(|v| Rung::Oracle(v, t)));
-        [Rung::Bare, Rung::Scan(false), Rung::Scan(true)].into_iter().chain(oracles).collect()
+        let told = |no_false_movers, first_sight, velocity| {
+            Rung::Assisted(TrackerAssist { no_false_movers, first_sight, velocity })
+        };
+        let assisted =
+            [told(true, false, false), told(false, true, false), told(false, false, true), told(false, true, true)];
+        [Rung::Bare, Rung::Scan(false), Rung::Scan(true)].into_iter().chain(assisted).chain(oracles).collect()
     }
 
     fn name(self) -> String {
@@ -65,6 +75,17 @@ impl Rung {
             Rung::Bare => "no shield".into(),
             Rung::Scan(false) => "shield (scan tracker)".into(),
             Rung::Scan(true) => "shield (scan tracker), turns hedged".into(),
+            Rung::Assisted(a) => {
+                let parts: Vec<&str> = [
+                    (a.no_false_movers, "no false movers"),
+                    (a.first_sight, "first-sight velocities"),
+                    (a.velocity, "tracked velocities"),
+                ]
+                .into_iter()
+                .filter_map(|(on, name)| on.then_some(name))
+                .collect();
+                format!("scan tracker told: {}", parts.join(" + "))
+            }
             Rung::Oracle(view, Turns::Late) => format!("oracle: {}", view.name()),
             Rung::Oracle(view, Turns::Hedged) => format!("oracle: {}, turns hedged", view.name()),
             Rung::Oracle(view, Turns::Foreseen) => format!("oracle: {}, foresight", view.name()),
@@ -77,6 +98,11 @@ impl Rung {
             Rung::Scan(hedge) => {
                 let mut shield = Shield::new(inner);
                 shield.hedge_turns = hedge;
+                Box::new(shield)
+            }
+            Rung::Assisted(assist) => {
+                let mut shield = Shield::new(inner);
+                shield.assist = assist;
                 Box::new(shield)
             }
             Rung::Oracle(view, turns) => {

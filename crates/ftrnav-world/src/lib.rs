@@ -48,7 +48,7 @@ pub use features::{FEATURE_NAMES, Features, GOAL_DISTANCE_CLIP, InputKind};
 pub use kinematics::{
     CLEARANCE_FLANK_MARGIN, CLEARANCE_MARGIN, SpeedLaw, clearance_speed, free_travel, integrate, speed_law,
 };
-pub use shield::{ORACLE_SHIELD_SUFFIX, OracleView, SHIELD_SUFFIX, Shield};
+pub use shield::{ORACLE_SHIELD_SUFFIX, OracleView, SHIELD_SUFFIX, Shield, TrackerAssist};
 pub use world::{StepResult, World};
 
 pub use ftrnav_geom::{Lidar, LidarConfig, Pose};

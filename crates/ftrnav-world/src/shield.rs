@@ -74,6 +74,15 @@
 //! `+oracle-shield` has it). At the first step, which has no last step,
 //! it is always the coming one.
 //!
+//! # The assisted tracker
+//!
+//! Between the scan tracker and the oracle, [`Shield::assist`] tells the
+//! scan tracker one part of the truth at a time ([`TrackerAssist`]): that
+//! a blob it found moving is a static face, the true velocity of a
+//! mover's hits it gives none (first sight), or the true velocity of the
+//! hits it does track. The tracker's other output is kept, so the
+//! difference to the plain shield is what that part of the tracker costs.
+//!
 //! # Hedging against turns
 //!
 //! A mover's velocity says where it goes if it keeps going; these movers
@@ -154,6 +163,33 @@ impl OracleView {
             OracleView::Seen => "seen",
             OracleView::All => "all",
         }
+    }
+}
+
+/// What the scan tracker is told of the truth about the movers, to split
+/// its own errors by kind ([`Shield::assist`]; the oracle ladder's
+/// assisted rungs). Privileged like the oracle shield: no robot has it.
+/// Each flag replaces one part of the tracker's output by the truth and
+/// leaves the rest as the tracker made it.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct TrackerAssist {
+    /// Blobs the tracker finds moving that no hit of a mover belongs to
+    /// (static faces taken for movers) stay static.
+    pub no_false_movers: bool,
+    /// The scan's hits on a mover that the tracker gives no velocity (a
+    /// blob it has not matched or not yet found moving, or one it does not
+    /// track: a single hit, a blob merged with a wall) get their mover's
+    /// true velocity.
+    pub first_sight: bool,
+    /// The scan's hits on a mover that the tracker does give a velocity
+    /// get their mover's true one instead.
+    pub velocity: bool,
+}
+
+impl TrackerAssist {
+    /// True when any part is told.
+    pub fn any(self) -> bool {
+        self.no_false_movers || self.first_sight || self.velocity
     }
 }
 
@@ -290,6 +326,12 @@ pub struct Shield {
     pub hedge_turns: bool,
     /// Per point of `points`, whether it is hedged.
     hedged: Vec<bool>,
+    /// What the scan tracker is told of the truth (default: nothing; see
+    /// [`TrackerAssist`]). Read at [`Controller::reset`], from the
+    /// episode's movers.
+    pub assist: TrackerAssist,
+    /// The movers, for `assist`.
+    assist_truth: Vec<Known>,
 }
 
 fn dist(a: [f32; 2], b: [f32; 2]) -> f32 {
@@ -318,6 +360,8 @@ impl Shield {
             tracks: Vec::new(),
             hedge_turns: false,
             hedged: Vec::new(),
+            assist: TrackerAssist::default(),
+            assist_truth: Vec::new(),
         }
     }
 
@@ -485,6 +529,8 @@ impl Shield {
         let mut hedged_ranges: Vec<(usize, usize)> = Vec::new();
         let mut claimed = vec![false; previous.len()];
         let mut tracks = Vec::new();
+        // The blobs found moving: `points` range and index in `tracks`.
+        let mut moving_blobs: Vec<(usize, usize, usize)> = Vec::new();
         for &(from, to) in &runs {
             let n = (to - from) as f32;
             let blob = &self.points[from..to];
@@ -541,6 +587,7 @@ impl Shield {
                 track.velocity = (speed >= MOVER_MIN_SPEED && (intruded || before.velocity.is_some())).then_some(u);
             }
             if let Some(u) = track.velocity {
+                moving_blobs.push((from, to, tracks.len()));
                 let u = rotate_in(u);
                 for point in &mut self.points[from..to] {
                     point.1 = u;
@@ -550,6 +597,9 @@ impl Shield {
                 }
             }
             tracks.push(track);
+        }
+        if self.assist.any() {
+            self.assisted(obs.step, &to_robot, &rotate_in, &moving_blobs, &mut tracks);
         }
         // Moving tracks not seen now and out of view become (or stay) ghosts.
         for (k, t) in previous.into_iter().enumerate() {
@@ -638,6 +688,51 @@ impl Shield {
         self.hedged.resize(self.points.len(), false);
         self.hedged.extend(told_hedged);
         self.points.extend(told);
+    }
+
+    /// Replaces the parts of the tracker's output that [`Shield::assist`]
+    /// names by the truth: `points` holds this scan's hits with the
+    /// tracker's velocities, `moving_blobs` the blobs it found moving.
+    fn assisted(
+        &mut self,
+        step: usize,
+        to_robot: &dyn Fn([f32; 2]) -> [f32; 2],
+        rotate_in: &dyn Fn([f32; 2]) -> [f32; 2],
+        moving_blobs: &[(usize, usize, usize)],
+        tracks: &mut [Track],
+    ) {
+        let hits = self.points.len();
+        // Each hit's mover's true velocity (robot frame), if on a mover:
+        // over the last step, as a perfect tracker could measure it (over
+        // the coming one at the first step, which has no last).
+        let mut truth: Vec<Option<[f32; 2]>> = vec![None; hits];
+        let t = step as f32;
+        for k in &self.assist_truth {
+            let now = k.mover.position_at(t);
+            let u = if step == 0 { k.mover.position_at(t + 1.0) - now } else { now - k.mover.position_at(t - 1.0) };
+            let u = rotate_in([u.x, u.y]);
+            let outline: Vec<[f32; 2]> = k.outline.iter().map(|p| to_robot([p[0] + now.x, p[1] + now.y])).collect();
+            for (i, (p, _)) in self.points.iter().enumerate() {
+                if outline.iter().any(|q| dist(*p, *q) < ORACLE_ON_MOVER) {
+                    truth[i] = Some(u);
+                }
+            }
+        }
+        if self.assist.no_false_movers {
+            for &(from, to, k) in moving_blobs {
+                if truth[from..to].iter().all(Option::is_none) {
+                    tracks[k].velocity = None;
+                    self.points[from..to].iter_mut().for_each(|p| p.1 = [0.0, 0.0]);
+                }
+            }
+        }
+        for (point, u) in self.points.iter_mut().zip(&truth) {
+            let Some(u) = u else { continue };
+            let tracked = point.1 != [0.0, 0.0];
+            if tracked && self.assist.velocity || !tracked && self.assist.first_sight {
+                point.1 = *u;
+            }
+        }
     }
 
     /// True when the previous scan saw `p` (world frame) as free: a beam
@@ -750,13 +845,14 @@ impl Controller for Shield {
     fn reset(&mut self, setup: &EpisodeSetup<'_>) {
         self.interventions = 0;
         self.tracks.clear();
-        if let Some((_, known)) = &mut self.oracle {
-            known.clear();
-            known.extend(setup.movers.iter().map(|m| Known {
-                mover: m.clone(),
-                outline: m.shape.outline(ORACLE_SPACING),
-                last_hit: None,
-            }));
+        let known = |m: &Mover| Known { mover: m.clone(), outline: m.shape.outline(ORACLE_SPACING), last_hit: None };
+        if let Some((_, oracle)) = &mut self.oracle {
+            oracle.clear();
+            oracle.extend(setup.movers.iter().map(known));
+        }
+        self.assist_truth.clear();
+        if self.assist.any() {
+            self.assist_truth.extend(setup.movers.iter().map(known));
         }
         self.previous_pose = None;
         self.inner.reset(setup);
@@ -1183,6 +1279,66 @@ goal = [18.0, 18.0]
                 assert_eq!(first_hedged, None);
             }
         }
+    }
+
+    #[test]
+    fn the_assisted_tracker_tells_only_the_part_it_names() {
+        // The steady crossing box (0.3 m/step along +y; the robot faces
+        // +x, so its frame's velocity is the world's). Per scan, the
+        // velocities of the hits on the box: the plain tracker gives none
+        // at first sight and a jittering one once tracked; told
+        // first-sight velocities, the box moves at 0.3 from its first
+        // scan on and keeps the tracker's own velocity once tracked; told
+        // tracked velocities, the tracked hits move at exactly 0.3 and the
+        // first sight stays the tracker's; told of false movers, the real
+        // mover is untouched.
+        let map = steady_crossing_map();
+        let task = map.pairs(&map.robot_profile()).unwrap().remove(0);
+        let run = |assist: TrackerAssist| -> Vec<Vec<[f32; 2]>> {
+            let mut world = World::new(&map).unwrap();
+            let mut ep = crate::Episode::start(&mut world, &task, 0, "stand").unwrap();
+            let mut shield = Shield::new(Box::new(stand()));
+            shield.assist = assist;
+            shield.reset(&ep.setup());
+            let mut scans = Vec::new();
+            for _ in 0..20 {
+                shield.sense(&ep.observation());
+                let hits = shield.runs.last().map_or(0, |r| r.1);
+                // Hits on the box: the scan's hits 3–5 m ahead (the rest of
+                // the map is 9 m away or more).
+                let on_box = |p: &[f32; 2]| (3.0..5.0).contains(&p[0]);
+                scans.push(shield.points[..hits].iter().filter(|(p, _)| on_box(p)).map(|(_, u)| *u).collect());
+                ep.apply(&mut world, Action { v: 0.0, omega: 0.0 }, 0).unwrap();
+            }
+            scans
+        };
+        let truth = [0.0, 0.3];
+        let near = |u: [f32; 2]| dist(u, truth) < 1e-4;
+        let plain = run(TrackerAssist::default());
+        let first = plain.iter().position(|s| !s.is_empty()).expect("the box is seen");
+        let tracked = plain.iter().position(|s| s.iter().any(|u| *u != [0.0, 0.0])).expect("and tracked");
+        assert!(tracked > first, "first seen at {first}, tracked at {tracked}");
+        assert!(plain[first].iter().all(|u| *u == [0.0, 0.0]));
+        assert!(plain[tracked..].iter().flatten().any(|u| *u != [0.0, 0.0] && !near(*u)), "the tracker jitters");
+
+        let told_first = run(TrackerAssist { first_sight: true, ..TrackerAssist::default() });
+        assert!(told_first[first..].iter().all(|s| !s.is_empty() && s.iter().all(|u| *u != [0.0, 0.0])));
+        assert!(told_first[first..tracked].iter().flatten().all(|u| near(*u)), "{:?}", &told_first[first..tracked]);
+        for (told, own) in told_first[tracked..].iter().zip(&plain[tracked..]) {
+            for (t, o) in told.iter().zip(own) {
+                assert!(if *o == [0.0, 0.0] { near(*t) } else { t == o }, "{told:?} for {own:?}");
+            }
+        }
+
+        let told_velocity = run(TrackerAssist { velocity: true, ..TrackerAssist::default() });
+        assert_eq!(told_velocity[first], plain[first]);
+        for (told, own) in told_velocity[tracked..].iter().zip(&plain[tracked..]) {
+            for (t, o) in told.iter().zip(own) {
+                assert!(if *o == [0.0, 0.0] { *t == [0.0, 0.0] } else { near(*t) }, "{told:?} for {own:?}");
+            }
+        }
+
+        assert_eq!(run(TrackerAssist { no_false_movers: true, ..TrackerAssist::default() }), plain);
     }
 
     #[test]
