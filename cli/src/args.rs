@@ -41,9 +41,10 @@ pub enum Command {
     Model(ModelCommand),
     /// Train the LSTM planner on a dataset from `collect` → LSTM_FT (§4.4).
     Pretrain(PretrainArgs),
-    /// Train `lstm-nav`: the privileged A* teacher drives and labels, then
-    /// DAgger rounds relabel the states the student visits; the best round
-    /// on the validation tasks is saved.
+    /// Train `lstm-nav`: an A* teacher drives and labels (by default the one
+    /// that plans on what its lidar has seen), optional DAgger rounds
+    /// relabel the states the student visits; the best round on the
+    /// validation tasks is saved.
     Imitate(ImitateArgs),
     /// Run the benchmark suites (the paper's Tables 9–10, Fig. 22's speed
     /// sweep, BARN, MovingAI, ROS maps) for every controller and print the
@@ -599,7 +600,7 @@ pub struct ImitateArgs {
     /// `0` for none).
     #[arg(
         long,
-        default_value = "mixed=150,grid=50,warehouse=50",
+        default_value = "mixed=150,grid=50,warehouse=50,building=50",
         value_name = "KIND=N[,…]",
         value_delimiter = ',',
         value_parser = ftrnav_map::WorldKind::parse_count
@@ -637,9 +638,10 @@ pub struct ImitateArgs {
     /// Hidden layers of the student.
     #[arg(long, default_value = "L64F32", value_name = "LAYERS")]
     pub hidden: String,
-    /// DAgger rounds after the teacher's round 0 (each about 2 minutes on
-    /// 2 cores; a second round was never chosen on validation).
-    #[arg(long, default_value_t = 1, value_name = "N")]
+    /// DAgger rounds after the teacher's round 0 (each about 40 s on 2
+    /// cores; with the default teacher and worlds validation never chose
+    /// one, so none by default).
+    #[arg(long, default_value_t = 0, value_name = "N")]
     pub rounds: usize,
     /// Epochs of round 0 (fresh weights).
     #[arg(long, default_value_t = 60, value_name = "N")]
@@ -659,10 +661,12 @@ pub struct ImitateArgs {
     /// Noise on the student's executed turn in the DAgger rounds.
     #[arg(long, default_value_t = 0.05, value_name = "RAD")]
     pub student_noise: f32,
-    /// Who labels the states: astar (the privileged A* teacher),
-    /// astar-seen (the same A* on what the lidar has seen), or a controller
-    /// such as fl or dwa (its turn is the label; needs --views goal).
-    #[arg(long, default_value = "astar", value_name = "NAME")]
+    /// Who labels the states: astar-seen (A* on what the lidar has seen so
+    /// far, replanning as it sees more: the student can learn what it does,
+    /// exploring included), astar (the privileged A* teacher, which knows
+    /// the map), or a controller such as fl or dwa (its turn is the label;
+    /// needs --views goal).
+    #[arg(long, default_value = "astar-seen", value_name = "NAME")]
     pub teacher: String,
     /// The A* teacher's look-ahead along its path (m).
     #[arg(long, default_value_t = 1.0, value_name = "M")]

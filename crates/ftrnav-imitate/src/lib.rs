@@ -1,11 +1,14 @@
 //! Imitation of a privileged teacher with DAgger (Ross, Gordon & Bagnell
 //! 2011): how ftrnav trains `lstm-nav`.
 //!
-//! - **Teacher.** [`AStarTeacher`] sees the known static map: it follows a
-//!   clearance-weighted A* cost field to the goal. It labels any state with
-//!   the turn it would command there ([`AStarTeacher::label_obs`]: pure
-//!   pursuit along the field, turned away from a heading where the
-//!   clearance law would freeze the robot).
+//! - **Teacher.** [`AStarTeacher`] follows a clearance-weighted A* cost
+//!   field to the goal. It labels any state with the turn it would command
+//!   there ([`AStarTeacher::label_obs`]: pure pursuit along the field,
+//!   turned away from a heading where the clearance law would freeze the
+//!   robot). By default (`astar-seen`) it plans only on the cells its own
+//!   lidar has hit so far and replans as it sees more, so every label is a
+//!   function of what the student has seen too, exploration included;
+//!   `astar` knows the whole static map.
 //! - **Two views of every state** (the default): the same state and label
 //!   are recorded once toward the real goal and once toward a *carrot*
 //!   3 m along the teacher's path, the goal the seen-map planner hands a
@@ -23,7 +26,7 @@
 //!   small mistakes, as in DART and the 2024 BARN Challenge winner's noised
 //!   expert); every visited state is labelled with the teacher's clean
 //!   turn. A fresh network is trained on these tracks.
-//! - **Rounds 1…n** (DAgger): the student drives (slight noise), the
+//! - **Rounds 1…n** (DAgger, none by default): the student drives (slight noise), the
 //!   teacher labels every state the student visits, the new tracks join
 //!   the aggregate, and the student is fine-tuned on all of it.
 //! - **Selection on validation only.** After every round the student runs
@@ -115,8 +118,9 @@ pub struct ImitateConfig {
     pub student_noise: f32,
     /// Add the mirror image of every track.
     pub mirror: bool,
-    /// Who labels the states: `astar` (the privileged A* teacher, the
-    /// default) or any controller name of `ftrnav_fuzzy::by_name` /
+    /// Who labels the states: `astar-seen` (the A* teacher on what its
+    /// lidar has seen, the default), `astar` (the privileged A* teacher,
+    /// which knows the map) or any controller name of `ftrnav_fuzzy::by_name` /
     /// `ftrnav_baselines::by_name` (`fl`, `dwa` …): its turn at each
     /// visited state is the label.
     pub teacher_name: String,
@@ -151,7 +155,7 @@ impl Default for ImitateConfig {
         ImitateConfig {
             input: InputKind::Scan { beams: 37 },
             arch: Arch::new(vec![64], vec![32]).unwrap_or_default(),
-            rounds: 1,
+            rounds: 0,
             first_epochs: 60,
             round_epochs: 8,
             learning_rate: 0.003,
@@ -160,7 +164,7 @@ impl Default for ImitateConfig {
             teacher_noise: 0.3,
             student_noise: 0.05,
             mirror: true,
-            teacher_name: "astar".into(),
+            teacher_name: "astar-seen".into(),
             teacher: TeacherParams::default(),
             carrot: Some(CARROT_LOOKAHEAD),
             both_views: true,
@@ -745,12 +749,17 @@ mod tests {
             b.rounds.iter().map(|r| RoundReport { elapsed_s: a.rounds[r.round].elapsed_s, ..*r }).collect::<Vec<_>>()
         );
         let (r0, r1) = (a.rounds[0], a.rounds[1]);
-        // The teacher reaches the three reachable goals (not the sealed one);
-        // that task's tracks are dropped; each of the others gives a goal
-        // view and a carrot view, and mirror images double them.
+        // The map-less teacher reaches the three reachable goals, not the
+        // sealed one, and learns that the pocket is sealed only on its way
+        // there: every task's tracks stay, each a goal view and a carrot
+        // view, and mirror images double them.
         assert_eq!(r0.rollout_success, 0.75);
-        assert_eq!(r0.tracks, 12);
+        assert_eq!(r0.tracks, 16);
         assert!(r1.tracks > r0.tracks && r1.steps > r0.steps);
+        // The privileged teacher knows it at the start and drops that task.
+        let privileged = ImitateConfig { teacher_name: "astar".into(), rounds: 0, ..small() };
+        let p0 = run(&privileged, &tasks, &mut |_| {}).unwrap().rounds[0];
+        assert_eq!((p0.rollout_success, p0.tracks), (0.75, 12));
         assert!(a.best_round <= 1);
         assert_eq!(a.best.input(), InputKind::Scan { beams: 37 });
         assert_eq!(a.best.speed_law(), SpeedLaw::Clearance);
@@ -815,8 +824,10 @@ mod tests {
         assert_eq!(plain.rounds[0].steps, carrot.rounds[0].steps);
         assert_ne!(plain.best.digest(), carrot.best.digest());
         // The recorded goal angle points at a carrot at most 2 m away: the
-        // goal-distance input (last) never exceeds it by more than a cell.
-        let (tracks, _) = rollouts(&only(Some(2.0)), &tasks.worlds, &tasks.train, None, 0).unwrap();
+        // goal-distance input (last) never exceeds it by more than a cell
+        // (on the reachable tasks: where the map-less teacher has seen that
+        // no path is left, its carrot is the goal).
+        let (tracks, _) = rollouts(&only(Some(2.0)), &tasks.worlds, &tasks.train[..3], None, 0).unwrap();
         let width = tracks[0].width();
         let far = tracks.iter().flat_map(|t| t.inputs().chunks(width).map(|r| r[width - 1])).fold(0.0f32, f32::max);
         assert!(far <= 2.2, "goal distance input up to {far} m");
