@@ -10,7 +10,10 @@
 //! visits — what DAgger needs.
 //!
 //! It is an oracle, not a local planner: a robot does not know the map.
-//! It serves as the teacher of `lstm-nav` and as an upper bound in tables.
+//! It serves as an upper bound in tables and taught the previous
+//! `lstm-nav`; today's is taught by the map-less variant
+//! ([`Knowledge::Seen`], `astar-seen`), whose labels depend only on what
+//! its own lidar has seen.
 
 use ftrnav_geom::{Vec2, wrap_angle};
 use ftrnav_world::{
