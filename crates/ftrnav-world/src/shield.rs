@@ -204,6 +204,24 @@ struct Known {
     last_hit: Option<(f32, [f32; 2], [f32; 2])>,
 }
 
+impl Known {
+    /// At step `t`: where the mover is (world frame), its velocity over
+    /// the last step (over the coming one with `coming`; world frame,
+    /// m/step) and its outline in the robot frame.
+    fn at(&self, t: f32, coming: bool, to_robot: &dyn Fn([f32; 2]) -> [f32; 2]) -> ([f32; 2], [f32; 2], Vec<[f32; 2]>) {
+        let now = self.mover.position_at(t);
+        let u = if coming { self.mover.position_at(t + 1.0) - now } else { now - self.mover.position_at(t - 1.0) };
+        let outline = self.outline.iter().map(|p| to_robot([p[0] + now.x, p[1] + now.y])).collect();
+        ([now.x, now.y], [u.x, u.y], outline)
+    }
+}
+
+/// True when the scan hit `p` lies on `outline` (within
+/// [`ORACLE_ON_MOVER`]).
+fn on_outline(p: [f32; 2], outline: &[[f32; 2]]) -> bool {
+    outline.iter().any(|q| dist(p, *q) < ORACLE_ON_MOVER)
+}
+
 /// Widest blob of scan hits (m, first to last hit) that may be a mover:
 /// the 1 m boxes of the dynamic suites read at most 1.41 m.
 pub const MOVER_MAX_EXTENT: f32 = 1.6;
@@ -647,13 +665,10 @@ impl Shield {
         let mut told_hedged: Vec<bool> = Vec::new();
         let mut on_mover = vec![false; self.points.len()];
         for k in known.iter_mut() {
-            let now = k.mover.position_at(t);
-            let u = if foresight { k.mover.position_at(t + 1.0) - now } else { now - k.mover.position_at(t - 1.0) };
-            let (now, u) = ([now.x, now.y], [u.x, u.y]);
-            let outline: Vec<[f32; 2]> = k.outline.iter().map(|p| to_robot([p[0] + now[0], p[1] + now[1]])).collect();
+            let (now, u, outline) = k.at(t, foresight, to_robot);
             let mut hit = false;
             for (i, (p, _)) in self.points.iter().enumerate() {
-                if outline.iter().any(|q| dist(*p, *q) < ORACLE_ON_MOVER) {
+                if on_outline(*p, &outline) {
                     on_mover[i] = true;
                     hit = true;
                     if *view == OracleView::Hits {
@@ -708,12 +723,10 @@ impl Shield {
         let mut truth: Vec<Option<[f32; 2]>> = vec![None; hits];
         let t = step as f32;
         for k in &self.assist_truth {
-            let now = k.mover.position_at(t);
-            let u = if step == 0 { k.mover.position_at(t + 1.0) - now } else { now - k.mover.position_at(t - 1.0) };
-            let u = rotate_in([u.x, u.y]);
-            let outline: Vec<[f32; 2]> = k.outline.iter().map(|p| to_robot([p[0] + now.x, p[1] + now.y])).collect();
+            let (_, u, outline) = k.at(t, step == 0, to_robot);
+            let u = rotate_in(u);
             for (i, (p, _)) in self.points.iter().enumerate() {
-                if outline.iter().any(|q| dist(*p, *q) < ORACLE_ON_MOVER) {
+                if on_outline(*p, &outline) {
                     truth[i] = Some(u);
                 }
             }
